@@ -1,0 +1,20 @@
+//! tuck-api: the contract between tuck's runtime, its plugins and its backends.
+//!
+//! Kept tiny on purpose (serde and thiserror only): every plugin compiles it, and its types cross dynamic
+//! library boundaries, go into run logs and over the wire.
+
+pub mod backend;
+pub mod error;
+pub mod manifest;
+pub mod model;
+pub mod node;
+pub mod plugin;
+pub mod value;
+
+pub use backend::{Backend, BackendOptions, Motion, Observation};
+pub use error::{BackendError, ModelError, NodeError, RegisterError};
+pub use manifest::{Manifest, NodeKind, ParamSpec, Params, PortSpec};
+pub use model::{ForwardModel, GridAction, Latent, LevelMap};
+pub use node::{Context, Node, NodeResult, NodeType, Status};
+pub use plugin::{PluginHeader, Registrar};
+pub use value::*;

@@ -1,0 +1,345 @@
+//! How plugins declare themselves. A dynamic plugin exports a `#[repr(C)]` header the host checks before it
+//! makes any Rust-ABI call, then one entry function that fills a [`Registrar`]. Built-in plugins call the same
+//! `register` function statically.
+//!
+//! Panics never cross the boundary: every hook, factory and backend/model call that a registrar hands out
+//! runs under `catch_unwind` in code monomorphised inside the plugin (each cdylib has its own std; a panic
+//! unwinding into the host would abort it).
+
+use crate::backend::{Backend, BackendOptions, Motion, Observation};
+use crate::error::{BackendError, ModelError, NodeError, RegisterError};
+use crate::manifest::{Manifest, Params};
+use crate::model::{ForwardModel, GridAction, Latent, LevelMap};
+use crate::node::{Context, Node, NodeResult, NodeType};
+use crate::value::{Grid, Manipulation};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// First bytes of every tuck plugin header.
+pub const PLUGIN_MAGIC: [u8; 8] = *b"TUCKPLG\0";
+/// Bumped on every change to the Rust types that cross the plugin boundary.
+pub const API_VERSION: u32 = 1;
+/// The compiler that built this copy of tuck-api (host and plugin must agree: Rust has no stable ABI).
+pub const RUSTC_VERSION: &str = env!("TUCK_RUSTC_VERSION");
+/// This crate's version.
+pub const CRATE_VERSION: &str = env!("CARGO_PKG_VERSION");
+/// Name of the exported header symbol.
+pub const HEADER_SYMBOL: &[u8] = b"TUCK_PLUGIN_HEADER\0";
+/// Name of the exported entry function, `fn(&mut Registrar) -> Result<(), RegisterError>`.
+pub const REGISTER_SYMBOL: &[u8] = b"tuck_plugin_register\0";
+
+const RUSTC_FIELD: usize = 96;
+const CRATE_FIELD: usize = 32;
+
+/// The C-layout header of a dynamic plugin. Its layout never changes, so any version of tuck can read any
+/// plugin's header and say which field differs.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct PluginHeader {
+    pub magic: [u8; 8],
+    pub api_version: u32,
+    /// NUL-padded `rustc --version` line.
+    pub rustc_version: [u8; RUSTC_FIELD],
+    /// NUL-padded tuck-api crate version.
+    pub crate_version: [u8; CRATE_FIELD],
+}
+
+const fn padded<const N: usize>(text: &str) -> [u8; N] {
+    let bytes = text.as_bytes();
+    let mut out = [0u8; N];
+    let mut i = 0;
+    // Keep one NUL at the end so the field always reads back as a terminated string.
+    while i < bytes.len() && i < N - 1 {
+        out[i] = bytes[i];
+        i += 1;
+    }
+    out
+}
+
+fn unpadded(field: &[u8]) -> String {
+    let end = field.iter().position(|&b| b == 0).unwrap_or(field.len());
+    String::from_utf8_lossy(&field[..end]).into_owned()
+}
+
+impl PluginHeader {
+    /// The header of code compiled against this copy of tuck-api.
+    pub const fn current() -> Self {
+        PluginHeader {
+            magic: PLUGIN_MAGIC,
+            api_version: API_VERSION,
+            rustc_version: padded(RUSTC_VERSION),
+            crate_version: padded(CRATE_VERSION),
+        }
+    }
+
+    pub fn rustc(&self) -> String {
+        unpadded(&self.rustc_version)
+    }
+
+    pub fn crate_version(&self) -> String {
+        unpadded(&self.crate_version)
+    }
+
+    /// Compares a plugin's header with the host's; the error names the first field that differs.
+    pub fn check_compatible(&self, host: &PluginHeader) -> Result<(), String> {
+        if self.magic != host.magic {
+            return Err("not a tuck plugin (wrong magic in TUCK_PLUGIN_HEADER)".into());
+        }
+        if self.api_version != host.api_version {
+            return Err(format!(
+                "api_version mismatch: plugin has {}, host has {}",
+                self.api_version, host.api_version
+            ));
+        }
+        if self.rustc_version != host.rustc_version {
+            return Err(format!(
+                "rustc_version mismatch: plugin built with `{}`, host with `{}`; rebuild the plugin with the host's compiler",
+                self.rustc(),
+                host.rustc()
+            ));
+        }
+        if self.crate_version != host.crate_version {
+            return Err(format!(
+                "tuck-api version mismatch: plugin built against {}, host uses {}",
+                self.crate_version(),
+                host.crate_version()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Signature of the entry function behind [`REGISTER_SYMBOL`].
+pub type RegisterFn = fn(&mut Registrar) -> Result<(), RegisterError>;
+
+/// Builds a node from checked parameters.
+pub type NodeFactory = Box<dyn Fn(&Params) -> Result<Box<dyn Node>, NodeError> + Send + Sync>;
+/// Builds a backend from the run's options.
+pub type BackendFactory =
+    Box<dyn Fn(&BackendOptions) -> Result<Box<dyn Backend>, BackendError> + Send + Sync>;
+/// Builds a forward model on first use.
+pub type ModelFactory = Box<dyn Fn() -> Result<Box<dyn ForwardModel>, ModelError> + Send + Sync>;
+
+pub struct NodeEntry {
+    pub manifest: Manifest,
+    pub factory: NodeFactory,
+}
+
+pub struct BackendEntry {
+    pub name: String,
+    pub doc: String,
+    pub factory: BackendFactory,
+}
+
+pub struct ModelEntry {
+    pub name: String,
+    pub doc: String,
+    pub factory: ModelFactory,
+}
+
+/// What one plugin registers. The host merges registrars into its registry and refuses names already taken.
+pub struct Registrar {
+    origin: String,
+    pub nodes: Vec<NodeEntry>,
+    pub backends: Vec<BackendEntry>,
+    pub models: Vec<ModelEntry>,
+}
+
+impl Registrar {
+    /// `origin` says who registers (a path or `built-in <crate>`); error messages quote it.
+    pub fn new(origin: &str) -> Self {
+        Registrar { origin: origin.to_string(), nodes: Vec::new(), backends: Vec::new(), models: Vec::new() }
+    }
+
+    pub fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    /// Registers a node type. Its hooks run behind the panic guard, compiled here, in the caller's crate.
+    pub fn node<T: NodeType>(&mut self) -> Result<(), RegisterError> {
+        let manifest = guard(T::manifest).map_err(RegisterError::Panic)?;
+        validate_manifest(&manifest)?;
+        if self.nodes.iter().any(|e| e.manifest.name == manifest.name) {
+            return Err(RegisterError::Duplicate { kind: "node", name: manifest.name });
+        }
+        let factory: NodeFactory = Box::new(|params: &Params| {
+            let node = guard(|| T::create(params)).map_err(NodeError::Panic)??;
+            Ok(Box::new(Guarded(node)) as Box<dyn Node>)
+        });
+        self.nodes.push(NodeEntry { manifest, factory });
+        Ok(())
+    }
+
+    /// Registers a backend (`tuck run --backend NAME`).
+    pub fn backend<B, F>(&mut self, name: &str, doc: &str, factory: F) -> Result<(), RegisterError>
+    where
+        B: Backend + 'static,
+        F: Fn(&BackendOptions) -> Result<B, BackendError> + Send + Sync + 'static,
+    {
+        if self.backends.iter().any(|e| e.name == name) {
+            return Err(RegisterError::Duplicate { kind: "backend", name: name.into() });
+        }
+        let factory: BackendFactory = Box::new(move |options: &BackendOptions| {
+            let backend = guard(|| factory(options)).map_err(BackendError::Panic)??;
+            Ok(Box::new(Guarded(backend)) as Box<dyn Backend>)
+        });
+        self.backends.push(BackendEntry { name: name.into(), doc: doc.into(), factory });
+        Ok(())
+    }
+
+    /// Registers a forward model that nodes reach by name through [`Context::forward_model`].
+    pub fn forward_model<M, F>(&mut self, name: &str, doc: &str, factory: F) -> Result<(), RegisterError>
+    where
+        M: ForwardModel + 'static,
+        F: Fn() -> Result<M, ModelError> + Send + Sync + 'static,
+    {
+        if self.models.iter().any(|e| e.name == name) {
+            return Err(RegisterError::Duplicate { kind: "forward model", name: name.into() });
+        }
+        let factory: ModelFactory = Box::new(move || {
+            let model = guard(&factory).map_err(ModelError::Panic)??;
+            Ok(Box::new(Guarded(model)) as Box<dyn ForwardModel>)
+        });
+        self.models.push(ModelEntry { name: name.into(), doc: doc.into(), factory });
+        Ok(())
+    }
+}
+
+fn validate_manifest(m: &Manifest) -> Result<(), RegisterError> {
+    let invalid = |reason: String| RegisterError::InvalidManifest { name: m.name.clone(), reason };
+    let first = m.name.chars().next();
+    if !first.is_some_and(|c| c.is_ascii_uppercase()) || !m.name.chars().all(|c| c.is_ascii_alphanumeric()) {
+        return Err(invalid("node names are CamelCase identifiers".into()));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for name in m.inputs.iter().map(|p| &p.name).chain(m.outputs.iter().map(|p| &p.name)).chain(m.params.iter().map(|p| &p.name)) {
+        if !seen.insert(name) {
+            return Err(invalid(format!("`{name}` is declared twice")));
+        }
+    }
+    for p in &m.params {
+        if let Some(default) = &p.default {
+            p.check(default).map_err(|e| invalid(format!("default of `{}`: {e}", p.name)))?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs `f`, turning a panic into its message. Used on the plugin side of every boundary call.
+pub fn guard<R>(f: impl FnOnce() -> R) -> Result<R, String> {
+    catch_unwind(AssertUnwindSafe(f)).map_err(|payload| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "panic with a non-text payload".into())
+    })
+}
+
+/// Runs a plugin's `register` under the guard; used by [`declare_plugin!`].
+pub fn guarded_register(registrar: &mut Registrar, register: RegisterFn) -> Result<(), RegisterError> {
+    guard(|| register(registrar)).map_err(RegisterError::Panic)?
+}
+
+/// Wraps a node, backend or model so that each call runs under [`guard`].
+pub struct Guarded<T>(pub T);
+
+impl<N: Node> Node for Guarded<N> {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        guard(|| self.0.on_start(ctx)).map_err(NodeError::Panic)?
+    }
+    fn on_running(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        guard(|| self.0.on_running(ctx)).map_err(NodeError::Panic)?
+    }
+    fn on_halted(&mut self, ctx: &mut dyn Context) -> Result<(), NodeError> {
+        guard(|| self.0.on_halted(ctx)).map_err(NodeError::Panic)?
+    }
+}
+
+impl<B: Backend> Backend for Guarded<B> {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn observe(&mut self) -> Result<Observation, BackendError> {
+        guard(|| self.0.observe()).map_err(BackendError::Panic)?
+    }
+    fn start(&mut self, m: &Manipulation) -> Result<(), BackendError> {
+        guard(|| self.0.start(m)).map_err(BackendError::Panic)?
+    }
+    fn poll(&mut self) -> Result<Motion, BackendError> {
+        guard(|| self.0.poll()).map_err(BackendError::Panic)?
+    }
+    fn stop(&mut self) -> Result<(), BackendError> {
+        guard(|| self.0.stop()).map_err(BackendError::Panic)?
+    }
+}
+
+impl<M: ForwardModel> ForwardModel for Guarded<M> {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn encode(&mut self, state: &Grid) -> Result<Latent, ModelError> {
+        guard(|| self.0.encode(state)).map_err(ModelError::Panic)?
+    }
+    fn manipulate(&mut self, l: &[Latent], a: &[GridAction]) -> Result<Vec<Latent>, ModelError> {
+        guard(|| self.0.manipulate(l, a)).map_err(ModelError::Panic)?
+    }
+    fn decode(&mut self, l: &[Latent]) -> Result<Vec<LevelMap>, ModelError> {
+        guard(|| self.0.decode(l)).map_err(ModelError::Panic)?
+    }
+    fn predict(&mut self, state: &Latent, plans: &[Vec<GridAction>]) -> Result<Vec<LevelMap>, ModelError> {
+        guard(|| self.0.predict(state, plans)).map_err(ModelError::Panic)?
+    }
+}
+
+/// Exports a cdylib's header and entry function. Use once, in the plugin crate's `lib.rs`:
+///
+/// ```ignore
+/// pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
+///     r.node::<MyNode>()
+/// }
+/// tuck_api::declare_plugin!(register);
+/// ```
+#[macro_export]
+macro_rules! declare_plugin {
+    ($register:path) => {
+        #[unsafe(no_mangle)]
+        pub static TUCK_PLUGIN_HEADER: $crate::PluginHeader = $crate::PluginHeader::current();
+
+        #[unsafe(no_mangle)]
+        pub fn tuck_plugin_register(registrar: &mut $crate::Registrar) -> Result<(), $crate::RegisterError> {
+            $crate::plugin::guarded_register(registrar, $register)
+        }
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_fields_round_trip_and_mismatches_name_the_field() {
+        let host = PluginHeader::current();
+        assert_eq!(host.rustc(), RUSTC_VERSION);
+        assert_eq!(host.crate_version(), CRATE_VERSION);
+        assert!(host.check_compatible(&host).is_ok());
+
+        let mut other = host;
+        other.api_version += 1;
+        assert!(other.check_compatible(&host).unwrap_err().starts_with("api_version"));
+
+        let mut other = host;
+        other.rustc_version = padded("rustc 0.0.1");
+        assert!(other.check_compatible(&host).unwrap_err().contains("rustc 0.0.1"));
+
+        let mut other = host;
+        other.magic[0] = b'X';
+        assert!(other.check_compatible(&host).unwrap_err().contains("not a tuck plugin"));
+    }
+
+    #[test]
+    fn guard_turns_panics_into_messages() {
+        assert_eq!(guard(|| 7), Ok(7));
+        let err = guard(|| -> i32 { panic!("boom {}", 3) }).unwrap_err();
+        assert_eq!(err, "boom 3");
+    }
+}

@@ -1,0 +1,316 @@
+//! The closed set of values that travel on the blackboard, across plugin boundaries, into run logs and over
+//! the wire. Every variant owns its data; there is deliberately no `dyn Any`.
+
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Side of the paper's bed grid: states and desired states are `GRID_SIZE × GRID_SIZE` cells.
+pub const GRID_SIZE: usize = 64;
+/// Elevation levels per grid cell (0 = no quilt), as in the paper's S^depth.
+pub const GRID_LEVELS: u8 = 32;
+/// Number of COCO-WholeBody keypoints (body 17, feet 6, face 68, hands 42).
+pub const WHOLEBODY_KEYPOINTS: usize = 133;
+
+/// An 8-bit RGB image, row-major, 3 bytes per pixel, origin top-left.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RgbImage {
+    pub width: u32,
+    pub height: u32,
+    pub data: Vec<u8>,
+}
+
+/// A depth image in metres along the camera axis, row-major; non-finite or ≤ 0 means no reading.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DepthImage {
+    pub width: u32,
+    pub height: u32,
+    pub data: Vec<f32>,
+}
+
+/// A binary mask with an image's size, row-major, one byte per pixel (0 or 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Mask {
+    pub width: u32,
+    pub height: u32,
+    pub data: Vec<u8>,
+}
+
+/// One 2-D keypoint in image pixels with a detector score in 0..1; a missing point has score 0.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Keypoint {
+    pub x: f32,
+    pub y: f32,
+    pub score: f32,
+}
+
+/// Scored keypoints in COCO-WholeBody order (`WHOLEBODY_KEYPOINTS` entries when complete).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Keypoints {
+    pub points: Vec<Keypoint>,
+}
+
+/// The paper's quilt state: `GRID_SIZE × GRID_SIZE` elevation levels 0..GRID_LEVELS, row 0 at the head end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Grid {
+    pub levels: Vec<u8>,
+}
+
+/// A point a manipulation grasps or releases at, in one of the two frames a backend accepts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Target {
+    /// World frame, metres; the mattress top is z = 0.
+    World { x: f64, y: f64, z: f64 },
+    /// The paper's bed grid, in (fractional) cells: x = column, y = row.
+    Grid { x: f64, y: f64 },
+}
+
+/// The paper's pick-and-place primitive: grasp, lift, move, lower, release.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manipulation {
+    pub grasp: Target,
+    pub release: Target,
+    /// Altitude of the gripper above the mattress while moving, metres.
+    pub lift_m: f64,
+    /// Horizontal speed, metres per second.
+    pub speed_mps: f64,
+}
+
+/// A sequence of manipulations, first one executed first.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub steps: Vec<Manipulation>,
+}
+
+/// Which limb interferes with the quilt (lies on top of it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Limb {
+    LeftArm,
+    RightArm,
+    LeftLeg,
+    RightLeg,
+}
+
+impl Limb {
+    /// Arms are resolved with the paper's upper-limb primitive, legs with the lower-limb one.
+    pub fn is_upper(self) -> bool {
+        matches!(self, Limb::LeftArm | Limb::RightArm)
+    }
+}
+
+/// One detected interference: a limb lying on the quilt.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Interference {
+    pub limb: Limb,
+    /// How much of the limb's hull the quilt's hull encloses, 0..1.
+    pub envelopment: f32,
+    /// Image pixels of the limb's keypoints that led to the detection.
+    pub points: Vec<[f32; 2]>,
+    /// The interference mask, when a segmenter produced one.
+    pub mask: Option<Mask>,
+}
+
+/// A pinhole camera: intrinsics in pixels and the camera-to-world pose (row-major 4×4, metres).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Camera {
+    pub width: u32,
+    pub height: u32,
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub world_from_camera: [[f64; 4]; 4],
+}
+
+/// Every value a blackboard entry, port literal or parameter can hold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Value {
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Text(String),
+    Rgb(RgbImage),
+    Depth(DepthImage),
+    Mask(Mask),
+    Keypoints(Keypoints),
+    Grid(Grid),
+    Manipulation(Manipulation),
+    Plan(Plan),
+    Interferences(Vec<Interference>),
+    Camera(Camera),
+    List(Vec<Value>),
+    Map(BTreeMap<String, Value>),
+}
+
+/// The type of a port or parameter; `Any` accepts every value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Ty {
+    Bool,
+    Int,
+    Float,
+    Text,
+    Rgb,
+    Depth,
+    Mask,
+    Keypoints,
+    Grid,
+    Manipulation,
+    Plan,
+    Interferences,
+    Camera,
+    List,
+    Map,
+    Any,
+}
+
+impl Ty {
+    /// Whether a value of type `other` may be stored where `self` is expected.
+    /// An `Int` widens to `Float`; `Any` on either side matches.
+    pub fn accepts(self, other: Ty) -> bool {
+        self == other || self == Ty::Any || other == Ty::Any || (self == Ty::Float && other == Ty::Int)
+    }
+
+    /// Whether a tree file can spell a literal of this type.
+    pub fn has_literal(self) -> bool {
+        matches!(
+            self,
+            Ty::Bool | Ty::Int | Ty::Float | Ty::Text | Ty::List | Ty::Map | Ty::Any
+        )
+    }
+}
+
+impl fmt::Display for Ty {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Debug::fmt(self, f)
+    }
+}
+
+impl Value {
+    pub fn ty(&self) -> Ty {
+        match self {
+            Value::Bool(_) => Ty::Bool,
+            Value::Int(_) => Ty::Int,
+            Value::Float(_) => Ty::Float,
+            Value::Text(_) => Ty::Text,
+            Value::Rgb(_) => Ty::Rgb,
+            Value::Depth(_) => Ty::Depth,
+            Value::Mask(_) => Ty::Mask,
+            Value::Keypoints(_) => Ty::Keypoints,
+            Value::Grid(_) => Ty::Grid,
+            Value::Manipulation(_) => Ty::Manipulation,
+            Value::Plan(_) => Ty::Plan,
+            Value::Interferences(_) => Ty::Interferences,
+            Value::Camera(_) => Ty::Camera,
+            Value::List(_) => Ty::List,
+            Value::Map(_) => Ty::Map,
+        }
+    }
+
+    /// Converts to the port type `ty`, widening an `Int` to a `Float`; `None` when the types don't match.
+    pub fn coerce(self, ty: Ty) -> Option<Value> {
+        match (self, ty) {
+            (Value::Int(i), Ty::Float) => Some(Value::Float(i as f64)),
+            (v, t) if t.accepts(v.ty()) => Some(v),
+            _ => None,
+        }
+    }
+}
+
+/// Extracts a concrete Rust type from a [`Value`]; the bridge behind typed port and parameter reads.
+pub trait FromValue: Sized {
+    const TY: Ty;
+    fn from_value(value: Value) -> Option<Self>;
+}
+
+macro_rules! value_conversions {
+    ($($rust:ty => $variant:ident),* $(,)?) => {$(
+        impl FromValue for $rust {
+            const TY: Ty = Ty::$variant;
+            fn from_value(value: Value) -> Option<Self> {
+                match value.coerce(Ty::$variant)? {
+                    Value::$variant(inner) => Some(inner),
+                    _ => None,
+                }
+            }
+        }
+        impl From<$rust> for Value {
+            fn from(inner: $rust) -> Self {
+                Value::$variant(inner)
+            }
+        }
+    )*};
+}
+
+value_conversions! {
+    bool => Bool,
+    i64 => Int,
+    f64 => Float,
+    String => Text,
+    RgbImage => Rgb,
+    DepthImage => Depth,
+    Mask => Mask,
+    Keypoints => Keypoints,
+    Grid => Grid,
+    Manipulation => Manipulation,
+    Plan => Plan,
+    Vec<Interference> => Interferences,
+    Camera => Camera,
+    Vec<Value> => List,
+    BTreeMap<String, Value> => Map,
+}
+
+impl FromValue for Value {
+    const TY: Ty = Ty::Any;
+    fn from_value(value: Value) -> Option<Self> {
+        Some(value)
+    }
+}
+
+impl From<&str> for Value {
+    fn from(text: &str) -> Self {
+        Value::Text(text.to_string())
+    }
+}
+
+impl From<i32> for Value {
+    fn from(i: i32) -> Self {
+        Value::Int(i64::from(i))
+    }
+}
+
+impl Grid {
+    /// An empty grid: no quilt anywhere.
+    pub fn empty() -> Self {
+        Grid { levels: vec![0; GRID_SIZE * GRID_SIZE] }
+    }
+
+    /// Level at (row, column); `None` outside the grid.
+    pub fn get(&self, row: usize, col: usize) -> Option<u8> {
+        (row < GRID_SIZE && col < GRID_SIZE).then(|| self.levels[row * GRID_SIZE + col])
+    }
+
+    /// Whether the grid has the right number of cells and every level is in range.
+    pub fn is_well_formed(&self) -> bool {
+        self.levels.len() == GRID_SIZE * GRID_SIZE && self.levels.iter().all(|&l| l < GRID_LEVELS)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn int_widens_to_float_but_not_back() {
+        assert_eq!(f64::from_value(Value::Int(3)), Some(3.0));
+        assert_eq!(i64::from_value(Value::Float(3.0)), None);
+        assert_eq!(String::from_value(Value::Int(1)), None);
+    }
+
+    #[test]
+    fn any_accepts_everything_and_literal_types_are_the_plain_ones() {
+        assert!(Ty::Any.accepts(Ty::Rgb));
+        assert!(!Ty::Grid.accepts(Ty::Rgb));
+        assert!(Ty::Int.has_literal());
+        assert!(!Ty::Camera.has_literal());
+    }
+}

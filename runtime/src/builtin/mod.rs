@@ -1,0 +1,22 @@
+//! Plugins linked into the runtime. They register through the same `register(&mut Registrar)` function a
+//! dynamic plugin exports, only called statically.
+
+mod compare;
+mod log_message;
+mod set_value;
+mod wait;
+
+use tuck_api::plugin::RegisterFn;
+use tuck_api::{RegisterError, Registrar};
+
+/// `(origin, register)` of every built-in plugin; later crates (simulator, perception, planners) join here.
+pub const PLUGINS: &[(&str, RegisterFn)] = &[("built-in tuck-runtime core", register_core)];
+
+/// The runtime's own general-purpose nodes.
+pub fn register_core(r: &mut Registrar) -> Result<(), RegisterError> {
+    r.node::<wait::Wait>()?;
+    r.node::<set_value::SetValue>()?;
+    r.node::<compare::Compare>()?;
+    r.node::<log_message::LogMessage>()?;
+    Ok(())
+}

@@ -1,0 +1,157 @@
+//! What a leaf sees while it runs: the blackboard through its port bindings, the backend, forward models,
+//! the clock and the observers. Nothing here may panic: a panic in host code called from a plugin would
+//! unwind into the plugin's guard, which cannot catch a foreign panic.
+
+use super::clock::Clock;
+use crate::observer::Observer;
+use crate::registry::Registry;
+use std::collections::BTreeMap;
+use tuck_api::{Backend, Context, ForwardModel, Manifest, NodeError, Value};
+
+/// Index of a blackboard entry; entries are interned per (scope, key) while the tree is lowered.
+pub type EntryId = usize;
+
+/// A port's source after subtree remapping is resolved.
+#[derive(Clone, Debug)]
+pub enum Resolved {
+    Entry(EntryId),
+    Literal(Value),
+}
+
+/// Every blackboard entry of every scope, flat: scopes only decide which entry a key names.
+#[derive(Default)]
+pub struct Blackboard {
+    pub names: Vec<String>,
+    pub values: Vec<Option<Value>>,
+}
+
+impl Blackboard {
+    pub fn intern(&mut self, name: String) -> EntryId {
+        if let Some(i) = self.names.iter().position(|n| *n == name) {
+            return i;
+        }
+        self.names.push(name);
+        self.values.push(None);
+        self.names.len() - 1
+    }
+
+    pub fn get(&self, id: EntryId) -> Option<&Value> {
+        self.values.get(id).and_then(Option::as_ref)
+    }
+
+    pub fn by_name(&self, name: &str) -> Option<&Value> {
+        self.names.iter().position(|n| n == name).and_then(|i| self.get(i))
+    }
+}
+
+/// The run's shared state that every node reaches through its context.
+pub struct World<'r> {
+    pub blackboard: Blackboard,
+    pub backend: Option<Box<dyn Backend>>,
+    pub registry: &'r Registry,
+    pub models: BTreeMap<String, Box<dyn ForwardModel>>,
+    pub clock: Box<dyn Clock>,
+    pub observers: Vec<Box<dyn Observer>>,
+}
+
+impl World<'_> {
+    pub fn now(&self) -> f64 {
+        self.clock.now_s()
+    }
+
+    pub fn set(&mut self, id: EntryId, value: Value) {
+        let t = self.now();
+        if let Some(name) = self.blackboard.names.get(id) {
+            for o in &mut self.observers {
+                o.on_write(t, name, &value);
+            }
+        }
+        if let Some(slot) = self.blackboard.values.get_mut(id) {
+            *slot = Some(value);
+        }
+    }
+
+    pub fn log(&mut self, path: &str, message: &str) {
+        let t = self.now();
+        for o in &mut self.observers {
+            o.on_log(t, path, message);
+        }
+    }
+}
+
+/// The ports of one leaf, resolved to blackboard entries or literals.
+pub struct Bindings {
+    pub manifest: Manifest,
+    pub inputs: BTreeMap<String, Resolved>,
+    pub outputs: BTreeMap<String, EntryId>,
+}
+
+pub struct LeafCtx<'a, 'r> {
+    pub world: &'a mut World<'r>,
+    pub bindings: &'a Bindings,
+    pub path: &'a str,
+}
+
+impl Context for LeafCtx<'_, '_> {
+    fn read(&self, port: &str) -> Result<Option<&Value>, NodeError> {
+        if self.bindings.manifest.find_input(port).is_none() {
+            return Err(NodeError::Port(format!("`{port}` is not an input port of {}", self.bindings.manifest.name)));
+        }
+        Ok(match self.bindings.inputs.get(port) {
+            None => None,
+            Some(Resolved::Literal(v)) => Some(v),
+            Some(Resolved::Entry(id)) => self.world.blackboard.get(*id),
+        })
+    }
+
+    fn write(&mut self, port: &str, value: Value) -> Result<(), NodeError> {
+        let Some(spec) = self.bindings.manifest.find_output(port) else {
+            return Err(NodeError::Port(format!("`{port}` is not an output port of {}", self.bindings.manifest.name)));
+        };
+        let written = value.ty();
+        let Some(value) = value.coerce(spec.ty) else {
+            return Err(NodeError::Port(format!("output `{port}` is {}, the node wrote {written}", spec.ty)));
+        };
+        if let Some(&id) = self.bindings.outputs.get(port) {
+            self.world.set(id, value);
+        }
+        Ok(())
+    }
+
+    fn backend(&mut self) -> Result<&mut dyn Backend, NodeError> {
+        match self.world.backend.as_deref_mut() {
+            Some(b) => Ok(b),
+            None => Err(NodeError::Data(format!(
+                "{} needs a backend; run the tree with --backend NAME",
+                self.bindings.manifest.name
+            ))),
+        }
+    }
+
+    fn forward_model(&mut self, name: &str) -> Result<&mut dyn ForwardModel, NodeError> {
+        if !self.world.models.contains_key(name) {
+            let Some(entry) = self.world.registry.models.get(name) else {
+                let known: Vec<&str> = self.world.registry.models.keys().map(String::as_str).collect();
+                return Err(NodeError::Data(format!("no forward model `{name}` is registered; known: {}", known.join(", "))));
+            };
+            let model = (entry.factory)()?;
+            self.world.models.insert(name.to_string(), model);
+        }
+        match self.world.models.get_mut(name) {
+            Some(m) => Ok(m.as_mut()),
+            None => Err(NodeError::Logic(format!("forward model `{name}` vanished from the cache"))),
+        }
+    }
+
+    fn now_s(&self) -> f64 {
+        self.world.now()
+    }
+
+    fn path(&self) -> &str {
+        self.path
+    }
+
+    fn log(&mut self, message: &str) {
+        self.world.log(self.path, message);
+    }
+}

@@ -1,0 +1,250 @@
+//! The control nodes the executor runs itself because they abandon running children: reactive sequences and
+//! fallbacks, parallel, retry, repeat, timeout and the condition-guarded loop.
+
+use super::{Executor, NodeId, SlotKind};
+use crate::tree::Control;
+use tuck_api::{NodeError, NodeResult, Status};
+
+/// Per-activation state, reset when the node starts, finishes or is halted.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) enum State {
+    Idle,
+    /// Parallel: each child's result once it finished.
+    Parallel(Vec<Option<Status>>),
+    /// Retry: failed attempts; Repeat: successes so far.
+    Count(u32),
+    /// Timeout: when the child started.
+    Since(f64),
+    /// While: whether the body is under way, and bodies completed.
+    Loop { in_body: bool, iterations: u32 },
+}
+
+impl Executor<'_> {
+    pub(super) fn tick_control(&mut self, id: NodeId, was_running: bool) -> NodeResult {
+        let Some((control, n)) = self.control_info(id) else {
+            return Err(NodeError::Logic("not a control node".into()));
+        };
+        if !was_running {
+            let initial = match control {
+                Control::Parallel { .. } => State::Parallel(vec![None; n]),
+                Control::Retry { .. } | Control::Repeat { .. } => State::Count(0),
+                Control::Timeout { .. } => State::Since(self.world.now()),
+                Control::While { .. } => State::Loop { in_body: false, iterations: 0 },
+                _ => State::Idle,
+            };
+            self.set_state(id, initial);
+        }
+        let status = match control {
+            Control::ReactiveSequence => self.reactive(id, n, Status::Failure),
+            Control::ReactiveFallback => self.reactive(id, n, Status::Success),
+            Control::Parallel { success, failure } => self.parallel(id, n, success, failure),
+            Control::Retry { attempts } => self.retry(id, attempts),
+            Control::Repeat { times } => self.repeat(id, times),
+            Control::Timeout { seconds } => self.timeout(id, seconds),
+            Control::While { max_iterations } => self.while_loop(id, max_iterations),
+            // Lowered onto bonsai; never an executor slot.
+            Control::Sequence | Control::Fallback | Control::Inverter | Control::ForceSuccess | Control::ForceFailure => {
+                return Err(NodeError::Logic(format!("{} is run by bonsai, not the executor", control.name())))
+            }
+        };
+        if status != Status::Running {
+            self.set_state(id, State::Idle);
+        }
+        Ok(status)
+    }
+
+    /// Re-ticks children from the first every tick. `decisive` (Failure for a sequence, Success for a
+    /// fallback) ends it; a running child halts the running children after it.
+    fn reactive(&mut self, id: NodeId, n: usize, decisive: Status) -> Status {
+        for i in 0..n {
+            match self.tick_child(id, i) {
+                Status::Running => {
+                    self.halt_children(id, i + 1..n);
+                    return Status::Running;
+                }
+                s if s == decisive => {
+                    self.halt_children(id, 0..n);
+                    return s;
+                }
+                _ => {}
+            }
+        }
+        if decisive == Status::Failure {
+            Status::Success
+        } else {
+            Status::Failure
+        }
+    }
+
+    fn parallel(&mut self, id: NodeId, n: usize, success: usize, failure: usize) -> Status {
+        for i in 0..n {
+            if self.parallel_result(id, i).is_some() {
+                continue;
+            }
+            let s = self.tick_child(id, i);
+            if s != Status::Running {
+                if let Some(SlotKind::Control(c)) = self.slots.get_mut(id).map(|s| &mut s.kind) {
+                    if let State::Parallel(results) = &mut c.state {
+                        results[i] = Some(s);
+                    }
+                }
+            }
+        }
+        let results: Vec<Option<Status>> = (0..n).map(|i| self.parallel_result(id, i)).collect();
+        let succeeded = results.iter().filter(|r| **r == Some(Status::Success)).count();
+        let failed = results.iter().filter(|r| **r == Some(Status::Failure)).count();
+        let verdict = if succeeded >= success {
+            Status::Success
+        } else if failed >= failure || n - failed < success {
+            Status::Failure
+        } else {
+            return Status::Running;
+        };
+        self.halt_children(id, 0..n);
+        verdict
+    }
+
+    fn retry(&mut self, id: NodeId, attempts: u32) -> Status {
+        loop {
+            match self.tick_child(id, 0) {
+                Status::Failure => {
+                    let failed = self.bump_count(id);
+                    if failed >= attempts {
+                        return Status::Failure;
+                    }
+                    let path = self.slots[id].path.clone();
+                    self.world.log(&path, &format!("attempt {failed} of {attempts} failed; retrying"));
+                }
+                other => return other,
+            }
+        }
+    }
+
+    fn repeat(&mut self, id: NodeId, times: u32) -> Status {
+        loop {
+            match self.tick_child(id, 0) {
+                Status::Success => {
+                    if self.bump_count(id) >= times {
+                        return Status::Success;
+                    }
+                }
+                other => return other,
+            }
+        }
+    }
+
+    fn timeout(&mut self, id: NodeId, seconds: f64) -> Status {
+        let since = match self.state(id) {
+            Some(State::Since(t)) => t,
+            _ => self.world.now(),
+        };
+        let elapsed = self.world.now() - since;
+        if elapsed >= seconds {
+            self.halt_children(id, 0..1);
+            let path = self.slots[id].path.clone();
+            self.world.log(&path, &format!("timed out after {elapsed:.3} s (limit {seconds} s)"));
+            return Status::Failure;
+        }
+        self.tick_child(id, 0)
+    }
+
+    /// At most one body per tick, so a loop of instant nodes cannot hold the tick forever.
+    fn while_loop(&mut self, id: NodeId, max_iterations: Option<u32>) -> Status {
+        let (mut in_body, iterations) = match self.state(id) {
+            Some(State::Loop { in_body, iterations }) => (in_body, iterations),
+            _ => (false, 0),
+        };
+        if !in_body {
+            match self.tick_child(id, 0) {
+                Status::Running => return Status::Running,
+                Status::Failure => return Status::Success,
+                Status::Success => {
+                    if max_iterations.is_some_and(|max| iterations >= max) {
+                        let path = self.slots[id].path.clone();
+                        self.world.log(&path, &format!("loop budget of {iterations} iterations spent"));
+                        return Status::Failure;
+                    }
+                    in_body = true;
+                }
+            }
+        }
+        let status = self.tick_child(id, 1);
+        let next = match status {
+            Status::Running => State::Loop { in_body, iterations },
+            Status::Success => State::Loop { in_body: false, iterations: iterations + 1 },
+            Status::Failure => return Status::Failure,
+        };
+        self.set_state(id, next);
+        Status::Running
+    }
+
+    /// Ticks child `i` of control node `id` (restarting it when it had finished).
+    pub(super) fn tick_child(&mut self, id: NodeId, i: usize) -> Status {
+        let taken = match self.slots.get_mut(id).map(|s| &mut s.kind) {
+            Some(SlotKind::Control(c)) => c.children.get_mut(i).and_then(|child| child.bt.take()),
+            _ => None,
+        };
+        let Some(mut bt) = taken else {
+            return Status::Failure;
+        };
+        let status = self.tick_bt(&mut bt);
+        if let Some(SlotKind::Control(c)) = self.slots.get_mut(id).map(|s| &mut s.kind) {
+            c.children[i].bt = Some(bt);
+        }
+        status
+    }
+
+    /// Halts the running nodes under children `range` of `id` and rewinds those children.
+    fn halt_children(&mut self, id: NodeId, range: std::ops::Range<usize>) {
+        let spans: Vec<(usize, usize)> = match self.slots.get(id).map(|s| &s.kind) {
+            Some(SlotKind::Control(c)) => c.children.get(range.clone()).unwrap_or(&[]).iter().map(|k| (k.start, k.end)).collect(),
+            _ => Vec::new(),
+        };
+        for (start, end) in spans.into_iter().rev() {
+            self.halt_range(start, end);
+        }
+        if let Some(SlotKind::Control(c)) = self.slots.get_mut(id).map(|s| &mut s.kind) {
+            for child in c.children.get_mut(range).unwrap_or(&mut []) {
+                if let Some(bt) = child.bt.as_mut() {
+                    bt.reset_bt();
+                }
+            }
+        }
+    }
+
+    fn control_info(&self, id: NodeId) -> Option<(Control, usize)> {
+        match &self.slots.get(id)?.kind {
+            SlotKind::Control(c) => Some((c.control.clone(), c.children.len())),
+            SlotKind::Leaf { .. } => None,
+        }
+    }
+
+    fn state(&self, id: NodeId) -> Option<State> {
+        match &self.slots.get(id)?.kind {
+            SlotKind::Control(c) => Some(c.state.clone()),
+            SlotKind::Leaf { .. } => None,
+        }
+    }
+
+    fn set_state(&mut self, id: NodeId, state: State) {
+        if let Some(SlotKind::Control(c)) = self.slots.get_mut(id).map(|s| &mut s.kind) {
+            c.state = state;
+        }
+    }
+
+    fn parallel_result(&self, id: NodeId, i: usize) -> Option<Status> {
+        match self.state(id) {
+            Some(State::Parallel(results)) => results.get(i).copied().flatten(),
+            _ => None,
+        }
+    }
+
+    fn bump_count(&mut self, id: NodeId) -> u32 {
+        let next = match self.state(id) {
+            Some(State::Count(n)) => n + 1,
+            _ => 1,
+        };
+        self.set_state(id, State::Count(next));
+        next
+    }
+}

@@ -1,0 +1,452 @@
+//! The executor: a validated [`TreeFile`] lowered onto bonsai-bt, ticked, with halts and faults on top.
+//!
+//! Lowering. Sequence, Fallback, Inverter, ForceSuccess and ForceFailure become bonsai's own `Sequence`,
+//! `Select`, `Invert`, `AlwaysSucceed` and `Invert(AlwaysSucceed)`: those never abandon a running child, so
+//! bonsai can run them unobserved. Every leaf is a `Behavior::Action(NodeId)`. Control nodes that do abandon
+//! running children — ReactiveSequence, ReactiveFallback, Parallel, Retry, Repeat, Timeout, While — are
+//! actions too, each owning one bonsai `BT` per child, so the executor knows exactly which child it stops
+//! ticking and halts it at that moment. A SubTree is inlined with its own blackboard scope.
+//!
+//! Halts. A node that returned `Running` and is no longer ticked gets `on_halted`:
+//! - when an engine-run control node abandons a child (a reactive parent re-evaluated, a parallel finished,
+//!   a timeout expired), within the same tick and before that parent ticks any other child;
+//! - when the tree finishes, is stopped (Ctrl-C, tick budget) or aborts, after the last tick.
+//!
+//! Order: the running nodes of the abandoned subtree, innermost first (reverse of tree order), so a child
+//! stops before the node that started it. Limits: a halted node is not ticked again in the same tick; an
+//! error from `on_halted` is recorded as a fault and the remaining halts still happen.
+//!
+//! Faults. A hook's error (a caught panic included) is recorded with the node's path and the node fails; under
+//! `on_error: "abort_tree"`, or when the backend reports its link down, the run stops instead: no further node
+//! is ticked, running nodes are halted and the backend is told to stop.
+
+mod context;
+mod control;
+pub mod clock;
+
+use crate::error::LoadError;
+use crate::observer::{NodeState, Observer};
+use crate::registry::Registry;
+use crate::tree::syntax::Pos;
+use crate::tree::{Binding, Control, ErrorPolicy, NodeSpec, NodeSpecKind, TreeFile};
+use bonsai_bt::{Behavior, Event, UpdateArgs, BT};
+use clock::{Clock, WallClock};
+pub use context::Blackboard;
+use context::{Bindings, EntryId, LeafCtx, Resolved, World};
+use std::collections::BTreeMap;
+use tuck_api::{Backend, BackendError, Node, NodeError, Status, Value};
+
+/// Index of a node in the executor's table (tree order: a node's descendants follow it).
+pub type NodeId = usize;
+
+/// What the executor is given besides the tree.
+pub struct ExecOptions {
+    pub backend: Option<Box<dyn Backend>>,
+    pub clock: Box<dyn Clock>,
+    pub observers: Vec<Box<dyn Observer>>,
+}
+
+impl Default for ExecOptions {
+    fn default() -> Self {
+        ExecOptions { backend: None, clock: Box::new(WallClock::new()), observers: Vec::new() }
+    }
+}
+
+/// A recorded node error.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fault {
+    pub t: f64,
+    pub path: String,
+    pub message: String,
+}
+
+/// How a run stands after a tick.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    Running,
+    Success,
+    Failure,
+    /// The run stopped without a verdict: an abort, a dead link, Ctrl-C, a spent tick budget.
+    Error(String),
+}
+
+struct Slot {
+    path: String,
+    /// One past this node's last descendant.
+    end: NodeId,
+    running: bool,
+    kind: SlotKind,
+}
+
+enum SlotKind {
+    Leaf { node: Box<dyn Node>, bindings: Bindings },
+    Control(ControlSlot),
+}
+
+struct ControlSlot {
+    control: Control,
+    children: Vec<Child>,
+    state: control::State,
+}
+
+struct Child {
+    bt: Option<BT<NodeId, ()>>,
+    start: NodeId,
+    end: NodeId,
+}
+
+pub struct Executor<'r> {
+    slots: Vec<Slot>,
+    root: Option<BT<NodeId, ()>>,
+    world: World<'r>,
+    policy: ErrorPolicy,
+    ticks: u64,
+    abort: Option<String>,
+    outcome: Outcome,
+    faults: Vec<Fault>,
+}
+
+struct Scope {
+    /// Prefix of the scope's entry names: empty for the main tree, `id#n/` for a subtree instance.
+    prefix: String,
+    remap: BTreeMap<String, Resolved>,
+}
+
+struct Lowering<'a, 'r> {
+    tree: &'a TreeFile,
+    registry: &'r Registry,
+    slots: Vec<Slot>,
+    blackboard: Blackboard,
+    instances: BTreeMap<String, usize>,
+}
+
+impl<'r> Executor<'r> {
+    /// Builds every node of `tree` (a factory error fails the build at the node's position).
+    pub fn new(tree: &TreeFile, registry: &'r Registry, options: ExecOptions) -> Result<Self, LoadError> {
+        let mut lowering = Lowering { tree, registry, slots: Vec::new(), blackboard: Blackboard::default(), instances: BTreeMap::new() };
+        let main_scope = Scope { prefix: String::new(), remap: BTreeMap::new() };
+        let root_spec = &tree.trees[&tree.main];
+        let behavior = lowering.lower(root_spec, &tree.main, &main_scope)?;
+        let Lowering { slots, mut blackboard, .. } = lowering;
+        let initial: Vec<(EntryId, Value)> =
+            tree.blackboard.iter().map(|(k, v)| (blackboard.intern(k.clone()), v.clone())).collect();
+        let mut world = World {
+            blackboard,
+            backend: options.backend,
+            registry,
+            models: BTreeMap::new(),
+            clock: options.clock,
+            observers: options.observers,
+        };
+        for (id, value) in initial {
+            world.set(id, value);
+        }
+        Ok(Executor {
+            slots,
+            root: Some(BT::new(behavior, ())),
+            world,
+            policy: tree.on_error,
+            ticks: 0,
+            abort: None,
+            outcome: Outcome::Running,
+            faults: Vec::new(),
+        })
+    }
+
+    /// Ticks the tree once; after the run ended, returns its outcome again without ticking.
+    pub fn tick(&mut self) -> Outcome {
+        if self.outcome != Outcome::Running {
+            return self.outcome.clone();
+        }
+        self.ticks += 1;
+        let status = match self.root.take() {
+            Some(mut bt) => {
+                let status = self.tick_bt(&mut bt);
+                self.root = Some(bt);
+                status
+            }
+            None => Status::Failure,
+        };
+        let t = self.world.now();
+        let ticks = self.ticks;
+        for o in &mut self.world.observers {
+            o.on_tick(t, ticks, status);
+        }
+        if let Some(reason) = self.abort.clone() {
+            self.stop(&reason);
+        } else if status != Status::Running {
+            // Nothing should still run here (only engine-run nodes abandon children, and they halt them);
+            // the sweep makes sure.
+            self.halt_range(0, self.slots.len());
+            self.outcome = if status == Status::Success { Outcome::Success } else { Outcome::Failure };
+        }
+        self.outcome.clone()
+    }
+
+    /// Stops the run: halts every running node, then tells the backend to stop.
+    pub fn stop(&mut self, reason: &str) {
+        if matches!(self.outcome, Outcome::Running) {
+            self.halt_range(0, self.slots.len());
+            if let Some(backend) = self.world.backend.as_deref_mut() {
+                if let Err(e) = backend.stop() {
+                    let message = format!("stopping the backend failed: {e}");
+                    self.record_fault("", &message);
+                }
+            }
+            self.outcome = Outcome::Error(reason.to_string());
+        }
+    }
+
+    pub fn ticks(&self) -> u64 {
+        self.ticks
+    }
+
+    pub fn faults(&self) -> &[Fault] {
+        &self.faults
+    }
+
+    pub fn outcome(&self) -> &Outcome {
+        &self.outcome
+    }
+
+    /// The blackboard; entries are named by scope (`key` in the main tree, `id#n/key` in subtrees).
+    pub fn blackboard(&self) -> &Blackboard {
+        &self.world.blackboard
+    }
+
+    /// Paths of every node the executor runs itself (leaves and engine-run control nodes), in tree order.
+    pub fn node_paths(&self) -> Vec<&str> {
+        self.slots.iter().map(|s| s.path.as_str()).collect()
+    }
+
+    fn tick_bt(&mut self, bt: &mut BT<NodeId, ()>) -> Status {
+        if bt.is_finished() {
+            bt.reset_bt();
+        }
+        let event: Event = UpdateArgs { dt: 0.0 }.into();
+        let result = bt.tick(&event, &mut |args, _| (to_bonsai(self.tick_slot(*args.action)), 0.0));
+        match result {
+            Some((bonsai_bt::Status::Success, _)) => Status::Success,
+            Some((bonsai_bt::Status::Running, _)) => Status::Running,
+            _ => Status::Failure,
+        }
+    }
+
+    fn tick_slot(&mut self, id: NodeId) -> Status {
+        if self.abort.is_some() {
+            return Status::Failure;
+        }
+        let was_running = self.slots[id].running;
+        let result = match &mut self.slots[id] {
+            Slot { kind: SlotKind::Control(_), .. } => self.tick_control(id, was_running),
+            Slot { kind: SlotKind::Leaf { node, bindings }, path, .. } => {
+                let mut ctx = LeafCtx { world: &mut self.world, bindings, path };
+                if was_running {
+                    node.on_running(&mut ctx)
+                } else {
+                    node.on_start(&mut ctx)
+                }
+            }
+        };
+        let status = match result {
+            Ok(status) => status,
+            Err(error) => {
+                let path = self.slots[id].path.clone();
+                self.record_fault(&path, &error.to_string());
+                let link_down = matches!(error, NodeError::Backend(BackendError::LinkDown(_)));
+                if self.policy == ErrorPolicy::AbortTree || link_down {
+                    self.abort = Some(format!("{path}: {error}"));
+                }
+                Status::Failure
+            }
+        };
+        self.slots[id].running = status == Status::Running;
+        if !(was_running && status == Status::Running) {
+            let from = if was_running { NodeState::Running } else { NodeState::Idle };
+            self.notify(id, from, status.into());
+        }
+        status
+    }
+
+    /// Halts every running node in `start..end`, innermost first.
+    fn halt_range(&mut self, start: NodeId, end: NodeId) {
+        for id in (start..end.min(self.slots.len())).rev() {
+            if !self.slots[id].running {
+                continue;
+            }
+            self.slots[id].running = false;
+            let error = match &mut self.slots[id] {
+                Slot { kind: SlotKind::Leaf { node, bindings }, path, .. } => {
+                    let mut ctx = LeafCtx { world: &mut self.world, bindings, path };
+                    node.on_halted(&mut ctx).err()
+                }
+                Slot { kind: SlotKind::Control(c), .. } => {
+                    c.reset();
+                    None
+                }
+            };
+            if let Some(e) = error {
+                let path = self.slots[id].path.clone();
+                self.record_fault(&path, &format!("on_halted: {e}"));
+            }
+            self.notify(id, NodeState::Running, NodeState::Halted);
+        }
+    }
+
+    fn notify(&mut self, id: NodeId, from: NodeState, to: NodeState) {
+        let t = self.world.now();
+        let path = &self.slots[id].path;
+        for o in &mut self.world.observers {
+            o.on_transition(t, path, from, to);
+        }
+    }
+
+    fn record_fault(&mut self, path: &str, message: &str) {
+        let t = self.world.now();
+        for o in &mut self.world.observers {
+            o.on_fault(t, path, message);
+        }
+        self.faults.push(Fault { t, path: path.to_string(), message: message.to_string() });
+    }
+}
+
+impl ControlSlot {
+    fn reset(&mut self) {
+        for child in &mut self.children {
+            if let Some(bt) = child.bt.as_mut() {
+                bt.reset_bt();
+            }
+        }
+        self.state = control::State::Idle;
+    }
+}
+
+fn to_bonsai(s: Status) -> bonsai_bt::Status {
+    match s {
+        Status::Running => bonsai_bt::Status::Running,
+        Status::Success => bonsai_bt::Status::Success,
+        Status::Failure => bonsai_bt::Status::Failure,
+    }
+}
+
+impl<'r> Lowering<'_, 'r> {
+    fn error(&self, pos: Pos, message: String) -> LoadError {
+        LoadError { file: self.tree.path.clone(), pos, message }
+    }
+
+    fn lower(&mut self, spec: &NodeSpec, path: &str, scope: &Scope) -> Result<Behavior<NodeId>, LoadError> {
+        match &spec.kind {
+            NodeSpecKind::Leaf(leaf) => {
+                let id = self.slots.len();
+                let Some(entry) = self.registry.nodes.get(&leaf.name) else {
+                    return Err(self.error(spec.pos, format!("unknown node `{}`", leaf.name)));
+                };
+                let node = (entry.factory)(&leaf.params)
+                    .map_err(|e| self.error(spec.pos, format!("cannot build {}: {e}", leaf.name)))?;
+                let mut inputs = BTreeMap::new();
+                for (port, binding) in &leaf.inputs {
+                    let resolved = match binding {
+                        Binding::Literal(v) => Resolved::Literal(v.clone()),
+                        Binding::Key(key) => self.resolve(scope, key),
+                    };
+                    inputs.insert(port.clone(), resolved);
+                }
+                let mut outputs = BTreeMap::new();
+                for (port, key) in &leaf.outputs {
+                    match self.resolve(scope, key) {
+                        Resolved::Entry(e) => {
+                            outputs.insert(port.clone(), e);
+                        }
+                        Resolved::Literal(_) => {
+                            return Err(self.error(spec.pos, format!("output `{port}` writes `{{{key}}}`, which the enclosing SubTree remaps to a literal")));
+                        }
+                    }
+                }
+                let bindings = Bindings { manifest: entry.manifest.clone(), inputs, outputs };
+                self.slots.push(Slot { path: path.to_string(), end: id + 1, running: false, kind: SlotKind::Leaf { node, bindings } });
+                Ok(Behavior::Action(id))
+            }
+            NodeSpecKind::SubTree { id, remap } => {
+                let n = self.instances.entry(id.clone()).or_insert(0);
+                *n += 1;
+                let prefix = format!("{id}#{n}/");
+                let mut inner = BTreeMap::new();
+                for (key, binding) in remap {
+                    let resolved = match binding {
+                        Binding::Literal(v) => Resolved::Literal(v.clone()),
+                        Binding::Key(outer) => self.resolve(scope, outer),
+                    };
+                    inner.insert(key.clone(), resolved);
+                }
+                let sub_scope = Scope { prefix, remap: inner };
+                let sub = &self.tree.trees[id];
+                self.lower(sub, &format!("{path}:{id}"), &sub_scope)
+            }
+            NodeSpecKind::Control(control, children) => {
+                let label = |i: usize, c: &NodeSpec| format!("{path}/{}[{i}]", spec_name(c));
+                let only = |c: &NodeSpec| format!("{path}/{}", spec_name(c));
+                let native = |kids: Vec<Behavior<NodeId>>| match control {
+                    Control::Sequence => Some(Behavior::Sequence(kids)),
+                    Control::Fallback => Some(Behavior::Select(kids)),
+                    _ => None,
+                };
+                match control {
+                    Control::Sequence | Control::Fallback => {
+                        let mut kids = Vec::new();
+                        for (i, c) in children.iter().enumerate() {
+                            kids.push(self.lower(c, &label(i, c), scope)?);
+                        }
+                        Ok(native(kids).unwrap_or_else(|| unreachable!()))
+                    }
+                    Control::Inverter | Control::ForceSuccess | Control::ForceFailure => {
+                        let child = Box::new(self.lower(&children[0], &only(&children[0]), scope)?);
+                        Ok(match control {
+                            Control::Inverter => Behavior::Invert(child),
+                            Control::ForceSuccess => Behavior::AlwaysSucceed(child),
+                            _ => Behavior::Invert(Box::new(Behavior::AlwaysSucceed(child))),
+                        })
+                    }
+                    _ => {
+                        let id = self.slots.len();
+                        self.slots.push(Slot {
+                            path: path.to_string(),
+                            end: id + 1,
+                            running: false,
+                            kind: SlotKind::Control(ControlSlot { control: control.clone(), children: Vec::new(), state: control::State::Idle }),
+                        });
+                        let mut kids = Vec::new();
+                        let single = children.len() == 1 && !matches!(control, Control::ReactiveSequence | Control::ReactiveFallback | Control::Parallel { .. });
+                        for (i, c) in children.iter().enumerate() {
+                            let start = self.slots.len();
+                            let child_path = if single { only(c) } else { label(i, c) };
+                            let behavior = self.lower(c, &child_path, scope)?;
+                            kids.push(Child { bt: Some(BT::new(behavior, ())), start, end: self.slots.len() });
+                        }
+                        let end = self.slots.len();
+                        let slot = &mut self.slots[id];
+                        slot.end = end;
+                        if let SlotKind::Control(c) = &mut slot.kind {
+                            c.children = kids;
+                        }
+                        Ok(Behavior::Action(id))
+                    }
+                }
+            }
+        }
+    }
+
+    fn resolve(&mut self, scope: &Scope, key: &str) -> Resolved {
+        match scope.remap.get(key) {
+            Some(r) => r.clone(),
+            None => Resolved::Entry(self.blackboard.intern(format!("{}{key}", scope.prefix))),
+        }
+    }
+}
+
+fn spec_name(spec: &NodeSpec) -> String {
+    match &spec.kind {
+        NodeSpecKind::Leaf(l) => l.name.clone(),
+        NodeSpecKind::Control(c, _) => c.name().to_string(),
+        NodeSpecKind::SubTree { .. } => "SubTree".to_string(),
+    }
+}

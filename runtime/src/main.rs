@@ -1,0 +1,220 @@
+//! `tuck`: list nodes, validate trees, run episodes.
+
+use clap::{Parser, Subcommand};
+use serde_json::json;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use tuck_api::{Manifest, Value};
+use tuck_runtime::plugin_loader::load_plugin;
+use tuck_runtime::run::{run_episode, RunConfig};
+use tuck_runtime::tree::{self, CONTROL_NODES};
+use tuck_runtime::Registry;
+
+#[derive(Parser)]
+#[command(name = "tuck", version, about = "Behaviour trees that re-cover a sleeping infant with a quilt")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List every registered node with its ports, parameters and docs.
+    Nodes {
+        /// Load a plugin library first (repeatable).
+        #[arg(long = "plugin", value_name = "PATH")]
+        plugins: Vec<PathBuf>,
+        /// Print one JSON object: {"nodes": [...], "backends": [...], "forward_models": [...], "control_nodes": [...]}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check a tree file against the registered nodes: exit 0 when valid, 2 with `file:line:col: error` otherwise.
+    Validate {
+        tree: PathBuf,
+        #[arg(long = "plugin", value_name = "PATH")]
+        plugins: Vec<PathBuf>,
+    },
+    /// Run one episode of a tree.
+    Run {
+        tree: PathBuf,
+        /// Backend to run on (`none`: no world).
+        #[arg(long, default_value = "none")]
+        backend: String,
+        #[arg(long)]
+        scenario: Option<String>,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long = "plugin", value_name = "PATH")]
+        plugins: Vec<PathBuf>,
+        /// Run log folder (default: runs/<UTC timestamp>/).
+        #[arg(long, value_name = "DIR")]
+        log: Option<PathBuf>,
+        /// Pause between ticks while the tree runs, milliseconds.
+        #[arg(long, default_value_t = 10)]
+        tick_ms: u64,
+        /// Stop (as an error) after this many ticks.
+        #[arg(long)]
+        max_ticks: Option<u64>,
+        /// Print node transitions to stderr.
+        #[arg(long, short)]
+        verbose: bool,
+        /// Make the last line of stdout one JSON object with the run's result.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let code = match cli.command {
+        Command::Nodes { plugins, json } => nodes(&plugins, json),
+        Command::Validate { tree, plugins } => validate(&tree, &plugins),
+        Command::Run { tree, backend, scenario, seed, plugins, log, tick_ms, max_ticks, verbose, json } => {
+            let config = RunConfig {
+                backend: Some(backend),
+                scenario,
+                seed,
+                plugins,
+                log_dir: log,
+                tick_period: Duration::from_millis(tick_ms),
+                max_ticks,
+                verbose,
+                ..RunConfig::new(tree)
+            };
+            run(&config, json)
+        }
+    };
+    ExitCode::from(code)
+}
+
+fn registry_with(plugins: &[PathBuf]) -> Result<Registry, String> {
+    let mut registry = Registry::with_builtins();
+    for p in plugins {
+        load_plugin(&mut registry, p).map_err(|e| e.to_string())?;
+    }
+    Ok(registry)
+}
+
+fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
+    let registry = match registry_with(plugins) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    if as_json {
+        let nodes: Vec<serde_json::Value> = registry
+            .nodes
+            .values()
+            .map(|n| {
+                let mut m = serde_json::to_value(&n.manifest).unwrap_or(json!({}));
+                m["origin"] = json!(n.origin);
+                m
+            })
+            .collect();
+        let backends: Vec<_> = registry.backends.iter().map(|(k, b)| json!({ "name": k, "doc": b.doc, "origin": b.origin })).collect();
+        let models: Vec<_> = registry.models.iter().map(|(k, m)| json!({ "name": k, "doc": m.doc, "origin": m.origin })).collect();
+        println!("{}", json!({ "nodes": nodes, "backends": backends, "forward_models": models, "control_nodes": CONTROL_NODES }));
+        return 0;
+    }
+    println!("Control nodes (built into the tree format): {}\n", CONTROL_NODES.join(", "));
+    for n in registry.nodes.values() {
+        print_manifest(&n.manifest, &n.origin);
+    }
+    if !registry.backends.is_empty() {
+        println!("Backends:");
+        for (name, b) in &registry.backends {
+            println!("  {name:<12} {}  [{}]", b.doc, b.origin);
+        }
+    }
+    if !registry.models.is_empty() {
+        println!("Forward models:");
+        for (name, m) in &registry.models {
+            println!("  {name:<12} {}  [{}]", m.doc, m.origin);
+        }
+    }
+    0
+}
+
+fn print_manifest(m: &Manifest, origin: &str) {
+    println!("{} ({:?}) — {}  [{}]", m.name, m.kind, m.doc, origin);
+    for p in &m.inputs {
+        let req = if p.required { "" } else { ", optional" };
+        println!("    in  {:<14} {}{req}  {}", p.name, p.ty, p.doc);
+    }
+    for p in &m.outputs {
+        println!("    out {:<14} {}  {}", p.name, p.ty, p.doc);
+    }
+    for p in &m.params {
+        let default = p.default.as_ref().map(|d| format!(" = {}", literal_text(d))).unwrap_or_else(|| " (required)".into());
+        let mut limits = String::new();
+        if let Some((lo, hi)) = p.range {
+            limits = format!(" [{lo}..={hi}]");
+        }
+        if !p.choices.is_empty() {
+            limits = format!(" [{}]", p.choices.join("|"));
+        }
+        println!("    par {:<14} {}{default}{limits}  {}", p.name, p.ty, p.doc);
+    }
+    println!();
+}
+
+/// A value as a tree file would spell it.
+fn literal_text(v: &Value) -> String {
+    match v {
+        Value::Bool(b) => b.to_string(),
+        Value::Int(i) => i.to_string(),
+        Value::Float(x) => format!("{x:?}"),
+        Value::Text(s) => format!("{s:?}"),
+        Value::List(items) => format!("[{}]", items.iter().map(literal_text).collect::<Vec<_>>().join(", ")),
+        Value::Map(m) => format!("{{{}}}", m.iter().map(|(k, v)| format!("{k:?}: {}", literal_text(v))).collect::<Vec<_>>().join(", ")),
+        other => format!("<{}>", other.ty()),
+    }
+}
+
+fn validate(path: &std::path::Path, plugins: &[PathBuf]) -> u8 {
+    let mut registry = match registry_with(plugins) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return 2;
+        }
+    };
+    match tree::load(path, &mut registry) {
+        Ok(t) => {
+            println!("ok: {} (main \"{}\", {} trees)", path.display(), t.main, t.trees.len());
+            0
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            2
+        }
+    }
+}
+
+fn run(config: &RunConfig, as_json: bool) -> u8 {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
+        eprintln!("warning: Ctrl-C will not stop the tree cleanly: {e}");
+    }
+    let report = run_episode(config, Registry::with_builtins(), &stop);
+    if let Some(e) = &report.error {
+        eprintln!("error: {e}");
+    }
+    if as_json {
+        println!("{}", report.to_json());
+    } else {
+        let log = report.log.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "(none)".into());
+        println!("{} after {} ticks in {:.3} s; log: {log}", report.status.as_str(), report.ticks, report.wall_s);
+    }
+    if report.interrupted {
+        130
+    } else {
+        report.status.exit_code() as u8
+    }
+}

@@ -1,0 +1,101 @@
+//! Every node type, backend and forward model the run can use, with who registered it.
+
+use crate::error::PluginError;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use tuck_api::plugin::{BackendFactory, ModelFactory, NodeFactory};
+use tuck_api::{Manifest, Registrar};
+
+pub struct RegisteredNode {
+    pub manifest: Manifest,
+    pub factory: NodeFactory,
+    pub origin: String,
+}
+
+pub struct RegisteredBackend {
+    pub doc: String,
+    pub factory: BackendFactory,
+    pub origin: String,
+}
+
+pub struct RegisteredModel {
+    pub doc: String,
+    pub factory: ModelFactory,
+    pub origin: String,
+}
+
+/// The merged registrations of the built-in and loaded plugins.
+#[derive(Default)]
+pub struct Registry {
+    pub nodes: BTreeMap<String, RegisteredNode>,
+    pub backends: BTreeMap<String, RegisteredBackend>,
+    pub models: BTreeMap<String, Arc<RegisteredModel>>,
+    /// Canonical paths of the dynamic plugins loaded so far, so a library named twice loads once.
+    pub(crate) loaded: Vec<std::path::PathBuf>,
+}
+
+impl Registry {
+    /// An empty registry: no nodes at all (tests use it to register exactly what they need).
+    pub fn empty() -> Self {
+        Self::default()
+    }
+
+    /// The registry with every built-in plugin registered statically.
+    pub fn with_builtins() -> Self {
+        let mut registry = Self::empty();
+        for (origin, register) in crate::builtin::PLUGINS {
+            let mut registrar = Registrar::new(origin);
+            // Built-ins are ours; a failure here is a bug that every test would show.
+            register(&mut registrar).unwrap_or_else(|e| panic!("built-in plugin {origin}: {e}"));
+            registry.add(registrar).unwrap_or_else(|e| panic!("built-in plugin {origin}: {e}"));
+        }
+        registry
+    }
+
+    /// Merges a plugin's registrations; nothing is added when any name is already taken.
+    pub fn add(&mut self, registrar: Registrar) -> Result<(), PluginError> {
+        let origin = registrar.origin().to_string();
+        let taken = |kind: &'static str, name: &str, owner: &str| PluginError::Duplicate {
+            origin: origin.clone(),
+            kind,
+            name: name.to_string(),
+            owner: owner.to_string(),
+        };
+        for e in &registrar.nodes {
+            if let Some(existing) = self.nodes.get(&e.manifest.name) {
+                return Err(taken("node", &e.manifest.name, &existing.origin));
+            }
+            if crate::tree::CONTROL_NODES.contains(&e.manifest.name.as_str()) {
+                return Err(PluginError::Register {
+                    origin: origin.clone(),
+                    reason: format!("`{}` is a reserved control-node name", e.manifest.name),
+                });
+            }
+        }
+        for e in &registrar.backends {
+            if let Some(existing) = self.backends.get(&e.name) {
+                return Err(taken("backend", &e.name, &existing.origin));
+            }
+        }
+        for e in &registrar.models {
+            if let Some(existing) = self.models.get(&e.name) {
+                return Err(taken("forward model", &e.name, &existing.origin));
+            }
+        }
+        for e in registrar.nodes {
+            let name = e.manifest.name.clone();
+            self.nodes.insert(name, RegisteredNode { manifest: e.manifest, factory: e.factory, origin: origin.clone() });
+        }
+        for e in registrar.backends {
+            self.backends.insert(e.name, RegisteredBackend { doc: e.doc, factory: e.factory, origin: origin.clone() });
+        }
+        for e in registrar.models {
+            self.models.insert(e.name, Arc::new(RegisteredModel { doc: e.doc, factory: e.factory, origin: origin.clone() }));
+        }
+        Ok(())
+    }
+
+    pub fn manifest(&self, name: &str) -> Option<&Manifest> {
+        self.nodes.get(name).map(|n| &n.manifest)
+    }
+}

@@ -1,0 +1,262 @@
+//! One episode, as `tuck run` does it: load plugins and the tree, make the backend, tick to the end (or to
+//! Ctrl-C), and leave a complete run log.
+
+use crate::exec::{ExecOptions, Executor, Outcome};
+use crate::observer::{NodeState, Observer};
+use crate::registry::Registry;
+use crate::runlog::RunLog;
+use crate::tree;
+use serde_json::json;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use tuck_api::{BackendOptions, Value};
+
+#[derive(Clone, Debug)]
+pub struct RunConfig {
+    pub tree: PathBuf,
+    /// `None` or `Some("none")`: no backend (trees that never touch the world).
+    pub backend: Option<String>,
+    pub scenario: Option<String>,
+    pub seed: u64,
+    pub plugins: Vec<PathBuf>,
+    /// The run's log folder; `None`: a fresh timestamped folder under `log_root`.
+    pub log_dir: Option<PathBuf>,
+    pub log_root: PathBuf,
+    /// Pause between ticks while the tree is running.
+    pub tick_period: Duration,
+    pub max_ticks: Option<u64>,
+    /// Print node transitions and log lines to stderr.
+    pub verbose: bool,
+}
+
+impl RunConfig {
+    pub fn new(tree: impl Into<PathBuf>) -> Self {
+        RunConfig {
+            tree: tree.into(),
+            backend: None,
+            scenario: None,
+            seed: 0,
+            plugins: Vec::new(),
+            log_dir: None,
+            log_root: PathBuf::from("runs"),
+            tick_period: Duration::from_millis(10),
+            max_ticks: None,
+            verbose: false,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RunStatus {
+    Success,
+    Failure,
+    Error,
+}
+
+impl RunStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunStatus::Success => "success",
+            RunStatus::Failure => "failure",
+            RunStatus::Error => "error",
+        }
+    }
+
+    /// `tuck run`'s exit code: 0 success, 1 failure, 2 error.
+    pub fn exit_code(self) -> i32 {
+        match self {
+            RunStatus::Success => 0,
+            RunStatus::Failure => 1,
+            RunStatus::Error => 2,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    pub status: RunStatus,
+    pub ticks: u64,
+    pub wall_s: f64,
+    pub log: Option<PathBuf>,
+    pub error: Option<String>,
+    pub faults: usize,
+    pub interrupted: bool,
+}
+
+impl RunReport {
+    /// The last line `tuck run --json` prints.
+    pub fn to_json(&self) -> serde_json::Value {
+        json!({
+            "status": self.status.as_str(),
+            "ticks": self.ticks,
+            "wall_s": (self.wall_s * 1e3).round() / 1e3,
+            "log": self.log.as_ref().map(|p| p.display().to_string()),
+            "faults": self.faults,
+            "error": self.error,
+        })
+    }
+}
+
+/// The run log shared between the executor (as an observer) and the code that opens and closes it.
+#[derive(Clone)]
+struct SharedLog(Arc<Mutex<RunLog>>);
+
+impl SharedLog {
+    fn with(&self, f: impl FnOnce(&mut RunLog)) {
+        if let Ok(mut log) = self.0.lock() {
+            f(&mut log);
+        }
+    }
+}
+
+impl Observer for SharedLog {
+    fn on_transition(&mut self, t: f64, path: &str, from: NodeState, to: NodeState) {
+        self.with(|l| l.on_transition(t, path, from, to));
+    }
+    fn on_write(&mut self, t: f64, key: &str, value: &Value) {
+        self.with(|l| l.on_write(t, key, value));
+    }
+    fn on_fault(&mut self, t: f64, path: &str, message: &str) {
+        self.with(|l| l.on_fault(t, path, message));
+    }
+    fn on_log(&mut self, t: f64, path: &str, message: &str) {
+        self.with(|l| l.on_log(t, path, message));
+    }
+}
+
+/// Faults and log lines on stderr; transitions too when verbose.
+struct Console {
+    verbose: bool,
+}
+
+impl Observer for Console {
+    fn on_transition(&mut self, t: f64, path: &str, from: NodeState, to: NodeState) {
+        if self.verbose {
+            eprintln!("[{t:9.3}] {path}: {from:?} → {to:?}");
+        }
+    }
+    fn on_fault(&mut self, t: f64, path: &str, message: &str) {
+        eprintln!("[{t:9.3}] fault in {path}: {message}");
+    }
+    fn on_log(&mut self, t: f64, path: &str, message: &str) {
+        eprintln!("[{t:9.3}] {path}: {message}");
+    }
+}
+
+fn error_report(started: Instant, log: Option<PathBuf>, error: String) -> RunReport {
+    RunReport {
+        status: RunStatus::Error,
+        ticks: 0,
+        wall_s: started.elapsed().as_secs_f64(),
+        log,
+        error: Some(error),
+        faults: 0,
+        interrupted: false,
+    }
+}
+
+/// Runs one episode. `stop` is polled between ticks (Ctrl-C sets it): running nodes are halted, the backend
+/// stopped, the log closed.
+pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool) -> RunReport {
+    let started = Instant::now();
+    for plugin in &config.plugins {
+        if let Err(e) = crate::plugin_loader::load_plugin(&mut registry, plugin) {
+            return error_report(started, None, e.to_string());
+        }
+    }
+    let tree = match tree::load(&config.tree, &mut registry) {
+        Ok(t) => t,
+        Err(e) => return error_report(started, None, e.to_string()),
+    };
+    let backend = match config.backend.as_deref() {
+        None | Some("none") => None,
+        Some(name) => {
+            let Some(entry) = registry.backends.get(name) else {
+                let known: Vec<&str> = registry.backends.keys().map(String::as_str).collect();
+                return error_report(started, None, format!("unknown backend `{name}`; available: none{}", known.iter().map(|k| format!(", {k}")).collect::<String>()));
+            };
+            let options = BackendOptions { scenario: config.scenario.clone(), seed: config.seed, settings: Default::default() };
+            match (entry.factory)(&options) {
+                Ok(b) => Some(b),
+                Err(e) => return error_report(started, None, format!("backend `{name}`: {e}")),
+            }
+        }
+    };
+    let dir = config.log_dir.clone().unwrap_or_else(|| RunLog::fresh_dir(&config.log_root));
+    let log = match RunLog::create(&dir) {
+        Ok(l) => SharedLog(Arc::new(Mutex::new(l))),
+        Err(e) => return error_report(started, None, format!("cannot create the run log {}: {e}", dir.display())),
+    };
+    log.with(|l| {
+        l.line(0.0, "start", json!({
+            "tree": config.tree.display().to_string(),
+            "main": tree.main,
+            "backend": config.backend.as_deref().unwrap_or("none"),
+            "scenario": config.scenario,
+            "seed": config.seed,
+            "plugins": registry.loaded.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        }))
+    });
+    let options = ExecOptions {
+        backend,
+        observers: vec![Box::new(log.clone()), Box::new(Console { verbose: config.verbose })],
+        ..ExecOptions::default()
+    };
+    let mut exec = match Executor::new(&tree, &registry, options) {
+        Ok(e) => e,
+        Err(e) => {
+            log.with(|l| l.line(0.0, "end", json!({ "status": "error", "error": e.to_string() })));
+            return error_report(started, Some(dir), e.to_string());
+        }
+    };
+    let mut interrupted = false;
+    let outcome = loop {
+        if stop.load(Ordering::SeqCst) {
+            interrupted = true;
+            exec.stop("interrupted (Ctrl-C): running nodes halted, backend stopped");
+            break exec.outcome().clone();
+        }
+        if config.max_ticks.is_some_and(|max| exec.ticks() >= max) {
+            exec.stop(&format!("tick budget of {} spent", exec.ticks()));
+            break exec.outcome().clone();
+        }
+        match exec.tick() {
+            Outcome::Running => std::thread::sleep(config.tick_period),
+            done => break done,
+        }
+    };
+    let (status, error) = match outcome {
+        Outcome::Success => (RunStatus::Success, None),
+        Outcome::Failure => (RunStatus::Failure, None),
+        Outcome::Error(e) => (RunStatus::Error, Some(e)),
+        Outcome::Running => (RunStatus::Error, Some("stopped while running".into())),
+    };
+    let report = RunReport {
+        status,
+        ticks: exec.ticks(),
+        wall_s: started.elapsed().as_secs_f64(),
+        log: Some(dir.clone()),
+        error,
+        faults: exec.faults().len(),
+        interrupted,
+    };
+    let faults: Vec<serde_json::Value> =
+        exec.faults().iter().map(|f| json!({ "t": f.t, "path": f.path, "message": f.message })).collect();
+    let t_end = report.wall_s;
+    let mut summary = report.to_json();
+    summary["tree"] = json!(config.tree.display().to_string());
+    summary["fault_list"] = json!(faults);
+    summary["interrupted"] = json!(interrupted);
+    log.with(|l| {
+        l.line(t_end, "end", json!({ "status": report.status.as_str(), "error": report.error }));
+        if let Err(e) = l.write_summary(&summary) {
+            eprintln!("warning: cannot write {}: {e}", dir.join("summary.json").display());
+        }
+        if let Some(e) = l.error() {
+            eprintln!("warning: the run log lost events: {e}");
+        }
+    });
+    report
+}

@@ -1,0 +1,508 @@
+//! Turns a tree file's syntax into a [`TreeFile`], checking every node against the registry. Each error names
+//! `file:line:col` and what was expected there.
+
+use super::syntax::{self, Arg, Ast, AstKind, Pos};
+use super::{Binding, Control, ErrorPolicy, LeafSpec, NodeSpec, NodeSpecKind, TreeFile, CONTROL_NODES};
+use crate::error::{LoadError, RunError};
+use crate::registry::Registry;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use tuck_api::{Params, Value};
+
+/// A parsed tree file whose nodes are not checked yet: enough to know which plugins it needs.
+#[derive(Clone, Debug)]
+pub struct RawTree {
+    pub path: PathBuf,
+    pub plugins: Vec<PathBuf>,
+    main: (String, Pos),
+    trees: Vec<(String, Pos, Ast)>,
+    blackboard: BTreeMap<String, Value>,
+    on_error: ErrorPolicy,
+}
+
+const TOP_FIELDS: &[&str] = &["main", "trees", "plugins", "blackboard", "on_error"];
+
+/// Reads `path`, loads the plugins it lists into `registry`, and validates it.
+pub fn load(path: &Path, registry: &mut Registry) -> Result<TreeFile, RunError> {
+    let raw = read_header(path)?;
+    for plugin in &raw.plugins {
+        crate::plugin_loader::load_plugin(registry, plugin)?;
+    }
+    Ok(validate(&raw, registry)?)
+}
+
+/// Reads and parses `path`: top-level fields checked, trees not yet.
+pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
+    let at = |pos: Pos, message: String| LoadError { file: path.to_path_buf(), pos, message };
+    let text = std::fs::read_to_string(path).map_err(|e| at(Pos { line: 0, col: 0 }, format!("cannot read the tree file: {e}")))?;
+    let ast = syntax::parse(&text).map_err(|e| at(e.pos, e.message))?;
+    let AstKind::Call { name, args } = &ast.kind else {
+        return Err(at(ast.pos, format!("expected the tree file's `( main: ..., trees: {{...}} )`, found {}", ast.kind.describe())));
+    };
+    if !name.is_empty() {
+        return Err(at(ast.pos, format!("expected `(` to open the tree file, found `{name}(`")));
+    }
+    let fields = named_args(args, TOP_FIELDS, "the tree file").map_err(|(p, m)| at(p, m))?;
+    let main = match fields.get("main") {
+        Some(v) => (expect_str(v).map_err(|(p, m)| at(p, m))?, v.pos),
+        None => return Err(at(ast.pos, "missing field `main`: the name of the tree to run".into())),
+    };
+    let mut trees = Vec::new();
+    match fields.get("trees") {
+        Some(Ast { kind: AstKind::Map(entries), .. }) => {
+            for (key, value) in entries {
+                let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
+                if trees.iter().any(|(n, _, _)| n == &name) {
+                    return Err(at(key.pos, format!("tree \"{name}\" is defined twice")));
+                }
+                trees.push((name, key.pos, value.clone()));
+            }
+        }
+        Some(other) => return Err(at(other.pos, format!("expected a map of named trees, found {}", other.kind.describe()))),
+        None => return Err(at(ast.pos, "missing field `trees`: a map from tree names to trees".into())),
+    }
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut plugins = Vec::new();
+    if let Some(v) = fields.get("plugins") {
+        let AstKind::List(items) = &v.kind else {
+            return Err(at(v.pos, format!("expected a list of plugin paths, found {}", v.kind.describe())));
+        };
+        for item in items {
+            plugins.push(base.join(expect_str(item).map_err(|(p, m)| at(p, m))?));
+        }
+    }
+    let mut blackboard = BTreeMap::new();
+    if let Some(v) = fields.get("blackboard") {
+        let AstKind::Map(entries) = &v.kind else {
+            return Err(at(v.pos, format!("expected a map of initial blackboard values, found {}", v.kind.describe())));
+        };
+        for (key, value) in entries {
+            let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
+            check_key_name(&name).map_err(|m| at(key.pos, m))?;
+            blackboard.insert(name, literal(value).map_err(|(p, m)| at(p, m))?);
+        }
+    }
+    let on_error = match fields.get("on_error") {
+        None => ErrorPolicy::FailNode,
+        Some(v) => match expect_str(v).map_err(|(p, m)| at(p, m))?.as_str() {
+            "fail_node" => ErrorPolicy::FailNode,
+            "abort_tree" => ErrorPolicy::AbortTree,
+            other => return Err(at(v.pos, format!("on_error is \"fail_node\" or \"abort_tree\", found \"{other}\""))),
+        },
+    };
+    Ok(RawTree { path: path.to_path_buf(), plugins, main, trees, blackboard, on_error })
+}
+
+/// Checks every tree of `raw` against the registry.
+pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadError> {
+    let at = |pos: Pos, message: String| LoadError { file: raw.path.clone(), pos, message };
+    let names: BTreeSet<&str> = raw.trees.iter().map(|(n, _, _)| n.as_str()).collect();
+    let checker = Checker { registry, tree_names: &names };
+    let mut trees = BTreeMap::new();
+    for (name, _, ast) in &raw.trees {
+        trees.insert(name.clone(), checker.node(ast).map_err(|(p, m)| at(p, m))?);
+    }
+    if !trees.contains_key(&raw.main.0) {
+        return Err(at(raw.main.1, format!("main tree \"{}\" is not defined; trees: {}", raw.main.0, list(names.iter()))));
+    }
+    check_recursion(&trees).map_err(|(p, m)| at(p, m))?;
+    check_remaps(&trees).map_err(|(p, m)| at(p, m))?;
+    Ok(TreeFile {
+        path: raw.path.clone(),
+        main: raw.main.0.clone(),
+        trees,
+        plugins: raw.plugins.clone(),
+        blackboard: raw.blackboard.clone(),
+        on_error: raw.on_error,
+    })
+}
+
+type Fail = (Pos, String);
+
+struct Checker<'a> {
+    registry: &'a Registry,
+    tree_names: &'a BTreeSet<&'a str>,
+}
+
+impl Checker<'_> {
+    fn node(&self, ast: &Ast) -> Result<NodeSpec, Fail> {
+        let (name, args): (&str, &[Arg]) = match &ast.kind {
+            AstKind::Ident(name) => (name, &[]),
+            AstKind::Call { name, args } if !name.is_empty() => (name, args),
+            other => return Err((ast.pos, format!("expected a node like `Sequence([...])` or `Observe(rgb: \"{{rgb}}\")`, found {}", other.describe()))),
+        };
+        let pos = ast.pos;
+        let kind = match name {
+            "Sequence" | "Fallback" | "ReactiveSequence" | "ReactiveFallback" => {
+                let control = match name {
+                    "Sequence" => Control::Sequence,
+                    "Fallback" => Control::Fallback,
+                    "ReactiveSequence" => Control::ReactiveSequence,
+                    _ => Control::ReactiveFallback,
+                };
+                let f = fields(args, &["children"], name)?;
+                NodeSpecKind::Control(control, self.children(name, required(&f, "children", pos, name)?)?)
+            }
+            "Parallel" => {
+                let f = fields(args, &["children", "success", "failure"], name)?;
+                let children = self.children(name, required(&f, "children", pos, name)?)?;
+                let n = children.len();
+                let success = optional_count(&f, "success", 1, n)?.unwrap_or(n);
+                let failure = optional_count(&f, "failure", 1, n)?.unwrap_or(1);
+                NodeSpecKind::Control(Control::Parallel { success, failure }, children)
+            }
+            "Inverter" | "ForceSuccess" | "ForceFailure" => {
+                let control = match name {
+                    "Inverter" => Control::Inverter,
+                    "ForceSuccess" => Control::ForceSuccess,
+                    _ => Control::ForceFailure,
+                };
+                let f = fields(args, &["child"], name)?;
+                NodeSpecKind::Control(control, vec![self.node(required(&f, "child", pos, name)?)?])
+            }
+            "Retry" | "RetryUntilSuccess" | "Repeat" => {
+                let count_name = if name == "Repeat" { "times" } else { "attempts" };
+                let f = fields(args, &[count_name, "child"], name)?;
+                let count = count(required(&f, count_name, pos, name)?, count_name, 1, u32::MAX as usize)? as u32;
+                let control = if name == "Repeat" { Control::Repeat { times: count } } else { Control::Retry { attempts: count } };
+                NodeSpecKind::Control(control, vec![self.node(required(&f, "child", pos, name)?)?])
+            }
+            "Timeout" => {
+                let f = fields(args, &["seconds", "child"], name)?;
+                let v = required(&f, "seconds", pos, name)?;
+                let seconds = match v.kind {
+                    AstKind::Int(i) if i > 0 => i as f64,
+                    AstKind::Float(x) if x > 0.0 && x.is_finite() => x,
+                    _ => return Err((v.pos, format!("Timeout's `seconds` must be a positive number, found {}", v.kind.describe()))),
+                };
+                NodeSpecKind::Control(Control::Timeout { seconds }, vec![self.node(required(&f, "child", pos, name)?)?])
+            }
+            "While" => {
+                let f = fields(args, &["condition", "body", "max_iterations"], name)?;
+                let condition = self.node(required(&f, "condition", pos, name)?)?;
+                let body = self.node(required(&f, "body", pos, name)?)?;
+                let max_iterations = optional_count(&f, "max_iterations", 1, u32::MAX as usize)?.map(|n| n as u32);
+                NodeSpecKind::Control(Control::While { max_iterations }, vec![condition, body])
+            }
+            "SubTree" => self.subtree(args, pos)?,
+            _ => NodeSpecKind::Leaf(self.leaf(name, args, pos)?),
+        };
+        Ok(NodeSpec { pos, kind })
+    }
+
+    fn children(&self, parent: &str, ast: &Ast) -> Result<Vec<NodeSpec>, Fail> {
+        let AstKind::List(items) = &ast.kind else {
+            return Err((ast.pos, format!("{parent} expects a list of children `[...]`, found {}", ast.kind.describe())));
+        };
+        if items.is_empty() {
+            return Err((ast.pos, format!("empty composite: {parent} needs at least one child")));
+        }
+        items.iter().map(|item| self.node(item)).collect()
+    }
+
+    fn subtree(&self, args: &[Arg], pos: Pos) -> Result<NodeSpecKind, Fail> {
+        let f = fields(args, &["id", "remap"], "SubTree")?;
+        let id_ast = required(&f, "id", pos, "SubTree")?;
+        let id = expect_str(id_ast)?;
+        if !self.tree_names.contains(id.as_str()) {
+            return Err((id_ast.pos, format!("unknown subtree \"{id}\"; trees in this file: {}", list(self.tree_names.iter()))));
+        }
+        let mut remap = BTreeMap::new();
+        if let Some(m) = f.get("remap") {
+            let AstKind::Map(entries) = &m.kind else {
+                return Err((m.pos, format!("remap expects a map {{\"inner_key\": \"{{outer_key}}\"}}, found {}", m.kind.describe())));
+            };
+            for (key, value) in entries {
+                let inner = expect_str(key)?;
+                check_key_name(&inner).map_err(|m| (key.pos, m))?;
+                remap.insert(inner, binding(value)?);
+            }
+        }
+        Ok(NodeSpecKind::SubTree { id, remap })
+    }
+
+    fn leaf(&self, name: &str, args: &[Arg], pos: Pos) -> Result<LeafSpec, Fail> {
+        let Some(manifest) = self.registry.manifest(name) else {
+            let hint = closest(name, self.registry.nodes.keys().map(String::as_str).chain(CONTROL_NODES.iter().copied()));
+            return Err((pos, format!("unknown node `{name}`{hint}; `tuck nodes` lists every registered node")));
+        };
+        let mut spec = LeafSpec { name: name.to_string(), params: Params::default(), inputs: BTreeMap::new(), outputs: BTreeMap::new() };
+        for arg in args {
+            let Some((arg_name, arg_pos)) = &arg.name else {
+                return Err((arg.value.pos, format!("arguments of {name} are named, like `{name}(port: \"{{key}}\")`")));
+            };
+            let (arg_name, arg_pos) = (arg_name.as_str(), *arg_pos);
+            let v = &arg.value;
+            let already = spec.inputs.contains_key(arg_name) || spec.outputs.contains_key(arg_name) || spec.params.values.contains_key(arg_name);
+            if already {
+                return Err((arg_pos, format!("`{arg_name}` is set twice")));
+            }
+            if let Some(port) = manifest.find_input(arg_name) {
+                let b = binding(v)?;
+                if let Binding::Literal(value) = &b {
+                    if !port.ty.has_literal() {
+                        return Err((v.pos, format!("wrong literal type for input `{arg_name}` of {name}: it takes {}, which only comes from the blackboard (write \"{{key}}\")", port.ty)));
+                    }
+                    let coerced = value.clone().coerce(port.ty).ok_or_else(|| {
+                        (v.pos, format!("wrong literal type for input `{arg_name}` of {name}: expected {}, found {}", port.ty, value.ty()))
+                    })?;
+                    spec.inputs.insert(arg_name.to_string(), Binding::Literal(coerced));
+                } else {
+                    spec.inputs.insert(arg_name.to_string(), b);
+                }
+            } else if manifest.find_output(arg_name).is_some() {
+                match binding(v)? {
+                    Binding::Key(key) => {
+                        spec.outputs.insert(arg_name.to_string(), key);
+                    }
+                    Binding::Literal(_) => {
+                        return Err((v.pos, format!("a literal on output port `{arg_name}` of {name}: outputs name a blackboard key, like \"{{{arg_name}}}\"")));
+                    }
+                }
+            } else if let Some(param) = manifest.find_param(arg_name) {
+                if matches!(binding(v)?, Binding::Key(_)) {
+                    return Err((v.pos, format!("parameter `{arg_name}` of {name} takes a literal, not a blackboard key (parameters are fixed when the tree loads)")));
+                }
+                let value = literal(v)?;
+                param.check(&value).map_err(|e| (v.pos, format!("parameter `{arg_name}` of {name}: {e}")))?;
+                let value = value.coerce(param.ty).unwrap_or_else(|| unreachable!("checked above"));
+                spec.params.values.insert(arg_name.to_string(), value);
+            } else {
+                let mut expected: Vec<String> = Vec::new();
+                expected.extend(manifest.inputs.iter().map(|p| format!("input {}", p.name)));
+                expected.extend(manifest.outputs.iter().map(|p| format!("output {}", p.name)));
+                expected.extend(manifest.params.iter().map(|p| format!("parameter {}", p.name)));
+                let expected = if expected.is_empty() { "it takes none".to_string() } else { format!("expected one of: {}", expected.join(", ")) };
+                return Err((arg_pos, format!("unknown port or parameter `{arg_name}` for {name}; {expected}")));
+            }
+        }
+        for port in manifest.inputs.iter().filter(|p| p.required) {
+            if !spec.inputs.contains_key(&port.name) {
+                return Err((pos, format!("missing required port `{}` ({}: {}) of {name}", port.name, port.ty, port.doc)));
+            }
+        }
+        for param in &manifest.params {
+            if spec.params.values.contains_key(&param.name) {
+                continue;
+            }
+            match &param.default {
+                Some(default) => {
+                    spec.params.values.insert(param.name.clone(), default.clone());
+                }
+                None => return Err((pos, format!("missing required parameter `{}` ({}: {}) of {name}", param.name, param.ty, param.doc))),
+            }
+        }
+        Ok(spec)
+    }
+}
+
+/// Maps the arguments of a control node (positional in `order`, or named) to field names.
+fn fields<'a>(args: &'a [Arg], order: &[&str], owner: &str) -> Result<BTreeMap<String, &'a Ast>, Fail> {
+    let mut out: BTreeMap<String, &Ast> = BTreeMap::new();
+    let mut positional = 0;
+    for arg in args {
+        let (name, at) = match &arg.name {
+            Some((name, at)) => {
+                if !order.contains(&name.as_str()) {
+                    return Err((*at, format!("unknown field `{name}` of {owner}; expected {}", order.join(", "))));
+                }
+                (name.clone(), *at)
+            }
+            None => {
+                let Some(name) = order.get(positional) else {
+                    return Err((arg.value.pos, format!("too many arguments for {owner}; it takes {}", order.join(", "))));
+                };
+                positional += 1;
+                (name.to_string(), arg.value.pos)
+            }
+        };
+        if out.insert(name.clone(), &arg.value).is_some() {
+            return Err((at, format!("`{name}` of {owner} is set twice")));
+        }
+    }
+    Ok(out)
+}
+
+fn named_args<'a>(args: &'a [Arg], allowed: &[&str], owner: &str) -> Result<BTreeMap<String, &'a Ast>, Fail> {
+    if let Some(arg) = args.iter().find(|a| a.name.is_none()) {
+        return Err((arg.value.pos, format!("fields of {owner} are named, like `main: \"recover\"`")));
+    }
+    fields(args, allowed, owner)
+}
+
+fn required<'a>(f: &BTreeMap<String, &'a Ast>, name: &str, pos: Pos, owner: &str) -> Result<&'a Ast, Fail> {
+    f.get(name).copied().ok_or_else(|| (pos, format!("{owner} is missing `{name}`")))
+}
+
+fn count(v: &Ast, name: &str, min: usize, max: usize) -> Result<usize, Fail> {
+    match v.kind {
+        AstKind::Int(i) if i >= min as i64 && i <= max as i64 => Ok(i as usize),
+        _ => Err((v.pos, format!("`{name}` must be an integer in {min}..={max}, found {}", v.kind.describe()))),
+    }
+}
+
+fn optional_count(f: &BTreeMap<String, &Ast>, name: &str, min: usize, max: usize) -> Result<Option<usize>, Fail> {
+    f.get(name).map(|v| count(v, name, min, max)).transpose()
+}
+
+fn expect_str(v: &Ast) -> Result<String, Fail> {
+    match &v.kind {
+        AstKind::Str(s) => Ok(s.clone()),
+        other => Err((v.pos, format!("expected a string, found {}", other.describe()))),
+    }
+}
+
+/// A literal value as written in the tree (no blackboard references).
+fn literal(v: &Ast) -> Result<Value, Fail> {
+    Ok(match &v.kind {
+        AstKind::Bool(b) => Value::Bool(*b),
+        AstKind::Int(i) => Value::Int(*i),
+        AstKind::Float(x) => Value::Float(*x),
+        AstKind::Str(s) => Value::Text(s.clone()),
+        AstKind::List(items) => Value::List(items.iter().map(literal).collect::<Result<_, _>>()?),
+        AstKind::Map(entries) => {
+            let mut map = BTreeMap::new();
+            for (k, value) in entries {
+                map.insert(expect_str(k)?, literal(value)?);
+            }
+            Value::Map(map)
+        }
+        other => return Err((v.pos, format!("expected a literal (bool, number, string, list or map), found {}", other.describe()))),
+    })
+}
+
+/// `"{key}"` is a blackboard key; anything else a literal.
+fn binding(v: &Ast) -> Result<Binding, Fail> {
+    if let AstKind::Str(s) = &v.kind {
+        if let Some(inner) = s.strip_prefix('{').and_then(|rest| rest.strip_suffix('}')) {
+            check_key_name(inner).map_err(|m| (v.pos, m))?;
+            return Ok(Binding::Key(inner.to_string()));
+        }
+    }
+    literal(v).map(Binding::Literal)
+}
+
+fn check_key_name(key: &str) -> Result<(), String> {
+    let mut chars = key.chars();
+    let ok = chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_') && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    if ok {
+        Ok(())
+    } else {
+        Err(format!("bad blackboard key `{key}`: keys are identifiers like `rgb` or `quilt_mask`"))
+    }
+}
+
+fn subtree_refs<'a>(node: &'a NodeSpec, out: &mut Vec<(&'a str, Pos)>) {
+    match &node.kind {
+        NodeSpecKind::Control(_, children) => children.iter().for_each(|c| subtree_refs(c, out)),
+        NodeSpecKind::SubTree { id, .. } => out.push((id, node.pos)),
+        NodeSpecKind::Leaf(_) => {}
+    }
+}
+
+fn check_recursion(trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
+    fn visit<'a>(name: &'a str, trees: &'a BTreeMap<String, NodeSpec>, stack: &mut Vec<&'a str>, done: &mut BTreeSet<&'a str>) -> Result<(), Fail> {
+        if done.contains(name) {
+            return Ok(());
+        }
+        stack.push(name);
+        let mut refs = Vec::new();
+        subtree_refs(&trees[name], &mut refs);
+        for (id, pos) in refs {
+            if let Some(start) = stack.iter().position(|s| *s == id) {
+                let cycle: Vec<&str> = stack[start..].iter().copied().chain([id]).collect();
+                return Err((pos, format!("recursive subtree: {}", cycle.join(" → "))));
+            }
+            visit(id, trees, stack, done)?;
+        }
+        stack.pop();
+        done.insert(name);
+        Ok(())
+    }
+    let mut done = BTreeSet::new();
+    for name in trees.keys() {
+        visit(name, trees, &mut Vec::new(), &mut done)?;
+    }
+    Ok(())
+}
+
+/// Keys a tree reads or writes in its own scope.
+fn keys_used(node: &NodeSpec, out: &mut BTreeSet<String>) {
+    match &node.kind {
+        NodeSpecKind::Control(_, children) => children.iter().for_each(|c| keys_used(c, out)),
+        NodeSpecKind::SubTree { remap, .. } => {
+            out.extend(remap.values().filter_map(|b| match b {
+                Binding::Key(k) => Some(k.clone()),
+                Binding::Literal(_) => None,
+            }));
+        }
+        NodeSpecKind::Leaf(leaf) => {
+            out.extend(leaf.outputs.values().cloned());
+            out.extend(leaf.inputs.values().filter_map(|b| match b {
+                Binding::Key(k) => Some(k.clone()),
+                Binding::Literal(_) => None,
+            }));
+        }
+    }
+}
+
+/// A remapped key the subtree never uses is almost always a typo.
+fn check_remaps(trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
+    fn walk(node: &NodeSpec, trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
+        match &node.kind {
+            NodeSpecKind::Control(_, children) => children.iter().try_for_each(|c| walk(c, trees)),
+            NodeSpecKind::SubTree { id, remap } => {
+                let mut used = BTreeSet::new();
+                keys_used(&trees[id], &mut used);
+                for inner in remap.keys() {
+                    if !used.contains(inner) {
+                        return Err((node.pos, format!("remap of `{inner}`: subtree \"{id}\" uses no such key; its keys: {}", list(used.iter()))));
+                    }
+                }
+                Ok(())
+            }
+            NodeSpecKind::Leaf(_) => Ok(()),
+        }
+    }
+    trees.values().try_for_each(|t| walk(t, trees))
+}
+
+fn list<T: std::fmt::Display>(items: impl Iterator<Item = T>) -> String {
+    let v: Vec<String> = items.map(|i| i.to_string()).collect();
+    if v.is_empty() {
+        "(none)".into()
+    } else {
+        v.join(", ")
+    }
+}
+
+/// ` (did you mean `X`?)` for a near miss, by edit distance.
+fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> String {
+    fn distance(a: &str, b: &str) -> usize {
+        let b: Vec<char> = b.chars().collect();
+        let mut row: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.chars().enumerate() {
+            let mut prev = row[0];
+            row[0] = i + 1;
+            for (j, cb) in b.iter().enumerate() {
+                let cur = row[j + 1];
+                row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+                prev = cur;
+            }
+        }
+        row[b.len()]
+    }
+    candidates
+        .map(|c| (distance(&name.to_lowercase(), &c.to_lowercase()), c))
+        .filter(|(d, _)| *d <= 2.max(name.len() / 4))
+        .min()
+        .map(|(_, c)| format!(" (did you mean `{c}`?)"))
+        .unwrap_or_default()
+}
+
+impl RawTree {
+    /// Positions aren't needed past validation, but tests check the header's pieces.
+    pub fn tree_names(&self) -> Vec<&str> {
+        self.trees.iter().map(|(n, _, _)| n.as_str()).collect()
+    }
+}

@@ -1,0 +1,124 @@
+//! Tree files: RON text → a validated [`TreeFile`] of plain data. Nothing here runs a node; `tuck validate`
+//! uses only this half.
+
+mod load;
+pub mod syntax;
+
+pub use load::{load, read_header, validate, RawTree};
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use syntax::Pos;
+use tuck_api::{Params, Value};
+
+/// Names the tree format reserves for control nodes; no plugin may register them.
+pub const CONTROL_NODES: &[&str] = &[
+    "Sequence",
+    "Fallback",
+    "ReactiveSequence",
+    "ReactiveFallback",
+    "Parallel",
+    "Inverter",
+    "ForceSuccess",
+    "ForceFailure",
+    "Retry",
+    "RetryUntilSuccess",
+    "Repeat",
+    "Timeout",
+    "While",
+    "SubTree",
+];
+
+/// What happens when a node returns an error (a panic counts as one).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorPolicy {
+    /// The node fails, the fault is recorded, the tree goes on (its parents decide what a failure means).
+    FailNode,
+    /// The whole run stops: running nodes are halted, the backend is stopped, the run ends with `error`.
+    AbortTree,
+}
+
+/// A validated tree file.
+#[derive(Clone, Debug)]
+pub struct TreeFile {
+    pub path: PathBuf,
+    pub main: String,
+    pub trees: BTreeMap<String, NodeSpec>,
+    /// Plugin libraries, resolved against the tree file's folder.
+    pub plugins: Vec<PathBuf>,
+    /// Initial values of the main tree's blackboard.
+    pub blackboard: BTreeMap<String, Value>,
+    pub on_error: ErrorPolicy,
+}
+
+#[derive(Clone, Debug)]
+pub struct NodeSpec {
+    pub pos: Pos,
+    pub kind: NodeSpecKind,
+}
+
+#[derive(Clone, Debug)]
+pub enum NodeSpecKind {
+    Control(Control, Vec<NodeSpec>),
+    SubTree { id: String, remap: BTreeMap<String, Binding> },
+    Leaf(LeafSpec),
+}
+
+/// Control nodes and their settings; their children sit beside them in [`NodeSpecKind::Control`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Control {
+    Sequence,
+    Fallback,
+    ReactiveSequence,
+    ReactiveFallback,
+    /// Succeeds once `success` children succeeded; fails once `failure` failed.
+    Parallel { success: usize, failure: usize },
+    Inverter,
+    ForceSuccess,
+    ForceFailure,
+    /// Up to `attempts` tries of its child until one succeeds.
+    Retry { attempts: u32 },
+    /// Its child `times` times in a row, failing at its first failure.
+    Repeat { times: u32 },
+    /// Fails (halting its child) when the child is still running after `seconds`.
+    Timeout { seconds: f64 },
+    /// Children: [condition, body]. While the condition succeeds, runs the body; succeeds when the condition
+    /// fails; fails when the body fails or after `max_iterations` bodies.
+    While { max_iterations: Option<u32> },
+}
+
+impl Control {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Control::Sequence => "Sequence",
+            Control::Fallback => "Fallback",
+            Control::ReactiveSequence => "ReactiveSequence",
+            Control::ReactiveFallback => "ReactiveFallback",
+            Control::Parallel { .. } => "Parallel",
+            Control::Inverter => "Inverter",
+            Control::ForceSuccess => "ForceSuccess",
+            Control::ForceFailure => "ForceFailure",
+            Control::Retry { .. } => "Retry",
+            Control::Repeat { .. } => "Repeat",
+            Control::Timeout { .. } => "Timeout",
+            Control::While { .. } => "While",
+        }
+    }
+}
+
+/// Where a port (or a subtree's remapped key) gets its value.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Binding {
+    /// A blackboard key, written `"{key}"`.
+    Key(String),
+    Literal(Value),
+}
+
+#[derive(Clone, Debug)]
+pub struct LeafSpec {
+    pub name: String,
+    pub params: Params,
+    pub inputs: BTreeMap<String, Binding>,
+    /// Output port → blackboard key.
+    pub outputs: BTreeMap<String, String>,
+}
