@@ -76,20 +76,27 @@ impl RunLog {
     }
 
     fn store(&mut self, key: &str, value: &Value) -> std::io::Result<Json> {
-        let safe: String = key.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
-        self.files_written += 1;
-        let stem = format!("{:05}_{safe}", self.files_written);
-        let image = |w: u32, h: u32, color: png::ColorType, depth: png::BitDepth, data: &[u8], name: &str| -> std::io::Result<Json> {
-            write_png(&self.dir.join(name), w, h, color, depth, data)?;
-            Ok(json!({ "file": name }))
-        };
         match value {
+            Value::Bool(b) => return Ok(json!({ "value": b })),
+            Value::Int(i) => return Ok(json!({ "value": i })),
+            Value::Float(x) => return Ok(json!({ "value": x })),
+            Value::Text(t) if t.len() <= INLINE_LIMIT => return Ok(json!({ "value": t })),
+            _ => {}
+        }
+        let safe: String = key.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
+        // Files are numbered in write order, so `ls` shows a run's images in sequence.
+        let stem = format!("{:05}_{safe}", self.files_written + 1);
+        let png_name = format!("{stem}.png");
+        let png_path = self.dir.join(&png_name);
+        let wrote_png = match value {
             Value::Rgb(img) if img.data.len() == (img.width * img.height * 3) as usize => {
-                image(img.width, img.height, png::ColorType::Rgb, png::BitDepth::Eight, &img.data, &format!("{stem}.png"))
+                write_png(&png_path, img.width, img.height, png::ColorType::Rgb, png::BitDepth::Eight, &img.data)?;
+                true
             }
             Value::Mask(m) if m.data.len() == (m.width * m.height) as usize => {
                 let gray: Vec<u8> = m.data.iter().map(|&b| if b != 0 { 255 } else { 0 }).collect();
-                image(m.width, m.height, png::ColorType::Grayscale, png::BitDepth::Eight, &gray, &format!("{stem}.png"))
+                write_png(&png_path, m.width, m.height, png::ColorType::Grayscale, png::BitDepth::Eight, &gray)?;
+                true
             }
             Value::Depth(d) if d.data.len() == (d.width * d.height) as usize => {
                 let mut be = Vec::with_capacity(d.data.len() * 2);
@@ -97,24 +104,29 @@ impl RunLog {
                     let mm = if m.is_finite() && m > 0.0 { (m * 1000.0).round().min(65535.0) as u16 } else { 0 };
                     be.extend_from_slice(&mm.to_be_bytes());
                 }
-                image(d.width, d.height, png::ColorType::Grayscale, png::BitDepth::Sixteen, &be, &format!("{stem}.png"))
+                write_png(&png_path, d.width, d.height, png::ColorType::Grayscale, png::BitDepth::Sixteen, &be)?;
+                true
             }
             Value::Grid(g) if g.levels.len() == GRID_SIZE * GRID_SIZE => {
                 let gray: Vec<u8> = g.levels.iter().map(|&l| l.saturating_mul(8)).collect();
-                image(GRID_SIZE as u32, GRID_SIZE as u32, png::ColorType::Grayscale, png::BitDepth::Eight, &gray, &format!("{stem}.png"))
+                let side = GRID_SIZE as u32;
+                write_png(&png_path, side, side, png::ColorType::Grayscale, png::BitDepth::Eight, &gray)?;
+                true
             }
-            other => {
-                let text = serde_json::to_string(other).unwrap_or_default();
-                if text.len() <= INLINE_LIMIT {
-                    self.files_written -= 1;
-                    Ok(json!({ "value": serde_json::from_str::<Json>(&text).unwrap_or(Json::Null) }))
-                } else {
-                    let name = format!("{stem}.json");
-                    std::fs::write(self.dir.join(&name), text)?;
-                    Ok(json!({ "file": name }))
-                }
-            }
+            _ => false,
+        };
+        if wrote_png {
+            self.files_written += 1;
+            return Ok(json!({ "file": png_name }));
         }
+        let text = serde_json::to_string(value).map_err(std::io::Error::other)?;
+        if text.len() <= INLINE_LIMIT {
+            return Ok(json!({ "value": serde_json::from_str::<Json>(&text).unwrap_or(Json::Null) }));
+        }
+        let name = format!("{stem}.json");
+        std::fs::write(self.dir.join(&name), text)?;
+        self.files_written += 1;
+        Ok(json!({ "file": name }))
     }
 }
 

@@ -237,6 +237,11 @@ impl<'r> Executor<'r> {
             return Status::Failure;
         }
         let was_running = self.slots[id].running;
+        let is_control = matches!(self.slots[id].kind, SlotKind::Control(_));
+        if is_control && !was_running {
+            // A control node starts before its children do; log it in that order.
+            self.notify(id, NodeState::Idle, NodeState::Running);
+        }
         let result = match &mut self.slots[id] {
             Slot { kind: SlotKind::Control(_), .. } => self.tick_control(id, was_running),
             Slot { kind: SlotKind::Leaf { node, bindings }, path, .. } => {
@@ -261,8 +266,8 @@ impl<'r> Executor<'r> {
             }
         };
         self.slots[id].running = status == Status::Running;
-        if !(was_running && status == Status::Running) {
-            let from = if was_running { NodeState::Running } else { NodeState::Idle };
+        if status != Status::Running || !(was_running || is_control) {
+            let from = if was_running || is_control { NodeState::Running } else { NodeState::Idle };
             self.notify(id, from, status.into());
         }
         status
