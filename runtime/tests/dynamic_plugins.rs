@@ -1,0 +1,141 @@
+//! The example plugin as a real cdylib loaded with libloading: it registers and runs; a mismatched header,
+//! a non-plugin library and a duplicate name are refused with the reason; a panic inside it leaves the host
+//! alive.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use tuck_api::plugin::{API_VERSION, PLUGIN_MAGIC, RUSTC_VERSION};
+use tuck_runtime::plugin_loader::load_plugin;
+use tuck_runtime::{PluginError, Registry};
+
+/// `target/<profile>/deps/libtuck_example.so`, built because tuck-example is a dev-dependency.
+fn example_plugin() -> PathBuf {
+    let deps = std::env::current_exe().unwrap().parent().unwrap().to_path_buf();
+    let path = deps.join(format!("{}tuck_example{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
+    assert!(path.exists(), "{} was not built", path.display());
+    path
+}
+
+/// A copy of the example plugin in a folder of its own (so a patched copy is a different file).
+fn copy_of_plugin(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plugins").join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("libtuck_example.so");
+    std::fs::copy(example_plugin(), &path).unwrap();
+    path
+}
+
+/// Rewrites bytes of the plugin's header in a copy of the file: `offset` is counted from the magic.
+fn patch_header(name: &str, offset: usize, bytes: &[u8]) -> PathBuf {
+    let path = copy_of_plugin(name);
+    let mut data = std::fs::read(&path).unwrap();
+    let mut needle = PLUGIN_MAGIC.to_vec();
+    needle.extend_from_slice(&API_VERSION.to_ne_bytes());
+    let at = data.windows(needle.len()).position(|w| w == needle).expect("header in the library");
+    data[at + offset..at + offset + bytes.len()].copy_from_slice(bytes);
+    std::fs::write(&path, data).unwrap();
+    path
+}
+
+#[test]
+fn the_example_plugin_registers_its_nodes() {
+    let mut reg = Registry::with_builtins();
+    load_plugin(&mut reg, &example_plugin()).unwrap();
+    let node = &reg.nodes["ExampleCountdown"];
+    assert!(node.origin.ends_with("libtuck_example.so"));
+    assert_eq!(node.manifest.outputs[0].name, "left");
+    assert!(reg.nodes.contains_key("ExampleFaulty"));
+    load_plugin(&mut reg, &example_plugin()).expect("loading the same file again is a no-op");
+}
+
+#[test]
+fn a_tree_loads_its_plugins_relative_to_itself_and_runs_them() {
+    let plugin = copy_of_plugin("relative");
+    let tree = plugin.parent().unwrap().join("countdown.ron");
+    std::fs::write(&tree, r#"(
+        main: "t",
+        plugins: ["libtuck_example.so"],
+        trees: { "t": Sequence([ExampleCountdown(from: 2, left: "{left}"), Compare(a: "{left}", op: "==", b: 0)]) },
+    )"#).unwrap();
+    let mut reg = Registry::with_builtins();
+    let spec = tuck_runtime::tree::load(&tree, &mut reg).unwrap();
+    let mut exec = tuck_runtime::Executor::new(&spec, &reg, Default::default()).unwrap();
+    let mut outcomes = Vec::new();
+    for _ in 0..5 {
+        outcomes.push(exec.tick());
+    }
+    use tuck_runtime::Outcome::*;
+    assert_eq!(outcomes, vec![Running, Running, Success, Success, Success]);
+}
+
+#[test]
+fn a_panic_inside_the_plugin_is_a_failure_and_the_host_lives_on() {
+    let mut reg = Registry::with_builtins();
+    load_plugin(&mut reg, &example_plugin()).unwrap();
+    let text = r#"(main: "t", trees: { "t": Fallback([ExampleFaulty(mode: "panic"), ExampleFaulty(mode: "error"), SetValue(value: true, output: "{alive}")]) })"#;
+    let path = common::tree_file("plugin_panic", text);
+    let spec = tuck_runtime::tree::load(&path, &mut reg).unwrap();
+    let mut exec = tuck_runtime::Executor::new(&spec, &reg, Default::default()).unwrap();
+    assert_eq!(exec.tick(), tuck_runtime::Outcome::Success);
+    let faults = exec.faults();
+    assert!(faults[0].message.contains("panicked: ExampleFaulty panicked on purpose"), "{faults:?}");
+    assert!(faults[1].message.contains("failed on purpose"), "{faults:?}");
+    assert_eq!(exec.blackboard().by_name("alive"), Some(&tuck_api::Value::Bool(true)));
+}
+
+#[test]
+fn a_mismatched_api_version_is_refused_naming_the_field() {
+    let path = patch_header("api_mismatch", 8, &(API_VERSION + 1).to_ne_bytes());
+    let err = load_plugin(&mut Registry::with_builtins(), &path).unwrap_err();
+    assert!(matches!(err, PluginError::Incompatible { .. }), "{err}");
+    assert!(err.to_string().contains(&format!("api_version mismatch: plugin has {}, host has {API_VERSION}", API_VERSION + 1)), "{err}");
+}
+
+#[test]
+fn a_plugin_from_another_compiler_is_refused_naming_both_versions() {
+    // The rustc field starts right after magic (8 bytes) and api_version (4 bytes).
+    let fake = b"rustc 1.0.0 (a0a0a0a0a 2015-05-15)";
+    let mut field = fake.to_vec();
+    field.resize(RUSTC_VERSION.len().max(fake.len()) + 1, 0);
+    let path = patch_header("rustc_mismatch", 12, &field);
+    let err = load_plugin(&mut Registry::with_builtins(), &path).unwrap_err().to_string();
+    assert!(err.contains("rustc_version mismatch") && err.contains("rustc 1.0.0") && err.contains(RUSTC_VERSION), "{err}");
+}
+
+#[test]
+fn a_library_that_is_not_a_plugin_is_refused() {
+    let sysroot = std::process::Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into()))
+        .args(["--print", "sysroot"])
+        .output()
+        .unwrap();
+    let sysroot = PathBuf::from(String::from_utf8(sysroot.stdout).unwrap().trim());
+    let libstd = std::fs::read_dir(sysroot.join("lib/rustlib").join(env!("TUCK_TEST_TARGET")).join("lib"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.file_name().unwrap().to_string_lossy().starts_with("libstd-") && p.extension().is_some_and(|e| e == "so"))
+        .expect("the toolchain ships libstd as a shared library");
+    let err = load_plugin(&mut Registry::with_builtins(), &libstd).unwrap_err();
+    assert!(matches!(err, PluginError::NotAPlugin { .. }), "{err}");
+    assert!(err.to_string().contains("exports no TUCK_PLUGIN_HEADER"), "{err}");
+
+    let text = common::tree_file("not_a_library", "(main: \"t\", trees: {})");
+    let err = load_plugin(&mut Registry::with_builtins(), &text).unwrap_err();
+    assert!(err.to_string().contains("not a shared library"), "{err}");
+
+    let err = load_plugin(&mut Registry::with_builtins(), Path::new("/nonexistent/libx.so")).unwrap_err();
+    assert!(matches!(err, PluginError::Open { .. }), "{err}");
+}
+
+#[test]
+fn a_node_name_registered_twice_is_refused_naming_the_owner() {
+    let first = example_plugin();
+    let second = copy_of_plugin("duplicate");
+    let mut reg = Registry::with_builtins();
+    load_plugin(&mut reg, &first).unwrap();
+    let err = load_plugin(&mut reg, &second).unwrap_err();
+    let PluginError::Duplicate { name, owner, .. } = &err else { panic!("{err}") };
+    assert!(name.starts_with("Example"));
+    assert_eq!(Path::new(owner), first.canonicalize().unwrap());
+    assert!(err.to_string().contains("is already registered by"), "{err}");
+}
