@@ -30,7 +30,12 @@ pub enum PluginError {
     #[error("{path}: refused: {reason}")]
     Incompatible { path: PathBuf, reason: String },
     #[error("{origin}: {kind} `{name}` is already registered by {owner}")]
-    Duplicate { origin: String, kind: &'static str, name: String, owner: String },
+    Duplicate {
+        origin: String,
+        kind: &'static str,
+        name: String,
+        owner: String,
+    },
     #[error("{origin}: {reason}")]
     Register { origin: String, reason: String },
 }

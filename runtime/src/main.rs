@@ -14,7 +14,11 @@ use tuck_runtime::tree::{self, CONTROL_NODES};
 use tuck_runtime::Registry;
 
 #[derive(Parser)]
-#[command(name = "tuck", version, about = "Behaviour trees that re-cover a sleeping infant with a quilt")]
+#[command(
+    name = "tuck",
+    version,
+    about = "Behaviour trees that re-cover a sleeping infant with a quilt"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -72,7 +76,18 @@ fn main() -> ExitCode {
     let code = match cli.command {
         Command::Nodes { plugins, json } => nodes(&plugins, json),
         Command::Validate { tree, plugins } => validate(&tree, &plugins),
-        Command::Run { tree, backend, scenario, seed, plugins, log, tick_ms, max_ticks, verbose, json } => {
+        Command::Run {
+            tree,
+            backend,
+            scenario,
+            seed,
+            plugins,
+            log,
+            tick_ms,
+            max_ticks,
+            verbose,
+            json,
+        } => {
             let config = RunConfig {
                 backend: Some(backend),
                 scenario,
@@ -116,12 +131,26 @@ fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
                 m
             })
             .collect();
-        let backends: Vec<_> = registry.backends.iter().map(|(k, b)| json!({ "name": k, "doc": b.doc, "origin": b.origin })).collect();
-        let models: Vec<_> = registry.models.iter().map(|(k, m)| json!({ "name": k, "doc": m.doc, "origin": m.origin })).collect();
-        println!("{}", json!({ "nodes": nodes, "backends": backends, "forward_models": models, "control_nodes": CONTROL_NODES }));
+        let backends: Vec<_> = registry
+            .backends
+            .iter()
+            .map(|(k, b)| json!({ "name": k, "doc": b.doc, "origin": b.origin }))
+            .collect();
+        let models: Vec<_> = registry
+            .models
+            .iter()
+            .map(|(k, m)| json!({ "name": k, "doc": m.doc, "origin": m.origin }))
+            .collect();
+        println!(
+            "{}",
+            json!({ "nodes": nodes, "backends": backends, "forward_models": models, "control_nodes": CONTROL_NODES })
+        );
         return 0;
     }
-    println!("Control nodes (built into the tree format): {}\n", CONTROL_NODES.join(", "));
+    println!(
+        "Control nodes (built into the tree format): {}\n",
+        CONTROL_NODES.join(", ")
+    );
     for n in registry.nodes.values() {
         print_manifest(&n.manifest, &n.origin);
     }
@@ -150,7 +179,11 @@ fn print_manifest(m: &Manifest, origin: &str) {
         println!("    out {:<14} {}  {}", p.name, p.ty, p.doc);
     }
     for p in &m.params {
-        let default = p.default.as_ref().map(|d| format!(" = {}", literal_text(d))).unwrap_or_else(|| " (required)".into());
+        let default = p
+            .default
+            .as_ref()
+            .map(|d| format!(" = {}", literal_text(d)))
+            .unwrap_or_else(|| " (required)".into());
         let mut limits = String::new();
         if let Some((lo, hi)) = p.range {
             limits = format!(" [{lo}..={hi}]");
@@ -158,7 +191,10 @@ fn print_manifest(m: &Manifest, origin: &str) {
         if !p.choices.is_empty() {
             limits = format!(" [{}]", p.choices.join("|"));
         }
-        println!("    par {:<14} {}{default}{limits}  {}", p.name, p.ty, p.doc);
+        println!(
+            "    par {:<14} {}{default}{limits}  {}",
+            p.name, p.ty, p.doc
+        );
     }
     println!();
 }
@@ -170,8 +206,21 @@ fn literal_text(v: &Value) -> String {
         Value::Int(i) => i.to_string(),
         Value::Float(x) => format!("{x:?}"),
         Value::Text(s) => format!("{s:?}"),
-        Value::List(items) => format!("[{}]", items.iter().map(literal_text).collect::<Vec<_>>().join(", ")),
-        Value::Map(m) => format!("{{{}}}", m.iter().map(|(k, v)| format!("{k:?}: {}", literal_text(v))).collect::<Vec<_>>().join(", ")),
+        Value::List(items) => format!(
+            "[{}]",
+            items
+                .iter()
+                .map(literal_text)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Value::Map(m) => format!(
+            "{{{}}}",
+            m.iter()
+                .map(|(k, v)| format!("{k:?}: {}", literal_text(v)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
         other => format!("<{}>", other.ty()),
     }
 }
@@ -186,7 +235,12 @@ fn validate(path: &std::path::Path, plugins: &[PathBuf]) -> u8 {
     };
     match tree::load(path, &mut registry) {
         Ok(t) => {
-            println!("ok: {} (main \"{}\", {} trees)", path.display(), t.main, t.trees.len());
+            println!(
+                "ok: {} (main \"{}\", {} trees)",
+                path.display(),
+                t.main,
+                t.trees.len()
+            );
             0
         }
         Err(e) => {
@@ -209,8 +263,17 @@ fn run(config: &RunConfig, as_json: bool) -> u8 {
     if as_json {
         println!("{}", report.to_json());
     } else {
-        let log = report.log.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "(none)".into());
-        println!("{} after {} ticks in {:.3} s; log: {log}", report.status.as_str(), report.ticks, report.wall_s);
+        let log = report
+            .log
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "(none)".into());
+        println!(
+            "{} after {} ticks in {:.3} s; log: {log}",
+            report.status.as_str(),
+            report.ticks,
+            report.wall_s
+        );
     }
     if report.interrupted {
         130

@@ -41,11 +41,27 @@ impl Observer for () {}
 /// One observed event, as the [`Recorder`] keeps it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {
-    Transition { path: String, from: NodeState, to: NodeState },
-    Write { key: String, value: Value },
-    Fault { path: String, message: String },
-    Log { path: String, message: String },
-    Tick { tick: u64, status: Status },
+    Transition {
+        path: String,
+        from: NodeState,
+        to: NodeState,
+    },
+    Write {
+        key: String,
+        value: Value,
+    },
+    Fault {
+        path: String,
+        message: String,
+    },
+    Log {
+        path: String,
+        message: String,
+    },
+    Tick {
+        tick: u64,
+        status: Status,
+    },
 }
 
 /// Keeps every event in memory; clone it before handing it to the executor and read it afterwards.
@@ -79,16 +95,29 @@ impl Recorder {
 
 impl Observer for Recorder {
     fn on_transition(&mut self, _t: f64, path: &str, from: NodeState, to: NodeState) {
-        self.push(Event::Transition { path: path.into(), from, to });
+        self.push(Event::Transition {
+            path: path.into(),
+            from,
+            to,
+        });
     }
     fn on_write(&mut self, _t: f64, key: &str, value: &Value) {
-        self.push(Event::Write { key: key.into(), value: value.clone() });
+        self.push(Event::Write {
+            key: key.into(),
+            value: value.clone(),
+        });
     }
     fn on_fault(&mut self, _t: f64, path: &str, message: &str) {
-        self.push(Event::Fault { path: path.into(), message: message.into() });
+        self.push(Event::Fault {
+            path: path.into(),
+            message: message.into(),
+        });
     }
     fn on_log(&mut self, _t: f64, path: &str, message: &str) {
-        self.push(Event::Log { path: path.into(), message: message.into() });
+        self.push(Event::Log {
+            path: path.into(),
+            message: message.into(),
+        });
     }
     fn on_tick(&mut self, _t: f64, tick: u64, status: Status) {
         self.push(Event::Tick { tick, status });

@@ -10,7 +10,10 @@ use tuck_api::{PluginHeader, Registrar};
 
 /// Loads the plugin at `path` into `registry`. Loading the same file twice is a no-op.
 pub fn load_plugin(registry: &mut Registry, path: &Path) -> Result<(), PluginError> {
-    let open_error = |reason: String| PluginError::Open { path: path.to_path_buf(), reason };
+    let open_error = |reason: String| PluginError::Open {
+        path: path.to_path_buf(),
+        reason,
+    };
     let canonical = path.canonicalize().map_err(|e| open_error(e.to_string()))?;
     if registry.loaded.contains(&canonical) {
         return Ok(());
@@ -19,7 +22,8 @@ pub fn load_plugin(registry: &mut Registry, path: &Path) -> Result<(), PluginErr
     if !bytes.starts_with(b"\x7fELF") {
         return Err(PluginError::NotAPlugin {
             path: path.to_path_buf(),
-            reason: "not a shared library (no ELF header); plugins are built as cdylib crates".into(),
+            reason: "not a shared library (no ELF header); plugins are built as cdylib crates"
+                .into(),
         });
     }
     // SAFETY: loading a library runs its initialisers. A tuck plugin's are Rust statics with none; the file
@@ -33,7 +37,12 @@ pub fn load_plugin(registry: &mut Registry, path: &Path) -> Result<(), PluginErr
     Ok(())
 }
 
-fn register_from(registry: &mut Registry, library: &Library, path: &Path, origin: &str) -> Result<(), PluginError> {
+fn register_from(
+    registry: &mut Registry,
+    library: &Library,
+    path: &Path,
+    origin: &str,
+) -> Result<(), PluginError> {
     // SAFETY: the symbol, when present, is `TUCK_PLUGIN_HEADER: PluginHeader`, a `#[repr(C)]` static whose
     // layout never changes across tuck versions; we only copy it.
     let header: PluginHeader = unsafe {
@@ -45,16 +54,24 @@ fn register_from(registry: &mut Registry, library: &Library, path: &Path, origin
     };
     header
         .check_compatible(&PluginHeader::current())
-        .map_err(|reason| PluginError::Incompatible { path: path.to_path_buf(), reason })?;
+        .map_err(|reason| PluginError::Incompatible {
+            path: path.to_path_buf(),
+            reason,
+        })?;
     // SAFETY: the header matched: same magic, api version, compiler and tuck-api version, so the entry
     // function has exactly the `RegisterFn` signature and the types it touches have the host's layout.
     let register: RegisterFn = unsafe {
-        *library.get::<RegisterFn>(REGISTER_SYMBOL).map_err(|_| PluginError::NotAPlugin {
-            path: path.to_path_buf(),
-            reason: "it has a header but no tuck_plugin_register entry function".into(),
-        })?
+        *library
+            .get::<RegisterFn>(REGISTER_SYMBOL)
+            .map_err(|_| PluginError::NotAPlugin {
+                path: path.to_path_buf(),
+                reason: "it has a header but no tuck_plugin_register entry function".into(),
+            })?
     };
     let mut registrar = Registrar::new(origin);
-    register(&mut registrar).map_err(|e| PluginError::Register { origin: origin.to_string(), reason: e.to_string() })?;
+    register(&mut registrar).map_err(|e| PluginError::Register {
+        origin: origin.to_string(),
+        reason: e.to_string(),
+    })?;
     registry.add(registrar)
 }

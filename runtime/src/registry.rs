@@ -47,7 +47,9 @@ impl Registry {
             let mut registrar = Registrar::new(origin);
             // Built-ins are ours; a failure here is a bug that every test would show.
             register(&mut registrar).unwrap_or_else(|e| panic!("built-in plugin {origin}: {e}"));
-            registry.add(registrar).unwrap_or_else(|e| panic!("built-in plugin {origin}: {e}"));
+            registry
+                .add(registrar)
+                .unwrap_or_else(|e| panic!("built-in plugin {origin}: {e}"));
         }
         registry
     }
@@ -84,13 +86,34 @@ impl Registry {
         }
         for e in registrar.nodes {
             let name = e.manifest.name.clone();
-            self.nodes.insert(name, RegisteredNode { manifest: e.manifest, factory: e.factory, origin: origin.clone() });
+            self.nodes.insert(
+                name,
+                RegisteredNode {
+                    manifest: e.manifest,
+                    factory: e.factory,
+                    origin: origin.clone(),
+                },
+            );
         }
         for e in registrar.backends {
-            self.backends.insert(e.name, RegisteredBackend { doc: e.doc, factory: e.factory, origin: origin.clone() });
+            self.backends.insert(
+                e.name,
+                RegisteredBackend {
+                    doc: e.doc,
+                    factory: e.factory,
+                    origin: origin.clone(),
+                },
+            );
         }
         for e in registrar.models {
-            self.models.insert(e.name, Arc::new(RegisteredModel { doc: e.doc, factory: e.factory, origin: origin.clone() }));
+            self.models.insert(
+                e.name,
+                Arc::new(RegisteredModel {
+                    doc: e.doc,
+                    factory: e.factory,
+                    origin: origin.clone(),
+                }),
+            );
         }
         Ok(())
     }

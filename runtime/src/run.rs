@@ -175,19 +175,39 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         Some(name) => {
             let Some(entry) = registry.backends.get(name) else {
                 let known: Vec<&str> = registry.backends.keys().map(String::as_str).collect();
-                return error_report(started, None, format!("unknown backend `{name}`; available: none{}", known.iter().map(|k| format!(", {k}")).collect::<String>()));
+                return error_report(
+                    started,
+                    None,
+                    format!(
+                        "unknown backend `{name}`; available: none{}",
+                        known.iter().map(|k| format!(", {k}")).collect::<String>()
+                    ),
+                );
             };
-            let options = BackendOptions { scenario: config.scenario.clone(), seed: config.seed, settings: Default::default() };
+            let options = BackendOptions {
+                scenario: config.scenario.clone(),
+                seed: config.seed,
+                settings: Default::default(),
+            };
             match (entry.factory)(&options) {
                 Ok(b) => Some(b),
                 Err(e) => return error_report(started, None, format!("backend `{name}`: {e}")),
             }
         }
     };
-    let dir = config.log_dir.clone().unwrap_or_else(|| RunLog::fresh_dir(&config.log_root));
+    let dir = config
+        .log_dir
+        .clone()
+        .unwrap_or_else(|| RunLog::fresh_dir(&config.log_root));
     let log = match RunLog::create(&dir) {
         Ok(l) => SharedLog(Arc::new(Mutex::new(l))),
-        Err(e) => return error_report(started, None, format!("cannot create the run log {}: {e}", dir.display())),
+        Err(e) => {
+            return error_report(
+                started,
+                None,
+                format!("cannot create the run log {}: {e}", dir.display()),
+            )
+        }
     };
     log.with(|l| {
         l.line(0.0, "start", json!({
@@ -201,13 +221,24 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
     });
     let options = ExecOptions {
         backend,
-        observers: vec![Box::new(log.clone()), Box::new(Console { verbose: config.verbose })],
+        observers: vec![
+            Box::new(log.clone()),
+            Box::new(Console {
+                verbose: config.verbose,
+            }),
+        ],
         ..ExecOptions::default()
     };
     let mut exec = match Executor::new(&tree, &registry, options) {
         Ok(e) => e,
         Err(e) => {
-            log.with(|l| l.line(0.0, "end", json!({ "status": "error", "error": e.to_string() })));
+            log.with(|l| {
+                l.line(
+                    0.0,
+                    "end",
+                    json!({ "status": "error", "error": e.to_string() }),
+                )
+            });
             return error_report(started, Some(dir), e.to_string());
         }
     };
@@ -242,17 +273,27 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         faults: exec.faults().len(),
         interrupted,
     };
-    let faults: Vec<serde_json::Value> =
-        exec.faults().iter().map(|f| json!({ "t": f.t, "path": f.path, "message": f.message })).collect();
+    let faults: Vec<serde_json::Value> = exec
+        .faults()
+        .iter()
+        .map(|f| json!({ "t": f.t, "path": f.path, "message": f.message }))
+        .collect();
     let t_end = report.wall_s;
     let mut summary = report.to_json();
     summary["tree"] = json!(config.tree.display().to_string());
     summary["fault_list"] = json!(faults);
     summary["interrupted"] = json!(interrupted);
     log.with(|l| {
-        l.line(t_end, "end", json!({ "status": report.status.as_str(), "error": report.error }));
+        l.line(
+            t_end,
+            "end",
+            json!({ "status": report.status.as_str(), "error": report.error }),
+        );
         if let Err(e) = l.write_summary(&summary) {
-            eprintln!("warning: cannot write {}: {e}", dir.join("summary.json").display());
+            eprintln!(
+                "warning: cannot write {}: {e}",
+                dir.join("summary.json").display()
+            );
         }
         if let Some(e) = l.error() {
             eprintln!("warning: the run log lost events: {e}");

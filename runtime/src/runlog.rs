@@ -29,8 +29,16 @@ impl RunLog {
     /// Creates `dir` (and parents) and opens `events.jsonl` in it.
     pub fn create(dir: &Path) -> std::io::Result<Self> {
         std::fs::create_dir_all(dir)?;
-        let events = File::options().create(true).append(true).open(dir.join("events.jsonl"))?;
-        Ok(RunLog { dir: dir.to_path_buf(), events, files_written: 0, error: None })
+        let events = File::options()
+            .create(true)
+            .append(true)
+            .open(dir.join("events.jsonl"))?;
+        Ok(RunLog {
+            dir: dir.to_path_buf(),
+            events,
+            files_written: 0,
+            error: None,
+        })
     }
 
     /// A fresh folder under `root` named by the UTC time, e.g. `runs/2026-12-13T14-05-09Z`.
@@ -64,7 +72,11 @@ impl RunLog {
         }
         let mut text = fields.to_string();
         text.push('\n');
-        if let Err(e) = self.events.write_all(text.as_bytes()).and_then(|_| self.events.flush()) {
+        if let Err(e) = self
+            .events
+            .write_all(text.as_bytes())
+            .and_then(|_| self.events.flush())
+        {
             self.error = Some(format!("{}: {e}", self.dir.join("events.jsonl").display()));
         }
     }
@@ -83,34 +95,79 @@ impl RunLog {
             Value::Text(t) if t.len() <= INLINE_LIMIT => return Ok(json!({ "value": t })),
             _ => {}
         }
-        let safe: String = key.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' { c } else { '_' }).collect();
+        let safe: String = key
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
         // Files are numbered in write order, so `ls` shows a run's images in sequence.
         let stem = format!("{:05}_{safe}", self.files_written + 1);
         let png_name = format!("{stem}.png");
         let png_path = self.dir.join(&png_name);
         let wrote_png = match value {
             Value::Rgb(img) if img.data.len() == (img.width * img.height * 3) as usize => {
-                write_png(&png_path, img.width, img.height, png::ColorType::Rgb, png::BitDepth::Eight, &img.data)?;
+                write_png(
+                    &png_path,
+                    img.width,
+                    img.height,
+                    png::ColorType::Rgb,
+                    png::BitDepth::Eight,
+                    &img.data,
+                )?;
                 true
             }
             Value::Mask(m) if m.data.len() == (m.width * m.height) as usize => {
-                let gray: Vec<u8> = m.data.iter().map(|&b| if b != 0 { 255 } else { 0 }).collect();
-                write_png(&png_path, m.width, m.height, png::ColorType::Grayscale, png::BitDepth::Eight, &gray)?;
+                let gray: Vec<u8> = m
+                    .data
+                    .iter()
+                    .map(|&b| if b != 0 { 255 } else { 0 })
+                    .collect();
+                write_png(
+                    &png_path,
+                    m.width,
+                    m.height,
+                    png::ColorType::Grayscale,
+                    png::BitDepth::Eight,
+                    &gray,
+                )?;
                 true
             }
             Value::Depth(d) if d.data.len() == (d.width * d.height) as usize => {
                 let mut be = Vec::with_capacity(d.data.len() * 2);
                 for &m in &d.data {
-                    let mm = if m.is_finite() && m > 0.0 { (m * 1000.0).round().min(65535.0) as u16 } else { 0 };
+                    let mm = if m.is_finite() && m > 0.0 {
+                        (m * 1000.0).round().min(65535.0) as u16
+                    } else {
+                        0
+                    };
                     be.extend_from_slice(&mm.to_be_bytes());
                 }
-                write_png(&png_path, d.width, d.height, png::ColorType::Grayscale, png::BitDepth::Sixteen, &be)?;
+                write_png(
+                    &png_path,
+                    d.width,
+                    d.height,
+                    png::ColorType::Grayscale,
+                    png::BitDepth::Sixteen,
+                    &be,
+                )?;
                 true
             }
             Value::Grid(g) if g.levels.len() == GRID_SIZE * GRID_SIZE => {
                 let gray: Vec<u8> = g.levels.iter().map(|&l| l.saturating_mul(8)).collect();
                 let side = GRID_SIZE as u32;
-                write_png(&png_path, side, side, png::ColorType::Grayscale, png::BitDepth::Eight, &gray)?;
+                write_png(
+                    &png_path,
+                    side,
+                    side,
+                    png::ColorType::Grayscale,
+                    png::BitDepth::Eight,
+                    &gray,
+                )?;
                 true
             }
             _ => false,
@@ -121,7 +178,9 @@ impl RunLog {
         }
         let text = serde_json::to_string(value).map_err(std::io::Error::other)?;
         if text.len() <= INLINE_LIMIT {
-            return Ok(json!({ "value": serde_json::from_str::<Json>(&text).unwrap_or(Json::Null) }));
+            return Ok(
+                json!({ "value": serde_json::from_str::<Json>(&text).unwrap_or(Json::Null) }),
+            );
         }
         let name = format!("{stem}.json");
         std::fs::write(self.dir.join(&name), text)?;
@@ -132,7 +191,11 @@ impl RunLog {
 
 impl Observer for RunLog {
     fn on_transition(&mut self, t: f64, path: &str, from: NodeState, to: NodeState) {
-        self.line(t, "transition", json!({ "path": path, "from": from, "to": to }));
+        self.line(
+            t,
+            "transition",
+            json!({ "path": path, "from": from, "to": to }),
+        );
     }
 
     fn on_write(&mut self, t: f64, key: &str, value: &Value) {
@@ -159,13 +222,22 @@ impl Observer for RunLog {
     }
 }
 
-fn write_png(path: &Path, w: u32, h: u32, color: png::ColorType, depth: png::BitDepth, data: &[u8]) -> std::io::Result<()> {
+fn write_png(
+    path: &Path,
+    w: u32,
+    h: u32,
+    color: png::ColorType,
+    depth: png::BitDepth,
+    data: &[u8],
+) -> std::io::Result<()> {
     let file = std::io::BufWriter::new(File::create(path)?);
     let mut encoder = png::Encoder::new(file, w, h);
     encoder.set_color(color);
     encoder.set_depth(depth);
     let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
-    writer.write_image_data(data).map_err(std::io::Error::other)?;
+    writer
+        .write_image_data(data)
+        .map_err(std::io::Error::other)?;
     writer.finish().map_err(std::io::Error::other)
 }
 
@@ -182,7 +254,12 @@ pub fn brief(value: &Value) -> String {
         Value::Text(s) => s.clone(),
         Value::Rgb(i) => format!("Rgb {}×{}", i.width, i.height),
         Value::Depth(i) => format!("Depth {}×{}", i.width, i.height),
-        Value::Mask(m) => format!("Mask {}×{} ({} set)", m.width, m.height, m.data.iter().filter(|&&b| b != 0).count()),
+        Value::Mask(m) => format!(
+            "Mask {}×{} ({} set)",
+            m.width,
+            m.height,
+            m.data.iter().filter(|&&b| b != 0).count()
+        ),
         Value::Keypoints(k) => format!("Keypoints ({})", k.points.len()),
         Value::Grid(_) => "Grid".into(),
         Value::Plan(p) => format!("Plan ({} steps)", p.steps.len()),
@@ -193,7 +270,10 @@ pub fn brief(value: &Value) -> String {
 
 /// `YYYY-MM-DDTHH-MM-SSZ` (no colons, so it is a valid folder name everywhere).
 pub fn utc_stamp(time: std::time::SystemTime) -> String {
-    let secs = time.duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs() as i64).unwrap_or(0);
+    let secs = time
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
     let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
     // Howard Hinnant's civil_from_days.
     let z = days + 719_468;
@@ -205,7 +285,12 @@ pub fn utc_stamp(time: std::time::SystemTime) -> String {
     let day = doy - (153 * mp + 2) / 5 + 1;
     let month = if mp < 10 { mp + 3 } else { mp - 9 };
     let year = yoe + era * 400 + i64::from(month <= 2);
-    format!("{year:04}-{month:02}-{day:02}T{:02}-{:02}-{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}-{:02}-{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 #[cfg(test)]
@@ -216,7 +301,13 @@ mod tests {
     #[test]
     fn utc_stamps_match_known_dates() {
         assert_eq!(utc_stamp(UNIX_EPOCH), "1970-01-01T00-00-00Z");
-        assert_eq!(utc_stamp(UNIX_EPOCH + Duration::from_secs(951_782_400)), "2000-02-29T00-00-00Z");
-        assert_eq!(utc_stamp(UNIX_EPOCH + Duration::from_secs(1_797_171_909)), "2026-12-13T14-25-09Z");
+        assert_eq!(
+            utc_stamp(UNIX_EPOCH + Duration::from_secs(951_782_400)),
+            "2000-02-29T00-00-00Z"
+        );
+        assert_eq!(
+            utc_stamp(UNIX_EPOCH + Duration::from_secs(1_797_171_909)),
+            "2026-12-13T14-25-09Z"
+        );
     }
 }

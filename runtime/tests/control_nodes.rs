@@ -14,9 +14,19 @@ fn s(v: &[&str]) -> Vec<String> {
 #[test]
 fn sequence_resumes_a_running_child_and_stops_at_a_failure() {
     let reg = registry();
-    let mut run = start(&reg, "seq", &single(r#"Sequence([Script(script: "S"), Script(script: "RRS"), Script(script: "F"), Script(script: "S")])"#));
+    let mut run = start(
+        &reg,
+        "seq",
+        &single(
+            r#"Sequence([Script(script: "S"), Script(script: "RRS"), Script(script: "F"), Script(script: "S")])"#,
+        ),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
-    assert_eq!(run.calls("Script[0]"), s(&["start"]), "the first child is not re-run while the second runs");
+    assert_eq!(
+        run.calls("Script[0]"),
+        s(&["start"]),
+        "the first child is not re-run while the second runs"
+    );
     assert_eq!(run.calls("Script[1]"), s(&["start", "running", "running"]));
     assert_eq!(run.calls("Script[2]"), s(&["start"]));
     assert!(run.calls("Script[3]").is_empty());
@@ -26,7 +36,11 @@ fn sequence_resumes_a_running_child_and_stops_at_a_failure() {
 #[test]
 fn fallback_tries_children_until_one_succeeds() {
     let reg = registry();
-    let mut run = start(&reg, "fb", &single(r#"Fallback([Script(script: "F"), Script(script: "RS"), Script(script: "S")])"#));
+    let mut run = start(
+        &reg,
+        "fb",
+        &single(r#"Fallback([Script(script: "F"), Script(script: "RS"), Script(script: "S")])"#),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
     assert_eq!(run.calls("Script[1]"), s(&["start", "running"]));
     assert!(run.calls("Script[2]").is_empty());
@@ -35,21 +49,39 @@ fn fallback_tries_children_until_one_succeeds() {
 #[test]
 fn reactive_sequence_halts_the_running_child_when_its_condition_fails() {
     let reg = registry();
-    let mut run = start(&reg, "rseq", &single(r#"ReactiveSequence([Script(script: "S|S|F"), Script(script: "RRRRR")])"#));
+    let mut run = start(
+        &reg,
+        "rseq",
+        &single(r#"ReactiveSequence([Script(script: "S|S|F"), Script(script: "RRRRR")])"#),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
-    assert_eq!(run.calls("Script[0]"), s(&["start", "start", "start"]), "the condition is re-checked every tick");
+    assert_eq!(
+        run.calls("Script[0]"),
+        s(&["start", "start", "start"]),
+        "the condition is re-checked every tick"
+    );
     assert_eq!(run.calls("Script[1]"), s(&["start", "running", "halted"]));
     // The halt is observed before the parent's failure.
     let transitions = run.recorder.transitions();
-    let halted = transitions.iter().position(|(p, _, to)| p.ends_with("Script[1]") && *to == NodeState::Halted).unwrap();
-    let failed = transitions.iter().position(|(p, _, to)| p == "t" && *to == NodeState::Failure).unwrap();
+    let halted = transitions
+        .iter()
+        .position(|(p, _, to)| p.ends_with("Script[1]") && *to == NodeState::Halted)
+        .unwrap();
+    let failed = transitions
+        .iter()
+        .position(|(p, _, to)| p == "t" && *to == NodeState::Failure)
+        .unwrap();
     assert!(halted < failed);
 }
 
 #[test]
 fn reactive_fallback_halts_the_running_child_when_an_earlier_child_succeeds() {
     let reg = registry();
-    let mut run = start(&reg, "rfb", &single(r#"ReactiveFallback([Script(script: "F|F|S"), Script(script: "RRRRR")])"#));
+    let mut run = start(
+        &reg,
+        "rfb",
+        &single(r#"ReactiveFallback([Script(script: "F|F|S"), Script(script: "RRRRR")])"#),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
     assert_eq!(run.calls("Script[1]"), s(&["start", "running", "halted"]));
 }
@@ -57,17 +89,43 @@ fn reactive_fallback_halts_the_running_child_when_an_earlier_child_succeeds() {
 #[test]
 fn parallel_thresholds_and_halts_innermost_last_sibling_first() {
     let reg = registry();
-    let mut run = start(&reg, "par", &single(r#"Parallel(success: 1, children: [Script(script: "RRRR"), Script(script: "RRRR"), Script(script: "RS")])"#));
+    let mut run = start(
+        &reg,
+        "par",
+        &single(
+            r#"Parallel(success: 1, children: [Script(script: "RRRR"), Script(script: "RRRR"), Script(script: "RS")])"#,
+        ),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
-    let halts: Vec<String> = run.lifecycle().into_iter().filter(|l| l.ends_with("halted")).collect();
-    assert_eq!(halts, s(&["t/Script[1]: halted", "t/Script[0]: halted"]), "reverse tree order");
+    let halts: Vec<String> = run
+        .lifecycle()
+        .into_iter()
+        .filter(|l| l.ends_with("halted"))
+        .collect();
+    assert_eq!(
+        halts,
+        s(&["t/Script[1]: halted", "t/Script[0]: halted"]),
+        "reverse tree order"
+    );
 
-    let mut run = start(&reg, "par2", &single(r#"Parallel(success: 2, failure: 2, children: [Script(script: "S"), Script(script: "F"), Script(script: "RS")])"#));
+    let mut run = start(
+        &reg,
+        "par2",
+        &single(
+            r#"Parallel(success: 2, failure: 2, children: [Script(script: "S"), Script(script: "F"), Script(script: "RS")])"#,
+        ),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
     assert_eq!(run.exec.ticks(), 2);
 
     // Success becomes unreachable once too many children failed.
-    let mut run = start(&reg, "par3", &single(r#"Parallel(success: 2, failure: 3, children: [Script(script: "F"), Script(script: "F"), Script(script: "RRRRR")])"#));
+    let mut run = start(
+        &reg,
+        "par3",
+        &single(
+            r#"Parallel(success: 2, failure: 3, children: [Script(script: "F"), Script(script: "F"), Script(script: "RRRRR")])"#,
+        ),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
     assert_eq!(run.calls("Script[2]"), s(&["start", "halted"]));
 }
@@ -89,11 +147,22 @@ fn decorators_invert_and_force() {
 #[test]
 fn retry_restarts_a_failed_child_up_to_its_attempts() {
     let reg = registry();
-    let mut run = start(&reg, "retry", &single(r#"Retry(3, Script(script: "F|RF|S"))"#));
+    let mut run = start(
+        &reg,
+        "retry",
+        &single(r#"Retry(3, Script(script: "F|RF|S"))"#),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
-    assert_eq!(run.calls("Script"), s(&["start", "start", "running", "start"]));
+    assert_eq!(
+        run.calls("Script"),
+        s(&["start", "start", "running", "start"])
+    );
 
-    let mut run = start(&reg, "retry2", &single(r#"Retry(attempts: 2, child: Script(script: "F|F|S"))"#));
+    let mut run = start(
+        &reg,
+        "retry2",
+        &single(r#"Retry(attempts: 2, child: Script(script: "F|F|S"))"#),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
     assert_eq!(run.calls("Script"), s(&["start", "start"]));
 }
@@ -105,7 +174,11 @@ fn repeat_runs_its_child_n_times_and_stops_at_a_failure() {
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
     assert_eq!(run.calls("Script").len(), 3);
 
-    let mut run = start(&reg, "rep2", &single(r#"Repeat(3, Script(script: "S|F|S"))"#));
+    let mut run = start(
+        &reg,
+        "rep2",
+        &single(r#"Repeat(3, Script(script: "S|F|S"))"#),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
     assert_eq!(run.calls("Script").len(), 2);
 }
@@ -116,25 +189,53 @@ fn timeout_halts_a_child_that_runs_too_long() {
     let mut run = start(&reg, "to", &single(r#"Timeout(1.0, Script(script: "R"))"#));
     assert_eq!(run.until_done(20, 0.3), Outcome::Failure);
     // t = 0, 0.3, 0.6, 0.9 ticked; at 1.2 the limit is past and the child is halted instead.
-    assert_eq!(run.calls("Script"), s(&["start", "running", "running", "running", "halted"]));
+    assert_eq!(
+        run.calls("Script"),
+        s(&["start", "running", "running", "running", "halted"])
+    );
 
-    let mut run = start(&reg, "to2", &single(r#"Timeout(1.0, Script(script: "RRS"))"#));
+    let mut run = start(
+        &reg,
+        "to2",
+        &single(r#"Timeout(1.0, Script(script: "RRS"))"#),
+    );
     assert_eq!(run.until_done(20, 0.3), Outcome::Success);
 }
 
 #[test]
 fn while_loops_while_its_condition_succeeds_within_its_budget() {
     let reg = registry();
-    let mut run = start(&reg, "wh", &single(r#"While(condition: Script(script: "S|S|F"), body: Script(script: "RS"))"#));
+    let mut run = start(
+        &reg,
+        "wh",
+        &single(r#"While(condition: Script(script: "S|S|F"), body: Script(script: "RS"))"#),
+    );
     assert_eq!(run.until_done(20, 0.0), Outcome::Success);
-    assert_eq!(run.calls("Script[1]"), s(&["start", "running", "start", "running"]));
+    assert_eq!(
+        run.calls("Script[1]"),
+        s(&["start", "running", "start", "running"])
+    );
 
-    let mut run = start(&reg, "wh2", &single(r#"While(condition: Script(script: "S"), body: Script(script: "S"), max_iterations: 3)"#));
+    let mut run = start(
+        &reg,
+        "wh2",
+        &single(
+            r#"While(condition: Script(script: "S"), body: Script(script: "S"), max_iterations: 3)"#,
+        ),
+    );
     assert_eq!(run.until_done(20, 0.0), Outcome::Failure);
     assert_eq!(run.calls("Script[1]").len(), 3);
 
-    let mut run = start(&reg, "wh3", &single(r#"While(Script(script: "S|F"), Script(script: "F"))"#));
-    assert_eq!(run.until_done(20, 0.0), Outcome::Failure, "a failing body fails the loop");
+    let mut run = start(
+        &reg,
+        "wh3",
+        &single(r#"While(Script(script: "S|F"), Script(script: "F"))"#),
+    );
+    assert_eq!(
+        run.until_done(20, 0.0),
+        Outcome::Failure,
+        "a failing body fails the loop"
+    );
 }
 
 #[test]
@@ -142,30 +243,58 @@ fn halting_a_control_node_halts_its_running_descendants() {
     let reg = registry();
     // The reactive condition fails on tick 2 while Retry → Sequence → Script runs: everything below is halted,
     // the Script first.
-    let mut run = start(&reg, "deep", &single(r#"ReactiveSequence([Script(script: "S|F"), Retry(2, Sequence([Script(script: "S"), Script(script: "RRRR")]))])"#));
+    let mut run = start(
+        &reg,
+        "deep",
+        &single(
+            r#"ReactiveSequence([Script(script: "S|F"), Retry(2, Sequence([Script(script: "S"), Script(script: "RRRR")]))])"#,
+        ),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
-    let halted: Vec<String> = run.recorder.transitions().into_iter().filter(|(_, _, to)| *to == NodeState::Halted).map(|(p, _, _)| p).collect();
+    let halted: Vec<String> = run
+        .recorder
+        .transitions()
+        .into_iter()
+        .filter(|(_, _, to)| *to == NodeState::Halted)
+        .map(|(p, _, _)| p)
+        .collect();
     assert_eq!(halted, s(&["t/Retry[1]/Sequence/Script[1]", "t/Retry[1]"]));
 }
 
 #[test]
 fn stopping_the_run_halts_running_nodes_and_stops_the_backend() {
     let reg = registry();
-    let mut run = start(&reg, "stop", &single(r#"Parallel([Script(script: "R"), Script(script: "R")])"#));
+    let mut run = start(
+        &reg,
+        "stop",
+        &single(r#"Parallel([Script(script: "R"), Script(script: "R")])"#),
+    );
     assert_eq!(run.exec.tick(), Outcome::Running);
     run.exec.stop("test stop");
     assert_eq!(run.exec.outcome(), &Outcome::Error("test stop".into()));
     assert_eq!(run.calls("Script[0]"), s(&["start", "halted"]));
     assert_eq!(run.calls("Script[1]"), s(&["start", "halted"]));
     assert_eq!(*run.backend.calls.lock().unwrap(), s(&["stop"]));
-    assert_eq!(run.exec.tick(), Outcome::Error("test stop".into()), "a stopped run is not ticked again");
+    assert_eq!(
+        run.exec.tick(),
+        Outcome::Error("test stop".into()),
+        "a stopped run is not ticked again"
+    );
 }
 
 #[test]
 fn a_node_error_is_a_failure_with_a_fault_naming_its_path() {
     let reg = registry();
-    let mut run = start(&reg, "err", &single(r#"Fallback([Script(script: "E"), Script(script: "S")])"#));
-    assert_eq!(run.until_done(10, 0.0), Outcome::Success, "fail_node: the fallback goes on");
+    let mut run = start(
+        &reg,
+        "err",
+        &single(r#"Fallback([Script(script: "E"), Script(script: "S")])"#),
+    );
+    assert_eq!(
+        run.until_done(10, 0.0),
+        Outcome::Success,
+        "fail_node: the fallback goes on"
+    );
     let faults = run.exec.faults();
     assert_eq!(faults.len(), 1);
     assert_eq!(faults[0].path, "t/Script[0]");
@@ -175,9 +304,19 @@ fn a_node_error_is_a_failure_with_a_fault_naming_its_path() {
 #[test]
 fn a_panicking_node_fails_with_its_message() {
     let reg = registry();
-    let mut run = start(&reg, "panic", &single(r#"Fallback([Script(script: "RP"), Script(script: "S")])"#));
+    let mut run = start(
+        &reg,
+        "panic",
+        &single(r#"Fallback([Script(script: "RP"), Script(script: "S")])"#),
+    );
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
-    assert!(run.exec.faults()[0].message.contains("panicked: scripted panic"), "{:?}", run.exec.faults());
+    assert!(
+        run.exec.faults()[0]
+            .message
+            .contains("panicked: scripted panic"),
+        "{:?}",
+        run.exec.faults()
+    );
 }
 
 #[test]
@@ -190,9 +329,17 @@ fn abort_tree_policy_stops_everything_at_the_first_error() {
     )"#;
     let mut run = start(&reg, "abort", text);
     let outcome = run.until_done(10, 0.0);
-    let Outcome::Error(reason) = outcome else { panic!("{outcome:?}") };
-    assert!(reason.contains("t/Fallback[1]/Script[0]") && reason.contains("scripted error"), "{reason}");
-    assert!(run.calls("Fallback[1]/Script[1]").is_empty(), "nothing is ticked after the abort");
+    let Outcome::Error(reason) = outcome else {
+        panic!("{outcome:?}")
+    };
+    assert!(
+        reason.contains("t/Fallback[1]/Script[0]") && reason.contains("scripted error"),
+        "{reason}"
+    );
+    assert!(
+        run.calls("Fallback[1]/Script[1]").is_empty(),
+        "nothing is ticked after the abort"
+    );
     assert_eq!(run.calls("t/Script[0]"), s(&["start", "halted"]));
     assert_eq!(*run.backend.calls.lock().unwrap(), s(&["stop"]));
 }
@@ -202,9 +349,21 @@ fn every_tick_is_reported_with_the_root_status() {
     let reg = registry();
     let mut run = start(&reg, "ticks", &single(r#"Script(script: "RRS")"#));
     run.until_done(10, 0.0);
-    let ticks: Vec<(u64, Status)> = run.recorder.events().into_iter().filter_map(|e| match e {
-        Event::Tick { tick, status } => Some((tick, status)),
-        _ => None,
-    }).collect();
-    assert_eq!(ticks, vec![(1, Status::Running), (2, Status::Running), (3, Status::Success)]);
+    let ticks: Vec<(u64, Status)> = run
+        .recorder
+        .events()
+        .into_iter()
+        .filter_map(|e| match e {
+            Event::Tick { tick, status } => Some((tick, status)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        ticks,
+        vec![
+            (1, Status::Running),
+            (2, Status::Running),
+            (3, Status::Success)
+        ]
+    );
 }

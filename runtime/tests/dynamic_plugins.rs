@@ -11,15 +11,25 @@ use tuck_runtime::{PluginError, Registry};
 
 /// `target/<profile>/deps/libtuck_example.so`, built because tuck-example is a dev-dependency.
 fn example_plugin() -> PathBuf {
-    let deps = std::env::current_exe().unwrap().parent().unwrap().to_path_buf();
-    let path = deps.join(format!("{}tuck_example{}", std::env::consts::DLL_PREFIX, std::env::consts::DLL_SUFFIX));
+    let deps = std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let path = deps.join(format!(
+        "{}tuck_example{}",
+        std::env::consts::DLL_PREFIX,
+        std::env::consts::DLL_SUFFIX
+    ));
     assert!(path.exists(), "{} was not built", path.display());
     path
 }
 
 /// A copy of the example plugin in a folder of its own (so a patched copy is a different file).
 fn copy_of_plugin(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plugins").join(name);
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("plugins")
+        .join(name);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("libtuck_example.so");
     std::fs::copy(example_plugin(), &path).unwrap();
@@ -32,7 +42,10 @@ fn patch_header(name: &str, offset: usize, bytes: &[u8]) -> PathBuf {
     let mut data = std::fs::read(&path).unwrap();
     let mut needle = PLUGIN_MAGIC.to_vec();
     needle.extend_from_slice(&API_VERSION.to_ne_bytes());
-    let at = data.windows(needle.len()).position(|w| w == needle).expect("header in the library");
+    let at = data
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .expect("header in the library");
     data[at + offset..at + offset + bytes.len()].copy_from_slice(bytes);
     std::fs::write(&path, data).unwrap();
     path
@@ -79,9 +92,20 @@ fn a_panic_inside_the_plugin_is_a_failure_and_the_host_lives_on() {
     let mut exec = tuck_runtime::Executor::new(&spec, &reg, Default::default()).unwrap();
     assert_eq!(exec.tick(), tuck_runtime::Outcome::Success);
     let faults = exec.faults();
-    assert!(faults[0].message.contains("panicked: ExampleFaulty panicked on purpose"), "{faults:?}");
-    assert!(faults[1].message.contains("failed on purpose"), "{faults:?}");
-    assert_eq!(exec.blackboard().by_name("alive"), Some(&tuck_api::Value::Bool(true)));
+    assert!(
+        faults[0]
+            .message
+            .contains("panicked: ExampleFaulty panicked on purpose"),
+        "{faults:?}"
+    );
+    assert!(
+        faults[1].message.contains("failed on purpose"),
+        "{faults:?}"
+    );
+    assert_eq!(
+        exec.blackboard().by_name("alive"),
+        Some(&tuck_api::Value::Bool(true))
+    );
 }
 
 #[test]
@@ -89,7 +113,13 @@ fn a_mismatched_api_version_is_refused_naming_the_field() {
     let path = patch_header("api_mismatch", 8, &(API_VERSION + 1).to_ne_bytes());
     let err = load_plugin(&mut Registry::with_builtins(), &path).unwrap_err();
     assert!(matches!(err, PluginError::Incompatible { .. }), "{err}");
-    assert!(err.to_string().contains(&format!("api_version mismatch: plugin has {}, host has {API_VERSION}", API_VERSION + 1)), "{err}");
+    assert!(
+        err.to_string().contains(&format!(
+            "api_version mismatch: plugin has {}, host has {API_VERSION}",
+            API_VERSION + 1
+        )),
+        "{err}"
+    );
 }
 
 #[test]
@@ -99,31 +129,57 @@ fn a_plugin_from_another_compiler_is_refused_naming_both_versions() {
     let mut field = fake.to_vec();
     field.resize(RUSTC_VERSION.len().max(fake.len()) + 1, 0);
     let path = patch_header("rustc_mismatch", 12, &field);
-    let err = load_plugin(&mut Registry::with_builtins(), &path).unwrap_err().to_string();
-    assert!(err.contains("rustc_version mismatch") && err.contains("rustc 1.0.0") && err.contains(RUSTC_VERSION), "{err}");
+    let err = load_plugin(&mut Registry::with_builtins(), &path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("rustc_version mismatch")
+            && err.contains("rustc 1.0.0")
+            && err.contains(RUSTC_VERSION),
+        "{err}"
+    );
 }
 
 #[test]
 fn a_library_that_is_not_a_plugin_is_refused() {
-    let sysroot = std::process::Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into()))
-        .args(["--print", "sysroot"])
-        .output()
-        .unwrap();
+    let sysroot =
+        std::process::Command::new(std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into()))
+            .args(["--print", "sysroot"])
+            .output()
+            .unwrap();
     let sysroot = PathBuf::from(String::from_utf8(sysroot.stdout).unwrap().trim());
-    let libstd = std::fs::read_dir(sysroot.join("lib/rustlib").join(env!("TUCK_TEST_TARGET")).join("lib"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.file_name().unwrap().to_string_lossy().starts_with("libstd-") && p.extension().is_some_and(|e| e == "so"))
-        .expect("the toolchain ships libstd as a shared library");
+    let libstd = std::fs::read_dir(
+        sysroot
+            .join("lib/rustlib")
+            .join(env!("TUCK_TEST_TARGET"))
+            .join("lib"),
+    )
+    .unwrap()
+    .map(|e| e.unwrap().path())
+    .find(|p| {
+        p.file_name()
+            .unwrap()
+            .to_string_lossy()
+            .starts_with("libstd-")
+            && p.extension().is_some_and(|e| e == "so")
+    })
+    .expect("the toolchain ships libstd as a shared library");
     let err = load_plugin(&mut Registry::with_builtins(), &libstd).unwrap_err();
     assert!(matches!(err, PluginError::NotAPlugin { .. }), "{err}");
-    assert!(err.to_string().contains("exports no TUCK_PLUGIN_HEADER"), "{err}");
+    assert!(
+        err.to_string().contains("exports no TUCK_PLUGIN_HEADER"),
+        "{err}"
+    );
 
     let text = common::tree_file("not_a_library", "(main: \"t\", trees: {})");
     let err = load_plugin(&mut Registry::with_builtins(), &text).unwrap_err();
     assert!(err.to_string().contains("not a shared library"), "{err}");
 
-    let err = load_plugin(&mut Registry::with_builtins(), Path::new("/nonexistent/libx.so")).unwrap_err();
+    let err = load_plugin(
+        &mut Registry::with_builtins(),
+        Path::new("/nonexistent/libx.so"),
+    )
+    .unwrap_err();
     assert!(matches!(err, PluginError::Open { .. }), "{err}");
 }
 
@@ -134,8 +190,13 @@ fn a_node_name_registered_twice_is_refused_naming_the_owner() {
     let mut reg = Registry::with_builtins();
     load_plugin(&mut reg, &first).unwrap();
     let err = load_plugin(&mut reg, &second).unwrap_err();
-    let PluginError::Duplicate { name, owner, .. } = &err else { panic!("{err}") };
+    let PluginError::Duplicate { name, owner, .. } = &err else {
+        panic!("{err}")
+    };
     assert!(name.starts_with("Example"));
     assert_eq!(Path::new(owner), first.canonicalize().unwrap());
-    assert!(err.to_string().contains("is already registered by"), "{err}");
+    assert!(
+        err.to_string().contains("is already registered by"),
+        "{err}"
+    );
 }

@@ -27,13 +27,41 @@ fn a_subtree_sees_only_its_own_keys_and_the_remapped_ones() {
     let mut run = start(&reg, "subtree", text);
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
     let bb = run.exec.blackboard();
-    assert_eq!(bb.by_name("result"), Some(&Value::Int(41)), "y → result in the caller");
-    assert_eq!(bb.by_name("again"), Some(&Value::Int(41)), "the second instance read the first one's output");
-    assert_eq!(bb.by_name("local"), None, "a subtree's own keys stay in its scope");
-    assert_eq!(bb.by_name("child#1/local"), Some(&Value::Int(7)), "literal remap");
-    assert_eq!(bb.by_name("child#2/local"), Some(&Value::Int(8)), "each instance has its own scope");
-    assert_eq!(bb.by_name("child#1/leak"), Some(&Value::Text("isolated".into())), "the caller's keys are invisible");
-    assert!(run.exec.faults().iter().any(|f| f.message.contains("input `input` has no value yet")));
+    assert_eq!(
+        bb.by_name("result"),
+        Some(&Value::Int(41)),
+        "y → result in the caller"
+    );
+    assert_eq!(
+        bb.by_name("again"),
+        Some(&Value::Int(41)),
+        "the second instance read the first one's output"
+    );
+    assert_eq!(
+        bb.by_name("local"),
+        None,
+        "a subtree's own keys stay in its scope"
+    );
+    assert_eq!(
+        bb.by_name("child#1/local"),
+        Some(&Value::Int(7)),
+        "literal remap"
+    );
+    assert_eq!(
+        bb.by_name("child#2/local"),
+        Some(&Value::Int(8)),
+        "each instance has its own scope"
+    );
+    assert_eq!(
+        bb.by_name("child#1/leak"),
+        Some(&Value::Text("isolated".into())),
+        "the caller's keys are invisible"
+    );
+    assert!(run
+        .exec
+        .faults()
+        .iter()
+        .any(|f| f.message.contains("input `input` has no value yet")));
 }
 
 #[test]
@@ -49,7 +77,13 @@ fn writing_to_a_key_remapped_to_a_literal_is_refused_at_load() {
     let path = common::tree_file("remap_literal_output", text);
     let raw = tuck_runtime::tree::read_header(&path).unwrap();
     let spec = tuck_runtime::tree::validate(&raw, &reg).unwrap();
-    let err = tuck_runtime::Executor::new(&spec, &reg, Default::default()).err().unwrap();
+    let err = tuck_runtime::Executor::new(&spec, &reg, Default::default())
+        .err()
+        .unwrap();
     assert_eq!((err.pos.line, err.pos.col), (5, 22));
-    assert!(err.message.contains("remaps to a literal"), "{}", err.message);
+    assert!(
+        err.message.contains("remaps to a literal"),
+        "{}",
+        err.message
+    );
 }

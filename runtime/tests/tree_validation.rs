@@ -12,7 +12,15 @@ fn error_of(name: &str, text: &str) -> (u32, u32, String) {
     let result = tree::read_header(&path).and_then(|raw| tree::validate(&raw, &reg));
     let e = result.expect_err("the tree should be refused");
     let shown = e.to_string();
-    assert!(shown.starts_with(&format!("{}:{}:{}: ", path.display(), e.pos.line, e.pos.col)), "{shown}");
+    assert!(
+        shown.starts_with(&format!(
+            "{}:{}:{}: ",
+            path.display(),
+            e.pos.line,
+            e.pos.col
+        )),
+        "{shown}"
+    );
     (e.pos.line, e.pos.col, e.message)
 }
 
@@ -22,7 +30,9 @@ fn tree_with(body: &str) -> String {
 
 /// 1-based (line, column) of the first occurrence of `needle` in `text`.
 fn pos_of(text: &str, needle: &str) -> (u32, u32) {
-    let at = text.find(needle).unwrap_or_else(|| panic!("{needle:?} not in {text}"));
+    let at = text
+        .find(needle)
+        .unwrap_or_else(|| panic!("{needle:?} not in {text}"));
     let before = &text[..at];
     let line = before.matches('\n').count() as u32 + 1;
     let col = before.rsplit('\n').next().unwrap().chars().count() as u32 + 1;
@@ -34,7 +44,10 @@ fn unknown_node_with_a_suggestion() {
     let text = tree_with("Sequence([Wiat(seconds: 1.0)])");
     let (l, c, m) = error_of("unknown_node", &text);
     assert_eq!((l, c), pos_of(&text, "Wiat"));
-    assert!(m.contains("unknown node `Wiat`") && m.contains("did you mean `Wait`"), "{m}");
+    assert!(
+        m.contains("unknown node `Wiat`") && m.contains("did you mean `Wait`"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -42,7 +55,12 @@ fn unknown_port_lists_what_the_node_takes() {
     let text = tree_with(r#"Takes(model: "m", rgb: "{img}", colour: 3)"#);
     let (l, c, m) = error_of("unknown_port", &text);
     assert_eq!((l, c), pos_of(&text, "colour"));
-    assert!(m.contains("unknown port or parameter `colour`") && m.contains("input rgb") && m.contains("parameter rate"), "{m}");
+    assert!(
+        m.contains("unknown port or parameter `colour`")
+            && m.contains("input rgb")
+            && m.contains("parameter rate"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -69,15 +87,27 @@ fn wrong_literal_types() {
     let text = tree_with(r#"Takes(model: "m", rgb: 4)"#);
     let (l, c, m) = error_of("literal_image", &text);
     assert_eq!((l, c), pos_of(&text, "4)"));
-    assert!(m.contains("takes Rgb, which only comes from the blackboard"), "{m}");
+    assert!(
+        m.contains("takes Rgb, which only comes from the blackboard"),
+        "{m}"
+    );
 
     let (_, _, m) = error_of("param_type", &tree_with(r#"Takes(model: 7, rgb: "{img}")"#));
-    assert!(m.contains("parameter `model` of Takes: expected Text, found Int"), "{m}");
+    assert!(
+        m.contains("parameter `model` of Takes: expected Text, found Int"),
+        "{m}"
+    );
 
-    let (_, _, m) = error_of("param_range", &tree_with(r#"Takes(model: "m", rgb: "{img}", rate: 1.5)"#));
+    let (_, _, m) = error_of(
+        "param_range",
+        &tree_with(r#"Takes(model: "m", rgb: "{img}", rate: 1.5)"#),
+    );
     assert!(m.contains("outside the allowed range 0..=1"), "{m}");
 
-    let (_, _, m) = error_of("param_key", &tree_with(r#"Takes(model: "{m}", rgb: "{img}")"#));
+    let (_, _, m) = error_of(
+        "param_key",
+        &tree_with(r#"Takes(model: "{m}", rgb: "{img}")"#),
+    );
     assert!(m.contains("takes a literal, not a blackboard key"), "{m}");
 }
 
@@ -94,7 +124,10 @@ fn empty_composite() {
     let text = tree_with("Fallback([Sequence([])])");
     let (l, c, m) = error_of("empty", &text);
     assert_eq!((l, c), pos_of(&text, "[])"));
-    assert!(m.contains("empty composite: Sequence needs at least one child"), "{m}");
+    assert!(
+        m.contains("empty composite: Sequence needs at least one child"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -102,7 +135,10 @@ fn unknown_subtree() {
     let text = tree_with(r#"SubTree(id: "nope")"#);
     let (l, c, m) = error_of("unknown_subtree", &text);
     assert_eq!((l, c), pos_of(&text, "\"nope\""));
-    assert!(m.contains("unknown subtree \"nope\"; trees in this file: t"), "{m}");
+    assert!(
+        m.contains("unknown subtree \"nope\"; trees in this file: t"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -127,7 +163,10 @@ fn control_node_arguments() {
     assert!(m.contains("`attempts` must be an integer in 1.."), "{m}");
     let (_, _, m) = error_of("timeout_neg", &tree_with("Timeout(-1, Wait)"));
     assert!(m.contains("positive number"), "{m}");
-    let (_, _, m) = error_of("parallel_k", &tree_with("Parallel(success: 3, children: [Wait, Wait])"));
+    let (_, _, m) = error_of(
+        "parallel_k",
+        &tree_with("Parallel(success: 3, children: [Wait, Wait])"),
+    );
     assert!(m.contains("`success` must be an integer in 1..=2"), "{m}");
     let (_, _, m) = error_of("while_missing", &tree_with("While(condition: Wait)"));
     assert!(m.contains("While is missing `body`"), "{m}");
@@ -137,14 +176,32 @@ fn control_node_arguments() {
 
 #[test]
 fn top_level_problems() {
-    let (l, c, m) = error_of("main_missing", "(\n  main: \"x\",\n  trees: { \"t\": Wait },\n)");
+    let (l, c, m) = error_of(
+        "main_missing",
+        "(\n  main: \"x\",\n  trees: { \"t\": Wait },\n)",
+    );
     assert_eq!((l, c), (2, 9));
-    assert!(m.contains("main tree \"x\" is not defined; trees: t"), "{m}");
-    let (_, _, m) = error_of("unknown_field", "(main: \"t\", trees: {\"t\": Wait}, plugin: [])");
+    assert!(
+        m.contains("main tree \"x\" is not defined; trees: t"),
+        "{m}"
+    );
+    let (_, _, m) = error_of(
+        "unknown_field",
+        "(main: \"t\", trees: {\"t\": Wait}, plugin: [])",
+    );
     assert!(m.contains("unknown field `plugin` of the tree file; expected main, trees, plugins, blackboard, on_error"), "{m}");
-    let (_, _, m) = error_of("policy", "(main: \"t\", trees: {\"t\": Wait}, on_error: \"explode\")");
-    assert!(m.contains("on_error is \"fail_node\" or \"abort_tree\""), "{m}");
-    let (_, _, m) = error_of("bad_key", &tree_with(r#"SetValue(value: 1, output: "{not a key}")"#));
+    let (_, _, m) = error_of(
+        "policy",
+        "(main: \"t\", trees: {\"t\": Wait}, on_error: \"explode\")",
+    );
+    assert!(
+        m.contains("on_error is \"fail_node\" or \"abort_tree\""),
+        "{m}"
+    );
+    let (_, _, m) = error_of(
+        "bad_key",
+        &tree_with(r#"SetValue(value: 1, output: "{not a key}")"#),
+    );
     assert!(m.contains("bad blackboard key `not a key`"), "{m}");
 }
 
@@ -174,7 +231,8 @@ fn every_shipped_tree_is_valid_ron_and_a_valid_tuck_tree() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "ron") {
             let text = std::fs::read_to_string(&path).unwrap();
-            ron::from_str::<ron::Value>(&text).unwrap_or_else(|e| panic!("{}: not RON: {e}", path.display()));
+            ron::from_str::<ron::Value>(&text)
+                .unwrap_or_else(|e| panic!("{}: not RON: {e}", path.display()));
             let mut reg = registry();
             tree::load(&path, &mut reg).unwrap_or_else(|e| panic!("{e}"));
             checked += 1;

@@ -21,7 +21,9 @@ pub struct Observation {
 pub enum Motion {
     /// No manipulation was started, or the last one was stopped.
     Idle,
-    Moving { progress: f32 },
+    Moving {
+        progress: f32,
+    },
     Done,
     /// The manipulation ended without doing its job (e.g. nothing to grasp); the world is as the backend left it.
     Failed(String),

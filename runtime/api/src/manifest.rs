@@ -73,19 +73,34 @@ impl Manifest {
 
     /// A required input port.
     pub fn input(mut self, name: &str, ty: Ty, doc: &str) -> Self {
-        self.inputs.push(PortSpec { name: name.into(), ty, doc: doc.into(), required: true });
+        self.inputs.push(PortSpec {
+            name: name.into(),
+            ty,
+            doc: doc.into(),
+            required: true,
+        });
         self
     }
 
     /// An input port the tree may leave unconnected.
     pub fn optional_input(mut self, name: &str, ty: Ty, doc: &str) -> Self {
-        self.inputs.push(PortSpec { name: name.into(), ty, doc: doc.into(), required: false });
+        self.inputs.push(PortSpec {
+            name: name.into(),
+            ty,
+            doc: doc.into(),
+            required: false,
+        });
         self
     }
 
     /// An output port; unconnected outputs are simply not written.
     pub fn output(mut self, name: &str, ty: Ty, doc: &str) -> Self {
-        self.outputs.push(PortSpec { name: name.into(), ty, doc: doc.into(), required: false });
+        self.outputs.push(PortSpec {
+            name: name.into(),
+            ty,
+            doc: doc.into(),
+            required: false,
+        });
         self
     }
 
@@ -163,7 +178,10 @@ impl ParamSpec {
         }
         if let (false, Value::Text(word)) = (self.choices.is_empty(), value) {
             if !self.choices.iter().any(|c| c == word) {
-                return Err(format!("\"{word}\" is not one of {}", self.choices.join(", ")));
+                return Err(format!(
+                    "\"{word}\" is not one of {}",
+                    self.choices.join(", ")
+                ));
             }
         }
         Ok(())
@@ -184,7 +202,11 @@ impl Params {
             .get(name)
             .ok_or_else(|| NodeError::Param(format!("parameter `{name}` is not set")))?;
         T::from_value(value.clone()).ok_or_else(|| {
-            NodeError::Param(format!("parameter `{name}` must be {}, found {}", T::TY, value.ty()))
+            NodeError::Param(format!(
+                "parameter `{name}` must be {}, found {}",
+                T::TY,
+                value.ty()
+            ))
         })
     }
 }

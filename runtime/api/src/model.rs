@@ -40,17 +40,27 @@ pub trait ForwardModel: Send {
     fn name(&self) -> &str;
     fn encode(&mut self, state: &Grid) -> Result<Latent, ModelError>;
     /// One manipulation-module step per pair `(latents[i], actions[i])`.
-    fn manipulate(&mut self, latents: &[Latent], actions: &[GridAction]) -> Result<Vec<Latent>, ModelError>;
+    fn manipulate(
+        &mut self,
+        latents: &[Latent],
+        actions: &[GridAction],
+    ) -> Result<Vec<Latent>, ModelError>;
     fn decode(&mut self, latents: &[Latent]) -> Result<Vec<LevelMap>, ModelError>;
 
     /// The final state of each plan (all plans the same length), starting from `state`. The default chains
     /// `manipulate` step by step over the whole batch and decodes once.
-    fn predict(&mut self, state: &Latent, plans: &[Vec<GridAction>]) -> Result<Vec<LevelMap>, ModelError> {
+    fn predict(
+        &mut self,
+        state: &Latent,
+        plans: &[Vec<GridAction>],
+    ) -> Result<Vec<LevelMap>, ModelError> {
         let Some(steps) = plans.first().map(Vec::len) else {
             return Ok(Vec::new());
         };
         if plans.iter().any(|p| p.len() != steps) {
-            return Err(ModelError::Input("all plans in a batch must have the same length".into()));
+            return Err(ModelError::Input(
+                "all plans in a batch must have the same length".into(),
+            ));
         }
         let mut latents = vec![state.clone(); plans.len()];
         for k in 0..steps {

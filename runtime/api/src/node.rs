@@ -60,7 +60,11 @@ impl dyn Context + '_ {
         match self.read(port)? {
             None => Ok(None),
             Some(value) => T::from_value(value.clone()).map(Some).ok_or_else(|| {
-                NodeError::Port(format!("input `{port}` must be {}, found {}", T::TY, value.ty()))
+                NodeError::Port(format!(
+                    "input `{port}` must be {}, found {}",
+                    T::TY,
+                    value.ty()
+                ))
             }),
         }
     }

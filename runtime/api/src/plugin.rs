@@ -147,7 +147,12 @@ pub struct Registrar {
 impl Registrar {
     /// `origin` says who registers (a path or `built-in <crate>`); error messages quote it.
     pub fn new(origin: &str) -> Self {
-        Registrar { origin: origin.to_string(), nodes: Vec::new(), backends: Vec::new(), models: Vec::new() }
+        Registrar {
+            origin: origin.to_string(),
+            nodes: Vec::new(),
+            backends: Vec::new(),
+            models: Vec::new(),
+        }
     }
 
     pub fn origin(&self) -> &str {
@@ -159,7 +164,10 @@ impl Registrar {
         let manifest = guard(T::manifest).map_err(RegisterError::Panic)?;
         validate_manifest(&manifest)?;
         if self.nodes.iter().any(|e| e.manifest.name == manifest.name) {
-            return Err(RegisterError::Duplicate { kind: "node", name: manifest.name });
+            return Err(RegisterError::Duplicate {
+                kind: "node",
+                name: manifest.name,
+            });
         }
         let factory: NodeFactory = Box::new(|params: &Params| {
             let node = guard(|| T::create(params)).map_err(NodeError::Panic)??;
@@ -176,49 +184,80 @@ impl Registrar {
         F: Fn(&BackendOptions) -> Result<B, BackendError> + Send + Sync + 'static,
     {
         if self.backends.iter().any(|e| e.name == name) {
-            return Err(RegisterError::Duplicate { kind: "backend", name: name.into() });
+            return Err(RegisterError::Duplicate {
+                kind: "backend",
+                name: name.into(),
+            });
         }
         let factory: BackendFactory = Box::new(move |options: &BackendOptions| {
             let backend = guard(|| factory(options)).map_err(BackendError::Panic)??;
             Ok(Box::new(Guarded(backend)) as Box<dyn Backend>)
         });
-        self.backends.push(BackendEntry { name: name.into(), doc: doc.into(), factory });
+        self.backends.push(BackendEntry {
+            name: name.into(),
+            doc: doc.into(),
+            factory,
+        });
         Ok(())
     }
 
     /// Registers a forward model that nodes reach by name through [`Context::forward_model`].
-    pub fn forward_model<M, F>(&mut self, name: &str, doc: &str, factory: F) -> Result<(), RegisterError>
+    pub fn forward_model<M, F>(
+        &mut self,
+        name: &str,
+        doc: &str,
+        factory: F,
+    ) -> Result<(), RegisterError>
     where
         M: ForwardModel + 'static,
         F: Fn() -> Result<M, ModelError> + Send + Sync + 'static,
     {
         if self.models.iter().any(|e| e.name == name) {
-            return Err(RegisterError::Duplicate { kind: "forward model", name: name.into() });
+            return Err(RegisterError::Duplicate {
+                kind: "forward model",
+                name: name.into(),
+            });
         }
         let factory: ModelFactory = Box::new(move || {
             let model = guard(&factory).map_err(ModelError::Panic)??;
             Ok(Box::new(Guarded(model)) as Box<dyn ForwardModel>)
         });
-        self.models.push(ModelEntry { name: name.into(), doc: doc.into(), factory });
+        self.models.push(ModelEntry {
+            name: name.into(),
+            doc: doc.into(),
+            factory,
+        });
         Ok(())
     }
 }
 
 fn validate_manifest(m: &Manifest) -> Result<(), RegisterError> {
-    let invalid = |reason: String| RegisterError::InvalidManifest { name: m.name.clone(), reason };
+    let invalid = |reason: String| RegisterError::InvalidManifest {
+        name: m.name.clone(),
+        reason,
+    };
     let first = m.name.chars().next();
-    if !first.is_some_and(|c| c.is_ascii_uppercase()) || !m.name.chars().all(|c| c.is_ascii_alphanumeric()) {
+    if !first.is_some_and(|c| c.is_ascii_uppercase())
+        || !m.name.chars().all(|c| c.is_ascii_alphanumeric())
+    {
         return Err(invalid("node names are CamelCase identifiers".into()));
     }
     let mut seen = std::collections::BTreeSet::new();
-    for name in m.inputs.iter().map(|p| &p.name).chain(m.outputs.iter().map(|p| &p.name)).chain(m.params.iter().map(|p| &p.name)) {
+    for name in m
+        .inputs
+        .iter()
+        .map(|p| &p.name)
+        .chain(m.outputs.iter().map(|p| &p.name))
+        .chain(m.params.iter().map(|p| &p.name))
+    {
         if !seen.insert(name) {
             return Err(invalid(format!("`{name}` is declared twice")));
         }
     }
     for p in &m.params {
         if let Some(default) = &p.default {
-            p.check(default).map_err(|e| invalid(format!("default of `{}`: {e}", p.name)))?;
+            p.check(default)
+                .map_err(|e| invalid(format!("default of `{}`: {e}", p.name)))?;
         }
     }
     Ok(())
@@ -236,7 +275,10 @@ pub fn guard<R>(f: impl FnOnce() -> R) -> Result<R, String> {
 }
 
 /// Runs a plugin's `register` under the guard; used by [`declare_plugin!`].
-pub fn guarded_register(registrar: &mut Registrar, register: RegisterFn) -> Result<(), RegisterError> {
+pub fn guarded_register(
+    registrar: &mut Registrar,
+    register: RegisterFn,
+) -> Result<(), RegisterError> {
     guard(|| register(registrar)).map_err(RegisterError::Panic)?
 }
 
@@ -286,7 +328,11 @@ impl<M: ForwardModel> ForwardModel for Guarded<M> {
     fn decode(&mut self, l: &[Latent]) -> Result<Vec<LevelMap>, ModelError> {
         guard(|| self.0.decode(l)).map_err(ModelError::Panic)?
     }
-    fn predict(&mut self, state: &Latent, plans: &[Vec<GridAction>]) -> Result<Vec<LevelMap>, ModelError> {
+    fn predict(
+        &mut self,
+        state: &Latent,
+        plans: &[Vec<GridAction>],
+    ) -> Result<Vec<LevelMap>, ModelError> {
         guard(|| self.0.predict(state, plans)).map_err(ModelError::Panic)?
     }
 }
@@ -306,7 +352,9 @@ macro_rules! declare_plugin {
         pub static TUCK_PLUGIN_HEADER: $crate::PluginHeader = $crate::PluginHeader::current();
 
         #[unsafe(no_mangle)]
-        pub fn tuck_plugin_register(registrar: &mut $crate::Registrar) -> Result<(), $crate::RegisterError> {
+        pub fn tuck_plugin_register(
+            registrar: &mut $crate::Registrar,
+        ) -> Result<(), $crate::RegisterError> {
             $crate::plugin::guarded_register(registrar, $register)
         }
     };
@@ -325,15 +373,24 @@ mod tests {
 
         let mut other = host;
         other.api_version += 1;
-        assert!(other.check_compatible(&host).unwrap_err().starts_with("api_version"));
+        assert!(other
+            .check_compatible(&host)
+            .unwrap_err()
+            .starts_with("api_version"));
 
         let mut other = host;
         other.rustc_version = padded("rustc 0.0.1");
-        assert!(other.check_compatible(&host).unwrap_err().contains("rustc 0.0.1"));
+        assert!(other
+            .check_compatible(&host)
+            .unwrap_err()
+            .contains("rustc 0.0.1"));
 
         let mut other = host;
         other.magic[0] = b'X';
-        assert!(other.check_compatible(&host).unwrap_err().contains("not a tuck plugin"));
+        assert!(other
+            .check_compatible(&host)
+            .unwrap_err()
+            .contains("not a tuck plugin"));
     }
 
     #[test]

@@ -167,7 +167,10 @@ impl Ty {
     /// Whether a value of type `other` may be stored where `self` is expected.
     /// An `Int` widens to `Float`; `Any` on either side matches.
     pub fn accepts(self, other: Ty) -> bool {
-        self == other || self == Ty::Any || other == Ty::Any || (self == Ty::Float && other == Ty::Int)
+        self == other
+            || self == Ty::Any
+            || other == Ty::Any
+            || (self == Ty::Float && other == Ty::Int)
     }
 
     /// Whether a tree file can spell a literal of this type.
@@ -281,7 +284,9 @@ impl From<i32> for Value {
 impl Grid {
     /// An empty grid: no quilt anywhere.
     pub fn empty() -> Self {
-        Grid { levels: vec![0; GRID_SIZE * GRID_SIZE] }
+        Grid {
+            levels: vec![0; GRID_SIZE * GRID_SIZE],
+        }
     }
 
     /// Level at (row, column); `None` outside the grid.

@@ -56,6 +56,10 @@ impl Node for Compare {
             Op::Ge => a >= b,
             Op::Gt => a > b,
         };
-        Ok(if holds { Status::Success } else { Status::Failure })
+        Ok(if holds {
+            Status::Success
+        } else {
+            Status::Failure
+        })
     }
 }

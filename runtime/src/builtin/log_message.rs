@@ -12,13 +12,18 @@ impl LogMessage {
 
 impl NodeType for LogMessage {
     fn manifest() -> Manifest {
-        Manifest::action("LogMessage", "writes `message` (and `value`, when connected) to the run log, then Success")
-            .required_param(Self::MESSAGE, Ty::Text, "the line to log")
-            .optional_input(Self::VALUE, Ty::Any, "a value to append")
+        Manifest::action(
+            "LogMessage",
+            "writes `message` (and `value`, when connected) to the run log, then Success",
+        )
+        .required_param(Self::MESSAGE, Ty::Text, "the line to log")
+        .optional_input(Self::VALUE, Ty::Any, "a value to append")
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {
-        Ok(LogMessage { message: params.get(Self::MESSAGE)? })
+        Ok(LogMessage {
+            message: params.get(Self::MESSAGE)?,
+        })
     }
 }
 

@@ -1,4 +1,6 @@
-use tuck_api::{Context, Manifest, Node, NodeError, NodeResult, NodeType, Params, Status, Ty, Value};
+use tuck_api::{
+    Context, Manifest, Node, NodeError, NodeResult, NodeType, Params, Status, Ty, Value,
+};
 
 /// Writes a literal to the blackboard.
 pub struct SetValue {
@@ -12,13 +14,18 @@ impl SetValue {
 
 impl NodeType for SetValue {
     fn manifest() -> Manifest {
-        Manifest::action("SetValue", "writes the literal `value` to `output`, then Success")
-            .required_param(Self::VALUE, Ty::Any, "the literal to write")
-            .output(Self::OUTPUT, Ty::Any, "where to write it")
+        Manifest::action(
+            "SetValue",
+            "writes the literal `value` to `output`, then Success",
+        )
+        .required_param(Self::VALUE, Ty::Any, "the literal to write")
+        .output(Self::OUTPUT, Ty::Any, "where to write it")
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {
-        Ok(SetValue { value: params.get(Self::VALUE)? })
+        Ok(SetValue {
+            value: params.get(Self::VALUE)?,
+        })
     }
 }
 

@@ -12,13 +12,19 @@ impl Wait {
 
 impl NodeType for Wait {
     fn manifest() -> Manifest {
-        Manifest::action("Wait", "Running for `seconds`, then Success; halting it cancels the wait")
-            .param(Self::SECONDS, 1.0, "how long to wait, seconds")
-            .range(0.0, 86_400.0)
+        Manifest::action(
+            "Wait",
+            "Running for `seconds`, then Success; halting it cancels the wait",
+        )
+        .param(Self::SECONDS, 1.0, "how long to wait, seconds")
+        .range(0.0, 86_400.0)
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {
-        Ok(Wait { seconds: params.get(Self::SECONDS)?, until: 0.0 })
+        Ok(Wait {
+            seconds: params.get(Self::SECONDS)?,
+            until: 0.0,
+        })
     }
 }
 
@@ -29,6 +35,10 @@ impl Node for Wait {
     }
 
     fn on_running(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        Ok(if ctx.now_s() >= self.until { Status::Success } else { Status::Running })
+        Ok(if ctx.now_s() >= self.until {
+            Status::Success
+        } else {
+            Status::Running
+        })
     }
 }

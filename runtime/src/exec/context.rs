@@ -40,7 +40,10 @@ impl Blackboard {
     }
 
     pub fn by_name(&self, name: &str) -> Option<&Value> {
-        self.names.iter().position(|n| n == name).and_then(|i| self.get(i))
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .and_then(|i| self.get(i))
     }
 }
 
@@ -95,7 +98,10 @@ pub struct LeafCtx<'a, 'r> {
 impl Context for LeafCtx<'_, '_> {
     fn read(&self, port: &str) -> Result<Option<&Value>, NodeError> {
         if self.bindings.manifest.find_input(port).is_none() {
-            return Err(NodeError::Port(format!("`{port}` is not an input port of {}", self.bindings.manifest.name)));
+            return Err(NodeError::Port(format!(
+                "`{port}` is not an input port of {}",
+                self.bindings.manifest.name
+            )));
         }
         Ok(match self.bindings.inputs.get(port) {
             None => None,
@@ -106,11 +112,17 @@ impl Context for LeafCtx<'_, '_> {
 
     fn write(&mut self, port: &str, value: Value) -> Result<(), NodeError> {
         let Some(spec) = self.bindings.manifest.find_output(port) else {
-            return Err(NodeError::Port(format!("`{port}` is not an output port of {}", self.bindings.manifest.name)));
+            return Err(NodeError::Port(format!(
+                "`{port}` is not an output port of {}",
+                self.bindings.manifest.name
+            )));
         };
         let written = value.ty();
         let Some(value) = value.coerce(spec.ty) else {
-            return Err(NodeError::Port(format!("output `{port}` is {}, the node wrote {written}", spec.ty)));
+            return Err(NodeError::Port(format!(
+                "output `{port}` is {}, the node wrote {written}",
+                spec.ty
+            )));
         };
         if let Some(&id) = self.bindings.outputs.get(port) {
             self.world.set(id, value);
@@ -131,15 +143,26 @@ impl Context for LeafCtx<'_, '_> {
     fn forward_model(&mut self, name: &str) -> Result<&mut dyn ForwardModel, NodeError> {
         if !self.world.models.contains_key(name) {
             let Some(entry) = self.world.registry.models.get(name) else {
-                let known: Vec<&str> = self.world.registry.models.keys().map(String::as_str).collect();
-                return Err(NodeError::Data(format!("no forward model `{name}` is registered; known: {}", known.join(", "))));
+                let known: Vec<&str> = self
+                    .world
+                    .registry
+                    .models
+                    .keys()
+                    .map(String::as_str)
+                    .collect();
+                return Err(NodeError::Data(format!(
+                    "no forward model `{name}` is registered; known: {}",
+                    known.join(", ")
+                )));
             };
             let model = (entry.factory)()?;
             self.world.models.insert(name.to_string(), model);
         }
         match self.world.models.get_mut(name) {
             Some(m) => Ok(m.as_mut()),
-            None => Err(NodeError::Logic(format!("forward model `{name}` vanished from the cache"))),
+            None => Err(NodeError::Logic(format!(
+                "forward model `{name}` vanished from the cache"
+            ))),
         }
     }
 

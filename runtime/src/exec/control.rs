@@ -16,7 +16,10 @@ pub(super) enum State {
     /// Timeout: when the child started.
     Since(f64),
     /// While: whether the body is under way, and bodies completed.
-    Loop { in_body: bool, iterations: u32 },
+    Loop {
+        in_body: bool,
+        iterations: u32,
+    },
 }
 
 impl Executor<'_> {
@@ -29,7 +32,10 @@ impl Executor<'_> {
                 Control::Parallel { .. } => State::Parallel(vec![None; n]),
                 Control::Retry { .. } | Control::Repeat { .. } => State::Count(0),
                 Control::Timeout { .. } => State::Since(self.world.now()),
-                Control::While { .. } => State::Loop { in_body: false, iterations: 0 },
+                Control::While { .. } => State::Loop {
+                    in_body: false,
+                    iterations: 0,
+                },
                 _ => State::Idle,
             };
             self.set_state(id, initial);
@@ -43,8 +49,15 @@ impl Executor<'_> {
             Control::Timeout { seconds } => self.timeout(id, seconds),
             Control::While { max_iterations } => self.while_loop(id, max_iterations),
             // Lowered onto bonsai; never an executor slot.
-            Control::Sequence | Control::Fallback | Control::Inverter | Control::ForceSuccess | Control::ForceFailure => {
-                return Err(NodeError::Logic(format!("{} is run by bonsai, not the executor", control.name())))
+            Control::Sequence
+            | Control::Fallback
+            | Control::Inverter
+            | Control::ForceSuccess
+            | Control::ForceFailure => {
+                return Err(NodeError::Logic(format!(
+                    "{} is run by bonsai, not the executor",
+                    control.name()
+                )))
             }
         };
         if status != Status::Running {
@@ -91,8 +104,14 @@ impl Executor<'_> {
             }
         }
         let results: Vec<Option<Status>> = (0..n).map(|i| self.parallel_result(id, i)).collect();
-        let succeeded = results.iter().filter(|r| **r == Some(Status::Success)).count();
-        let failed = results.iter().filter(|r| **r == Some(Status::Failure)).count();
+        let succeeded = results
+            .iter()
+            .filter(|r| **r == Some(Status::Success))
+            .count();
+        let failed = results
+            .iter()
+            .filter(|r| **r == Some(Status::Failure))
+            .count();
         let verdict = if succeeded >= success {
             Status::Success
         } else if failed >= failure || n - failed < success {
@@ -113,7 +132,10 @@ impl Executor<'_> {
                         return Status::Failure;
                     }
                     let path = self.slots[id].path.clone();
-                    self.world.log(&path, &format!("attempt {failed} of {attempts} failed; retrying"));
+                    self.world.log(
+                        &path,
+                        &format!("attempt {failed} of {attempts} failed; retrying"),
+                    );
                 }
                 other => return other,
             }
@@ -142,7 +164,10 @@ impl Executor<'_> {
         if elapsed >= seconds {
             self.halt_children(id, 0..1);
             let path = self.slots[id].path.clone();
-            self.world.log(&path, &format!("timed out after {elapsed:.3} s (limit {seconds} s)"));
+            self.world.log(
+                &path,
+                &format!("timed out after {elapsed:.3} s (limit {seconds} s)"),
+            );
             return Status::Failure;
         }
         self.tick_child(id, 0)
@@ -151,7 +176,10 @@ impl Executor<'_> {
     /// At most one body per tick, so a loop of instant nodes cannot hold the tick forever.
     fn while_loop(&mut self, id: NodeId, max_iterations: Option<u32>) -> Status {
         let (mut in_body, iterations) = match self.state(id) {
-            Some(State::Loop { in_body, iterations }) => (in_body, iterations),
+            Some(State::Loop {
+                in_body,
+                iterations,
+            }) => (in_body, iterations),
             _ => (false, 0),
         };
         if !in_body {
@@ -161,7 +189,10 @@ impl Executor<'_> {
                 Status::Success => {
                     if max_iterations.is_some_and(|max| iterations >= max) {
                         let path = self.slots[id].path.clone();
-                        self.world.log(&path, &format!("loop budget of {iterations} iterations spent"));
+                        self.world.log(
+                            &path,
+                            &format!("loop budget of {iterations} iterations spent"),
+                        );
                         return Status::Failure;
                     }
                     in_body = true;
@@ -170,8 +201,14 @@ impl Executor<'_> {
         }
         let status = self.tick_child(id, 1);
         let next = match status {
-            Status::Running => State::Loop { in_body, iterations },
-            Status::Success => State::Loop { in_body: false, iterations: iterations + 1 },
+            Status::Running => State::Loop {
+                in_body,
+                iterations,
+            },
+            Status::Success => State::Loop {
+                in_body: false,
+                iterations: iterations + 1,
+            },
             Status::Failure => return Status::Failure,
         };
         self.set_state(id, next);
@@ -197,7 +234,13 @@ impl Executor<'_> {
     /// Halts the running nodes under children `range` of `id` and rewinds those children.
     fn halt_children(&mut self, id: NodeId, range: std::ops::Range<usize>) {
         let spans: Vec<(usize, usize)> = match self.slots.get(id).map(|s| &s.kind) {
-            Some(SlotKind::Control(c)) => c.children.get(range.clone()).unwrap_or(&[]).iter().map(|k| (k.start, k.end)).collect(),
+            Some(SlotKind::Control(c)) => c
+                .children
+                .get(range.clone())
+                .unwrap_or(&[])
+                .iter()
+                .map(|k| (k.start, k.end))
+                .collect(),
             _ => Vec::new(),
         };
         for (start, end) in spans.into_iter().rev() {

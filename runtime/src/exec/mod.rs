@@ -20,9 +20,9 @@
 //! `on_error: "abort_tree"`, or when the backend reports its link down, the run stops instead: no further node
 //! is ticked, running nodes are halted and the backend is told to stop.
 
+pub mod clock;
 mod context;
 mod control;
-pub mod clock;
 
 use crate::error::LoadError;
 use crate::observer::{NodeState, Observer};
@@ -48,7 +48,11 @@ pub struct ExecOptions {
 
 impl Default for ExecOptions {
     fn default() -> Self {
-        ExecOptions { backend: None, clock: Box::new(WallClock::new()), observers: Vec::new() }
+        ExecOptions {
+            backend: None,
+            clock: Box::new(WallClock::new()),
+            observers: Vec::new(),
+        }
     }
 }
 
@@ -79,7 +83,10 @@ struct Slot {
 }
 
 enum SlotKind {
-    Leaf { node: Box<dyn Node>, bindings: Bindings },
+    Leaf {
+        node: Box<dyn Node>,
+        bindings: Bindings,
+    },
     Control(ControlSlot),
 }
 
@@ -122,14 +129,34 @@ struct Lowering<'a, 'r> {
 
 impl<'r> Executor<'r> {
     /// Builds every node of `tree` (a factory error fails the build at the node's position).
-    pub fn new(tree: &TreeFile, registry: &'r Registry, options: ExecOptions) -> Result<Self, LoadError> {
-        let mut lowering = Lowering { tree, registry, slots: Vec::new(), blackboard: Blackboard::default(), instances: BTreeMap::new() };
-        let main_scope = Scope { prefix: String::new(), remap: BTreeMap::new() };
+    pub fn new(
+        tree: &TreeFile,
+        registry: &'r Registry,
+        options: ExecOptions,
+    ) -> Result<Self, LoadError> {
+        let mut lowering = Lowering {
+            tree,
+            registry,
+            slots: Vec::new(),
+            blackboard: Blackboard::default(),
+            instances: BTreeMap::new(),
+        };
+        let main_scope = Scope {
+            prefix: String::new(),
+            remap: BTreeMap::new(),
+        };
         let root_spec = &tree.trees[&tree.main];
         let behavior = lowering.lower(root_spec, &tree.main, &main_scope)?;
-        let Lowering { slots, mut blackboard, .. } = lowering;
-        let initial: Vec<(EntryId, Value)> =
-            tree.blackboard.iter().map(|(k, v)| (blackboard.intern(k.clone()), v.clone())).collect();
+        let Lowering {
+            slots,
+            mut blackboard,
+            ..
+        } = lowering;
+        let initial: Vec<(EntryId, Value)> = tree
+            .blackboard
+            .iter()
+            .map(|(k, v)| (blackboard.intern(k.clone()), v.clone()))
+            .collect();
         let mut world = World {
             blackboard,
             backend: options.backend,
@@ -178,7 +205,11 @@ impl<'r> Executor<'r> {
             // Nothing should still run here (only engine-run nodes abandon children, and they halt them);
             // the sweep makes sure.
             self.halt_range(0, self.slots.len());
-            self.outcome = if status == Status::Success { Outcome::Success } else { Outcome::Failure };
+            self.outcome = if status == Status::Success {
+                Outcome::Success
+            } else {
+                Outcome::Failure
+            };
         }
         self.outcome.clone()
     }
@@ -224,7 +255,9 @@ impl<'r> Executor<'r> {
             bt.reset_bt();
         }
         let event: Event = UpdateArgs { dt: 0.0 }.into();
-        let result = bt.tick(&event, &mut |args, _| (to_bonsai(self.tick_slot(*args.action)), 0.0));
+        let result = bt.tick(&event, &mut |args, _| {
+            (to_bonsai(self.tick_slot(*args.action)), 0.0)
+        });
         match result {
             Some((bonsai_bt::Status::Success, _)) => Status::Success,
             Some((bonsai_bt::Status::Running, _)) => Status::Running,
@@ -243,9 +276,20 @@ impl<'r> Executor<'r> {
             self.notify(id, NodeState::Idle, NodeState::Running);
         }
         let result = match &mut self.slots[id] {
-            Slot { kind: SlotKind::Control(_), .. } => self.tick_control(id, was_running),
-            Slot { kind: SlotKind::Leaf { node, bindings }, path, .. } => {
-                let mut ctx = LeafCtx { world: &mut self.world, bindings, path };
+            Slot {
+                kind: SlotKind::Control(_),
+                ..
+            } => self.tick_control(id, was_running),
+            Slot {
+                kind: SlotKind::Leaf { node, bindings },
+                path,
+                ..
+            } => {
+                let mut ctx = LeafCtx {
+                    world: &mut self.world,
+                    bindings,
+                    path,
+                };
                 if was_running {
                     node.on_running(&mut ctx)
                 } else {
@@ -267,7 +311,11 @@ impl<'r> Executor<'r> {
         };
         self.slots[id].running = status == Status::Running;
         if status != Status::Running || !(was_running || is_control) {
-            let from = if was_running || is_control { NodeState::Running } else { NodeState::Idle };
+            let from = if was_running || is_control {
+                NodeState::Running
+            } else {
+                NodeState::Idle
+            };
             self.notify(id, from, status.into());
         }
         status
@@ -281,11 +329,22 @@ impl<'r> Executor<'r> {
             }
             self.slots[id].running = false;
             let error = match &mut self.slots[id] {
-                Slot { kind: SlotKind::Leaf { node, bindings }, path, .. } => {
-                    let mut ctx = LeafCtx { world: &mut self.world, bindings, path };
+                Slot {
+                    kind: SlotKind::Leaf { node, bindings },
+                    path,
+                    ..
+                } => {
+                    let mut ctx = LeafCtx {
+                        world: &mut self.world,
+                        bindings,
+                        path,
+                    };
                     node.on_halted(&mut ctx).err()
                 }
-                Slot { kind: SlotKind::Control(c), .. } => {
+                Slot {
+                    kind: SlotKind::Control(c),
+                    ..
+                } => {
                     c.reset();
                     None
                 }
@@ -311,7 +370,11 @@ impl<'r> Executor<'r> {
         for o in &mut self.world.observers {
             o.on_fault(t, path, message);
         }
-        self.faults.push(Fault { t, path: path.to_string(), message: message.to_string() });
+        self.faults.push(Fault {
+            t,
+            path: path.to_string(),
+            message: message.to_string(),
+        });
     }
 }
 
@@ -336,18 +399,28 @@ fn to_bonsai(s: Status) -> bonsai_bt::Status {
 
 impl<'r> Lowering<'_, 'r> {
     fn error(&self, pos: Pos, message: String) -> LoadError {
-        LoadError { file: self.tree.path.clone(), pos, message }
+        LoadError {
+            file: self.tree.path.clone(),
+            pos,
+            message,
+        }
     }
 
-    fn lower(&mut self, spec: &NodeSpec, path: &str, scope: &Scope) -> Result<Behavior<NodeId>, LoadError> {
+    fn lower(
+        &mut self,
+        spec: &NodeSpec,
+        path: &str,
+        scope: &Scope,
+    ) -> Result<Behavior<NodeId>, LoadError> {
         match &spec.kind {
             NodeSpecKind::Leaf(leaf) => {
                 let id = self.slots.len();
                 let Some(entry) = self.registry.nodes.get(&leaf.name) else {
                     return Err(self.error(spec.pos, format!("unknown node `{}`", leaf.name)));
                 };
-                let node = (entry.factory)(&leaf.params)
-                    .map_err(|e| self.error(spec.pos, format!("cannot build {}: {e}", leaf.name)))?;
+                let node = (entry.factory)(&leaf.params).map_err(|e| {
+                    self.error(spec.pos, format!("cannot build {}: {e}", leaf.name))
+                })?;
                 let mut inputs = BTreeMap::new();
                 for (port, binding) in &leaf.inputs {
                     let resolved = match binding {
@@ -367,8 +440,17 @@ impl<'r> Lowering<'_, 'r> {
                         }
                     }
                 }
-                let bindings = Bindings { manifest: entry.manifest.clone(), inputs, outputs };
-                self.slots.push(Slot { path: path.to_string(), end: id + 1, running: false, kind: SlotKind::Leaf { node, bindings } });
+                let bindings = Bindings {
+                    manifest: entry.manifest.clone(),
+                    inputs,
+                    outputs,
+                };
+                self.slots.push(Slot {
+                    path: path.to_string(),
+                    end: id + 1,
+                    running: false,
+                    kind: SlotKind::Leaf { node, bindings },
+                });
                 Ok(Behavior::Action(id))
             }
             NodeSpecKind::SubTree { id, remap } => {
@@ -383,7 +465,10 @@ impl<'r> Lowering<'_, 'r> {
                     };
                     inner.insert(key.clone(), resolved);
                 }
-                let sub_scope = Scope { prefix, remap: inner };
+                let sub_scope = Scope {
+                    prefix,
+                    remap: inner,
+                };
                 let sub = &self.tree.trees[id];
                 self.lower(sub, &format!("{path}:{id}"), &sub_scope)
             }
@@ -404,7 +489,8 @@ impl<'r> Lowering<'_, 'r> {
                         Ok(native(kids).unwrap_or_else(|| unreachable!()))
                     }
                     Control::Inverter | Control::ForceSuccess | Control::ForceFailure => {
-                        let child = Box::new(self.lower(&children[0], &only(&children[0]), scope)?);
+                        let child =
+                            Box::new(self.lower(&children[0], &only(&children[0]), scope)?);
                         Ok(match control {
                             Control::Inverter => Behavior::Invert(child),
                             Control::ForceSuccess => Behavior::AlwaysSucceed(child),
@@ -417,15 +503,29 @@ impl<'r> Lowering<'_, 'r> {
                             path: path.to_string(),
                             end: id + 1,
                             running: false,
-                            kind: SlotKind::Control(ControlSlot { control: control.clone(), children: Vec::new(), state: control::State::Idle }),
+                            kind: SlotKind::Control(ControlSlot {
+                                control: control.clone(),
+                                children: Vec::new(),
+                                state: control::State::Idle,
+                            }),
                         });
                         let mut kids = Vec::new();
-                        let single = children.len() == 1 && !matches!(control, Control::ReactiveSequence | Control::ReactiveFallback | Control::Parallel { .. });
+                        let single = children.len() == 1
+                            && !matches!(
+                                control,
+                                Control::ReactiveSequence
+                                    | Control::ReactiveFallback
+                                    | Control::Parallel { .. }
+                            );
                         for (i, c) in children.iter().enumerate() {
                             let start = self.slots.len();
                             let child_path = if single { only(c) } else { label(i, c) };
                             let behavior = self.lower(c, &child_path, scope)?;
-                            kids.push(Child { bt: Some(BT::new(behavior, ())), start, end: self.slots.len() });
+                            kids.push(Child {
+                                bt: Some(BT::new(behavior, ())),
+                                start,
+                                end: self.slots.len(),
+                            });
                         }
                         let end = self.slots.len();
                         let slot = &mut self.slots[id];

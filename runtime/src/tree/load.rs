@@ -2,7 +2,9 @@
 //! `file:line:col` and what was expected there.
 
 use super::syntax::{self, Arg, Ast, AstKind, Pos};
-use super::{Binding, Control, ErrorPolicy, LeafSpec, NodeSpec, NodeSpecKind, TreeFile, CONTROL_NODES};
+use super::{
+    Binding, Control, ErrorPolicy, LeafSpec, NodeSpec, NodeSpecKind, TreeFile, CONTROL_NODES,
+};
 use crate::error::{LoadError, RunError};
 use crate::registry::Registry;
 use std::collections::{BTreeMap, BTreeSet};
@@ -33,23 +35,49 @@ pub fn load(path: &Path, registry: &mut Registry) -> Result<TreeFile, RunError> 
 
 /// Reads and parses `path`: top-level fields checked, trees not yet.
 pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
-    let at = |pos: Pos, message: String| LoadError { file: path.to_path_buf(), pos, message };
-    let text = std::fs::read_to_string(path).map_err(|e| at(Pos { line: 0, col: 0 }, format!("cannot read the tree file: {e}")))?;
+    let at = |pos: Pos, message: String| LoadError {
+        file: path.to_path_buf(),
+        pos,
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        at(
+            Pos { line: 0, col: 0 },
+            format!("cannot read the tree file: {e}"),
+        )
+    })?;
     let ast = syntax::parse(&text).map_err(|e| at(e.pos, e.message))?;
     let AstKind::Call { name, args } = &ast.kind else {
-        return Err(at(ast.pos, format!("expected the tree file's `( main: ..., trees: {{...}} )`, found {}", ast.kind.describe())));
+        return Err(at(
+            ast.pos,
+            format!(
+                "expected the tree file's `( main: ..., trees: {{...}} )`, found {}",
+                ast.kind.describe()
+            ),
+        ));
     };
     if !name.is_empty() {
-        return Err(at(ast.pos, format!("expected `(` to open the tree file, found `{name}(`")));
+        return Err(at(
+            ast.pos,
+            format!("expected `(` to open the tree file, found `{name}(`"),
+        ));
     }
     let fields = named_args(args, TOP_FIELDS, "the tree file").map_err(|(p, m)| at(p, m))?;
     let main = match fields.get("main") {
         Some(v) => (expect_str(v).map_err(|(p, m)| at(p, m))?, v.pos),
-        None => return Err(at(ast.pos, "missing field `main`: the name of the tree to run".into())),
+        None => {
+            return Err(at(
+                ast.pos,
+                "missing field `main`: the name of the tree to run".into(),
+            ))
+        }
     };
     let mut trees = Vec::new();
     match fields.get("trees") {
-        Some(Ast { kind: AstKind::Map(entries), .. }) => {
+        Some(Ast {
+            kind: AstKind::Map(entries),
+            ..
+        }) => {
             for (key, value) in entries {
                 let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
                 if trees.iter().any(|(n, _, _)| n == &name) {
@@ -58,14 +86,33 @@ pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
                 trees.push((name, key.pos, value.clone()));
             }
         }
-        Some(other) => return Err(at(other.pos, format!("expected a map of named trees, found {}", other.kind.describe()))),
-        None => return Err(at(ast.pos, "missing field `trees`: a map from tree names to trees".into())),
+        Some(other) => {
+            return Err(at(
+                other.pos,
+                format!(
+                    "expected a map of named trees, found {}",
+                    other.kind.describe()
+                ),
+            ))
+        }
+        None => {
+            return Err(at(
+                ast.pos,
+                "missing field `trees`: a map from tree names to trees".into(),
+            ))
+        }
     }
     let base = path.parent().unwrap_or(Path::new("."));
     let mut plugins = Vec::new();
     if let Some(v) = fields.get("plugins") {
         let AstKind::List(items) = &v.kind else {
-            return Err(at(v.pos, format!("expected a list of plugin paths, found {}", v.kind.describe())));
+            return Err(at(
+                v.pos,
+                format!(
+                    "expected a list of plugin paths, found {}",
+                    v.kind.describe()
+                ),
+            ));
         };
         for item in items {
             plugins.push(base.join(expect_str(item).map_err(|(p, m)| at(p, m))?));
@@ -74,7 +121,13 @@ pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
     let mut blackboard = BTreeMap::new();
     if let Some(v) = fields.get("blackboard") {
         let AstKind::Map(entries) = &v.kind else {
-            return Err(at(v.pos, format!("expected a map of initial blackboard values, found {}", v.kind.describe())));
+            return Err(at(
+                v.pos,
+                format!(
+                    "expected a map of initial blackboard values, found {}",
+                    v.kind.describe()
+                ),
+            ));
         };
         for (key, value) in entries {
             let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
@@ -87,23 +140,49 @@ pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
         Some(v) => match expect_str(v).map_err(|(p, m)| at(p, m))?.as_str() {
             "fail_node" => ErrorPolicy::FailNode,
             "abort_tree" => ErrorPolicy::AbortTree,
-            other => return Err(at(v.pos, format!("on_error is \"fail_node\" or \"abort_tree\", found \"{other}\""))),
+            other => {
+                return Err(at(
+                    v.pos,
+                    format!("on_error is \"fail_node\" or \"abort_tree\", found \"{other}\""),
+                ))
+            }
         },
     };
-    Ok(RawTree { path: path.to_path_buf(), plugins, main, trees, blackboard, on_error })
+    Ok(RawTree {
+        path: path.to_path_buf(),
+        plugins,
+        main,
+        trees,
+        blackboard,
+        on_error,
+    })
 }
 
 /// Checks every tree of `raw` against the registry.
 pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadError> {
-    let at = |pos: Pos, message: String| LoadError { file: raw.path.clone(), pos, message };
+    let at = |pos: Pos, message: String| LoadError {
+        file: raw.path.clone(),
+        pos,
+        message,
+    };
     let names: BTreeSet<&str> = raw.trees.iter().map(|(n, _, _)| n.as_str()).collect();
-    let checker = Checker { registry, tree_names: &names };
+    let checker = Checker {
+        registry,
+        tree_names: &names,
+    };
     let mut trees = BTreeMap::new();
     for (name, _, ast) in &raw.trees {
         trees.insert(name.clone(), checker.node(ast).map_err(|(p, m)| at(p, m))?);
     }
     if !trees.contains_key(&raw.main.0) {
-        return Err(at(raw.main.1, format!("main tree \"{}\" is not defined; trees: {}", raw.main.0, list(names.iter()))));
+        return Err(at(
+            raw.main.1,
+            format!(
+                "main tree \"{}\" is not defined; trees: {}",
+                raw.main.0,
+                list(names.iter())
+            ),
+        ));
     }
     check_recursion(&trees).map_err(|(p, m)| at(p, m))?;
     check_remaps(&trees).map_err(|(p, m)| at(p, m))?;
@@ -141,7 +220,10 @@ impl Checker<'_> {
                     _ => Control::ReactiveFallback,
                 };
                 let f = fields(args, &["children"], name)?;
-                NodeSpecKind::Control(control, self.children(name, required(&f, "children", pos, name)?)?)
+                NodeSpecKind::Control(
+                    control,
+                    self.children(name, required(&f, "children", pos, name)?)?,
+                )
             }
             "Parallel" => {
                 let f = fields(args, &["children", "success", "failure"], name)?;
@@ -161,10 +243,23 @@ impl Checker<'_> {
                 NodeSpecKind::Control(control, vec![self.node(required(&f, "child", pos, name)?)?])
             }
             "Retry" | "RetryUntilSuccess" | "Repeat" => {
-                let count_name = if name == "Repeat" { "times" } else { "attempts" };
+                let count_name = if name == "Repeat" {
+                    "times"
+                } else {
+                    "attempts"
+                };
                 let f = fields(args, &[count_name, "child"], name)?;
-                let count = count(required(&f, count_name, pos, name)?, count_name, 1, u32::MAX as usize)? as u32;
-                let control = if name == "Repeat" { Control::Repeat { times: count } } else { Control::Retry { attempts: count } };
+                let count = count(
+                    required(&f, count_name, pos, name)?,
+                    count_name,
+                    1,
+                    u32::MAX as usize,
+                )? as u32;
+                let control = if name == "Repeat" {
+                    Control::Repeat { times: count }
+                } else {
+                    Control::Retry { attempts: count }
+                };
                 NodeSpecKind::Control(control, vec![self.node(required(&f, "child", pos, name)?)?])
             }
             "Timeout" => {
@@ -173,15 +268,27 @@ impl Checker<'_> {
                 let seconds = match v.kind {
                     AstKind::Int(i) if i > 0 => i as f64,
                     AstKind::Float(x) if x > 0.0 && x.is_finite() => x,
-                    _ => return Err((v.pos, format!("Timeout's `seconds` must be a positive number, found {}", v.kind.describe()))),
+                    _ => {
+                        return Err((
+                            v.pos,
+                            format!(
+                                "Timeout's `seconds` must be a positive number, found {}",
+                                v.kind.describe()
+                            ),
+                        ))
+                    }
                 };
-                NodeSpecKind::Control(Control::Timeout { seconds }, vec![self.node(required(&f, "child", pos, name)?)?])
+                NodeSpecKind::Control(
+                    Control::Timeout { seconds },
+                    vec![self.node(required(&f, "child", pos, name)?)?],
+                )
             }
             "While" => {
                 let f = fields(args, &["condition", "body", "max_iterations"], name)?;
                 let condition = self.node(required(&f, "condition", pos, name)?)?;
                 let body = self.node(required(&f, "body", pos, name)?)?;
-                let max_iterations = optional_count(&f, "max_iterations", 1, u32::MAX as usize)?.map(|n| n as u32);
+                let max_iterations =
+                    optional_count(&f, "max_iterations", 1, u32::MAX as usize)?.map(|n| n as u32);
                 NodeSpecKind::Control(Control::While { max_iterations }, vec![condition, body])
             }
             "SubTree" => self.subtree(args, pos)?,
@@ -192,10 +299,19 @@ impl Checker<'_> {
 
     fn children(&self, parent: &str, ast: &Ast) -> Result<Vec<NodeSpec>, Fail> {
         let AstKind::List(items) = &ast.kind else {
-            return Err((ast.pos, format!("{parent} expects a list of children `[...]`, found {}", ast.kind.describe())));
+            return Err((
+                ast.pos,
+                format!(
+                    "{parent} expects a list of children `[...]`, found {}",
+                    ast.kind.describe()
+                ),
+            ));
         };
         if items.is_empty() {
-            return Err((ast.pos, format!("empty composite: {parent} needs at least one child")));
+            return Err((
+                ast.pos,
+                format!("empty composite: {parent} needs at least one child"),
+            ));
         }
         items.iter().map(|item| self.node(item)).collect()
     }
@@ -205,12 +321,24 @@ impl Checker<'_> {
         let id_ast = required(&f, "id", pos, "SubTree")?;
         let id = expect_str(id_ast)?;
         if !self.tree_names.contains(id.as_str()) {
-            return Err((id_ast.pos, format!("unknown subtree \"{id}\"; trees in this file: {}", list(self.tree_names.iter()))));
+            return Err((
+                id_ast.pos,
+                format!(
+                    "unknown subtree \"{id}\"; trees in this file: {}",
+                    list(self.tree_names.iter())
+                ),
+            ));
         }
         let mut remap = BTreeMap::new();
         if let Some(m) = f.get("remap") {
             let AstKind::Map(entries) = &m.kind else {
-                return Err((m.pos, format!("remap expects a map {{\"inner_key\": \"{{outer_key}}\"}}, found {}", m.kind.describe())));
+                return Err((
+                    m.pos,
+                    format!(
+                        "remap expects a map {{\"inner_key\": \"{{outer_key}}\"}}, found {}",
+                        m.kind.describe()
+                    ),
+                ));
             };
             for (key, value) in entries {
                 let inner = expect_str(key)?;
@@ -223,17 +351,37 @@ impl Checker<'_> {
 
     fn leaf(&self, name: &str, args: &[Arg], pos: Pos) -> Result<LeafSpec, Fail> {
         let Some(manifest) = self.registry.manifest(name) else {
-            let hint = closest(name, self.registry.nodes.keys().map(String::as_str).chain(CONTROL_NODES.iter().copied()));
-            return Err((pos, format!("unknown node `{name}`{hint}; `tuck nodes` lists every registered node")));
+            let hint = closest(
+                name,
+                self.registry
+                    .nodes
+                    .keys()
+                    .map(String::as_str)
+                    .chain(CONTROL_NODES.iter().copied()),
+            );
+            return Err((
+                pos,
+                format!("unknown node `{name}`{hint}; `tuck nodes` lists every registered node"),
+            ));
         };
-        let mut spec = LeafSpec { name: name.to_string(), params: Params::default(), inputs: BTreeMap::new(), outputs: BTreeMap::new() };
+        let mut spec = LeafSpec {
+            name: name.to_string(),
+            params: Params::default(),
+            inputs: BTreeMap::new(),
+            outputs: BTreeMap::new(),
+        };
         for arg in args {
             let Some((arg_name, arg_pos)) = &arg.name else {
-                return Err((arg.value.pos, format!("arguments of {name} are named, like `{name}(port: \"{{key}}\")`")));
+                return Err((
+                    arg.value.pos,
+                    format!("arguments of {name} are named, like `{name}(port: \"{{key}}\")`"),
+                ));
             };
             let (arg_name, arg_pos) = (arg_name.as_str(), *arg_pos);
             let v = &arg.value;
-            let already = spec.inputs.contains_key(arg_name) || spec.outputs.contains_key(arg_name) || spec.params.values.contains_key(arg_name);
+            let already = spec.inputs.contains_key(arg_name)
+                || spec.outputs.contains_key(arg_name)
+                || spec.params.values.contains_key(arg_name);
             if already {
                 return Err((arg_pos, format!("`{arg_name}` is set twice")));
             }
@@ -246,7 +394,8 @@ impl Checker<'_> {
                     let coerced = value.clone().coerce(port.ty).ok_or_else(|| {
                         (v.pos, format!("wrong literal type for input `{arg_name}` of {name}: expected {}, found {}", port.ty, value.ty()))
                     })?;
-                    spec.inputs.insert(arg_name.to_string(), Binding::Literal(coerced));
+                    spec.inputs
+                        .insert(arg_name.to_string(), Binding::Literal(coerced));
                 } else {
                     spec.inputs.insert(arg_name.to_string(), b);
                 }
@@ -264,21 +413,48 @@ impl Checker<'_> {
                     return Err((v.pos, format!("parameter `{arg_name}` of {name} takes a literal, not a blackboard key (parameters are fixed when the tree loads)")));
                 }
                 let value = literal(v)?;
-                param.check(&value).map_err(|e| (v.pos, format!("parameter `{arg_name}` of {name}: {e}")))?;
-                let value = value.coerce(param.ty).unwrap_or_else(|| unreachable!("checked above"));
+                param
+                    .check(&value)
+                    .map_err(|e| (v.pos, format!("parameter `{arg_name}` of {name}: {e}")))?;
+                let value = value
+                    .coerce(param.ty)
+                    .unwrap_or_else(|| unreachable!("checked above"));
                 spec.params.values.insert(arg_name.to_string(), value);
             } else {
                 let mut expected: Vec<String> = Vec::new();
                 expected.extend(manifest.inputs.iter().map(|p| format!("input {}", p.name)));
-                expected.extend(manifest.outputs.iter().map(|p| format!("output {}", p.name)));
-                expected.extend(manifest.params.iter().map(|p| format!("parameter {}", p.name)));
-                let expected = if expected.is_empty() { "it takes none".to_string() } else { format!("expected one of: {}", expected.join(", ")) };
-                return Err((arg_pos, format!("unknown port or parameter `{arg_name}` for {name}; {expected}")));
+                expected.extend(
+                    manifest
+                        .outputs
+                        .iter()
+                        .map(|p| format!("output {}", p.name)),
+                );
+                expected.extend(
+                    manifest
+                        .params
+                        .iter()
+                        .map(|p| format!("parameter {}", p.name)),
+                );
+                let expected = if expected.is_empty() {
+                    "it takes none".to_string()
+                } else {
+                    format!("expected one of: {}", expected.join(", "))
+                };
+                return Err((
+                    arg_pos,
+                    format!("unknown port or parameter `{arg_name}` for {name}; {expected}"),
+                ));
             }
         }
         for port in manifest.inputs.iter().filter(|p| p.required) {
             if !spec.inputs.contains_key(&port.name) {
-                return Err((pos, format!("missing required port `{}` ({}: {}) of {name}", port.name, port.ty, port.doc)));
+                return Err((
+                    pos,
+                    format!(
+                        "missing required port `{}` ({}: {}) of {name}",
+                        port.name, port.ty, port.doc
+                    ),
+                ));
             }
         }
         for param in &manifest.params {
@@ -287,9 +463,19 @@ impl Checker<'_> {
             }
             match &param.default {
                 Some(default) => {
-                    spec.params.values.insert(param.name.clone(), default.clone());
+                    spec.params
+                        .values
+                        .insert(param.name.clone(), default.clone());
                 }
-                None => return Err((pos, format!("missing required parameter `{}` ({}: {}) of {name}", param.name, param.ty, param.doc))),
+                None => {
+                    return Err((
+                        pos,
+                        format!(
+                            "missing required parameter `{}` ({}: {}) of {name}",
+                            param.name, param.ty, param.doc
+                        ),
+                    ))
+                }
             }
         }
         Ok(spec)
@@ -297,20 +483,36 @@ impl Checker<'_> {
 }
 
 /// Maps the arguments of a control node (positional in `order`, or named) to field names.
-fn fields<'a>(args: &'a [Arg], order: &[&str], owner: &str) -> Result<BTreeMap<String, &'a Ast>, Fail> {
+fn fields<'a>(
+    args: &'a [Arg],
+    order: &[&str],
+    owner: &str,
+) -> Result<BTreeMap<String, &'a Ast>, Fail> {
     let mut out: BTreeMap<String, &Ast> = BTreeMap::new();
     let mut positional = 0;
     for arg in args {
         let (name, at) = match &arg.name {
             Some((name, at)) => {
                 if !order.contains(&name.as_str()) {
-                    return Err((*at, format!("unknown field `{name}` of {owner}; expected {}", order.join(", "))));
+                    return Err((
+                        *at,
+                        format!(
+                            "unknown field `{name}` of {owner}; expected {}",
+                            order.join(", ")
+                        ),
+                    ));
                 }
                 (name.clone(), *at)
             }
             None => {
                 let Some(name) = order.get(positional) else {
-                    return Err((arg.value.pos, format!("too many arguments for {owner}; it takes {}", order.join(", "))));
+                    return Err((
+                        arg.value.pos,
+                        format!(
+                            "too many arguments for {owner}; it takes {}",
+                            order.join(", ")
+                        ),
+                    ));
                 };
                 positional += 1;
                 (name.to_string(), arg.value.pos)
@@ -323,32 +525,60 @@ fn fields<'a>(args: &'a [Arg], order: &[&str], owner: &str) -> Result<BTreeMap<S
     Ok(out)
 }
 
-fn named_args<'a>(args: &'a [Arg], allowed: &[&str], owner: &str) -> Result<BTreeMap<String, &'a Ast>, Fail> {
+fn named_args<'a>(
+    args: &'a [Arg],
+    allowed: &[&str],
+    owner: &str,
+) -> Result<BTreeMap<String, &'a Ast>, Fail> {
     if let Some(arg) = args.iter().find(|a| a.name.is_none()) {
-        return Err((arg.value.pos, format!("fields of {owner} are named, like `main: \"recover\"`")));
+        return Err((
+            arg.value.pos,
+            format!("fields of {owner} are named, like `main: \"recover\"`"),
+        ));
     }
     fields(args, allowed, owner)
 }
 
-fn required<'a>(f: &BTreeMap<String, &'a Ast>, name: &str, pos: Pos, owner: &str) -> Result<&'a Ast, Fail> {
-    f.get(name).copied().ok_or_else(|| (pos, format!("{owner} is missing `{name}`")))
+fn required<'a>(
+    f: &BTreeMap<String, &'a Ast>,
+    name: &str,
+    pos: Pos,
+    owner: &str,
+) -> Result<&'a Ast, Fail> {
+    f.get(name)
+        .copied()
+        .ok_or_else(|| (pos, format!("{owner} is missing `{name}`")))
 }
 
 fn count(v: &Ast, name: &str, min: usize, max: usize) -> Result<usize, Fail> {
     match v.kind {
         AstKind::Int(i) if i >= min as i64 && i <= max as i64 => Ok(i as usize),
-        _ => Err((v.pos, format!("`{name}` must be an integer in {min}..={max}, found {}", v.kind.describe()))),
+        _ => Err((
+            v.pos,
+            format!(
+                "`{name}` must be an integer in {min}..={max}, found {}",
+                v.kind.describe()
+            ),
+        )),
     }
 }
 
-fn optional_count(f: &BTreeMap<String, &Ast>, name: &str, min: usize, max: usize) -> Result<Option<usize>, Fail> {
+fn optional_count(
+    f: &BTreeMap<String, &Ast>,
+    name: &str,
+    min: usize,
+    max: usize,
+) -> Result<Option<usize>, Fail> {
     f.get(name).map(|v| count(v, name, min, max)).transpose()
 }
 
 fn expect_str(v: &Ast) -> Result<String, Fail> {
     match &v.kind {
         AstKind::Str(s) => Ok(s.clone()),
-        other => Err((v.pos, format!("expected a string, found {}", other.describe()))),
+        other => Err((
+            v.pos,
+            format!("expected a string, found {}", other.describe()),
+        )),
     }
 }
 
@@ -367,7 +597,15 @@ fn literal(v: &Ast) -> Result<Value, Fail> {
             }
             Value::Map(map)
         }
-        other => return Err((v.pos, format!("expected a literal (bool, number, string, list or map), found {}", other.describe()))),
+        other => {
+            return Err((
+                v.pos,
+                format!(
+                    "expected a literal (bool, number, string, list or map), found {}",
+                    other.describe()
+                ),
+            ))
+        }
     })
 }
 
@@ -384,11 +622,16 @@ fn binding(v: &Ast) -> Result<Binding, Fail> {
 
 fn check_key_name(key: &str) -> Result<(), String> {
     let mut chars = key.chars();
-    let ok = chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_') && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
+    let ok = chars
+        .next()
+        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
     if ok {
         Ok(())
     } else {
-        Err(format!("bad blackboard key `{key}`: keys are identifiers like `rgb` or `quilt_mask`"))
+        Err(format!(
+            "bad blackboard key `{key}`: keys are identifiers like `rgb` or `quilt_mask`"
+        ))
     }
 }
 
@@ -401,7 +644,12 @@ fn subtree_refs<'a>(node: &'a NodeSpec, out: &mut Vec<(&'a str, Pos)>) {
 }
 
 fn check_recursion(trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
-    fn visit<'a>(name: &'a str, trees: &'a BTreeMap<String, NodeSpec>, stack: &mut Vec<&'a str>, done: &mut BTreeSet<&'a str>) -> Result<(), Fail> {
+    fn visit<'a>(
+        name: &'a str,
+        trees: &'a BTreeMap<String, NodeSpec>,
+        stack: &mut Vec<&'a str>,
+        done: &mut BTreeSet<&'a str>,
+    ) -> Result<(), Fail> {
         if done.contains(name) {
             return Ok(());
         }

@@ -60,7 +60,10 @@ pub struct NodeSpec {
 #[derive(Clone, Debug)]
 pub enum NodeSpecKind {
     Control(Control, Vec<NodeSpec>),
-    SubTree { id: String, remap: BTreeMap<String, Binding> },
+    SubTree {
+        id: String,
+        remap: BTreeMap<String, Binding>,
+    },
     Leaf(LeafSpec),
 }
 
@@ -72,19 +75,30 @@ pub enum Control {
     ReactiveSequence,
     ReactiveFallback,
     /// Succeeds once `success` children succeeded; fails once `failure` failed.
-    Parallel { success: usize, failure: usize },
+    Parallel {
+        success: usize,
+        failure: usize,
+    },
     Inverter,
     ForceSuccess,
     ForceFailure,
     /// Up to `attempts` tries of its child until one succeeds.
-    Retry { attempts: u32 },
+    Retry {
+        attempts: u32,
+    },
     /// Its child `times` times in a row, failing at its first failure.
-    Repeat { times: u32 },
+    Repeat {
+        times: u32,
+    },
     /// Fails (halting its child) when the child is still running after `seconds`.
-    Timeout { seconds: f64 },
+    Timeout {
+        seconds: f64,
+    },
     /// Children: [condition, body]. While the condition succeeds, runs the body; succeeds when the condition
     /// fails; fails when the body fails or after `max_iterations` bodies.
-    While { max_iterations: Option<u32> },
+    While {
+        max_iterations: Option<u32>,
+    },
 }
 
 impl Control {

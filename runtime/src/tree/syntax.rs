@@ -40,7 +40,10 @@ pub enum AstKind {
     /// A bare identifier: a node without arguments, or `None`.
     Ident(String),
     /// `Name(args)`, or `(args)` with an empty name.
-    Call { name: String, args: Vec<Arg> },
+    Call {
+        name: String,
+        args: Vec<Arg>,
+    },
     List(Vec<Ast>),
     Map(Vec<(Ast, Ast)>),
 }
@@ -73,7 +76,13 @@ const MAX_DEPTH: usize = 200;
 
 /// Parses one RON value that fills the whole text (comments and whitespace aside).
 pub fn parse(text: &str) -> Result<Ast, SyntaxError> {
-    let mut p = Parser { chars: text.chars().collect(), at: 0, line: 1, col: 1, depth: 0 };
+    let mut p = Parser {
+        chars: text.chars().collect(),
+        at: 0,
+        line: 1,
+        col: 1,
+        depth: 0,
+    };
     p.skip_blank()?;
     let value = p.value()?;
     p.skip_blank()?;
@@ -93,11 +102,17 @@ struct Parser {
 
 impl Parser {
     fn pos(&self) -> Pos {
-        Pos { line: self.line, col: self.col }
+        Pos {
+            line: self.line,
+            col: self.col,
+        }
     }
 
     fn error(&self, message: impl Into<String>) -> SyntaxError {
-        SyntaxError { pos: self.pos(), message: message.into() }
+        SyntaxError {
+            pos: self.pos(),
+            message: message.into(),
+        }
     }
 
     fn peek(&self) -> Option<char> {
@@ -142,7 +157,10 @@ impl Parser {
                     while nesting > 0 {
                         match (self.peek(), self.peek_at(1)) {
                             (None, _) => {
-                                return Err(SyntaxError { pos: start, message: "unterminated block comment".into() })
+                                return Err(SyntaxError {
+                                    pos: start,
+                                    message: "unterminated block comment".into(),
+                                })
                             }
                             (Some('*'), Some('/')) => {
                                 nesting -= 1;
@@ -173,7 +191,9 @@ impl Parser {
                 Ok(())
             }
             Some(c) => Err(self.error(format!("expected `{want}` {context}, found `{c}`"))),
-            None => Err(self.error(format!("expected `{want}` {context}, found the end of the file"))),
+            None => Err(self.error(format!(
+                "expected `{want}` {context}, found the end of the file"
+            ))),
         }
     }
 
@@ -216,7 +236,10 @@ impl Parser {
             }
             Some('(') => {
                 self.bump();
-                AstKind::Call { name: String::new(), args: self.args()? }
+                AstKind::Call {
+                    name: String::new(),
+                    args: self.args()?,
+                }
             }
             Some(c) if c.is_ascii_digit() || c == '-' || c == '+' || c == '.' => self.number()?,
             Some(c) if c.is_alphabetic() || c == '_' => {
@@ -235,7 +258,10 @@ impl Parser {
                         self.skip_blank()?;
                         if self.peek() == Some('(') {
                             self.bump();
-                            AstKind::Call { name, args: self.args()? }
+                            AstKind::Call {
+                                name,
+                                args: self.args()?,
+                            }
                         } else {
                             (self.at, self.line, self.col) = before;
                             AstKind::Ident(name)
@@ -271,8 +297,16 @@ impl Parser {
                     self.bump();
                     return Ok(());
                 }
-                Some(c) => return Err(self.error(format!("expected `,` or `{close}` {context}, found `{c}`"))),
-                None => return Err(self.error(format!("expected `{close}` {context}, found the end of the file"))),
+                Some(c) => {
+                    return Err(
+                        self.error(format!("expected `,` or `{close}` {context}, found `{c}`"))
+                    )
+                }
+                None => {
+                    return Err(self.error(format!(
+                        "expected `{close}` {context}, found the end of the file"
+                    )))
+                }
             }
         }
     }
@@ -320,7 +354,12 @@ impl Parser {
         let mut out = String::new();
         loop {
             match self.bump() {
-                None => return Err(SyntaxError { pos: start, message: "unterminated string".into() }),
+                None => {
+                    return Err(SyntaxError {
+                        pos: start,
+                        message: "unterminated string".into(),
+                    })
+                }
                 Some('"') => return Ok(out),
                 Some('\\') => {
                     let at = self.pos();
@@ -333,7 +372,12 @@ impl Parser {
                         Some('"') => '"',
                         Some('\'') => '\'',
                         Some('u') => self.unicode_escape(at)?,
-                        _ => return Err(SyntaxError { pos: at, message: "unknown escape in string".into() }),
+                        _ => {
+                            return Err(SyntaxError {
+                                pos: at,
+                                message: "unknown escape in string".into(),
+                            })
+                        }
                     };
                     out.push(escaped);
                 }
@@ -343,7 +387,10 @@ impl Parser {
     }
 
     fn unicode_escape(&mut self, at: Pos) -> Result<char, SyntaxError> {
-        let bad = || SyntaxError { pos: at, message: "expected a unicode escape like \\u{1F600}".into() };
+        let bad = || SyntaxError {
+            pos: at,
+            message: "expected a unicode escape like \\u{1F600}".into(),
+        };
         if self.bump() != Some('{') {
             return Err(bad());
         }
@@ -355,7 +402,10 @@ impl Parser {
                 _ => return Err(bad()),
             }
         }
-        u32::from_str_radix(&hex, 16).ok().and_then(char::from_u32).ok_or_else(bad)
+        u32::from_str_radix(&hex, 16)
+            .ok()
+            .and_then(char::from_u32)
+            .ok_or_else(bad)
     }
 
     fn number(&mut self) -> Result<AstKind, SyntaxError> {
@@ -368,9 +418,16 @@ impl Parser {
         if self.peek() == Some('i') {
             let word = self.ident();
             return if word == "inf" {
-                Ok(AstKind::Float(if text == "-" { f64::NEG_INFINITY } else { f64::INFINITY }))
+                Ok(AstKind::Float(if text == "-" {
+                    f64::NEG_INFINITY
+                } else {
+                    f64::INFINITY
+                }))
             } else {
-                Err(SyntaxError { pos, message: format!("expected a number, found `{text}{word}`") })
+                Err(SyntaxError {
+                    pos,
+                    message: format!("expected a number, found `{text}{word}`"),
+                })
             };
         }
         let mut is_float = false;
@@ -387,7 +444,10 @@ impl Parser {
             self.bump();
         }
         let digits: String = text.chars().filter(|&c| c != '_').collect();
-        let bad = || SyntaxError { pos, message: format!("`{text}` is not a number") };
+        let bad = || SyntaxError {
+            pos,
+            message: format!("`{text}` is not a number"),
+        };
         if is_float {
             digits.parse::<f64>().map(AstKind::Float).map_err(|_| bad())
         } else {
@@ -407,17 +467,29 @@ mod tests {
 
     #[test]
     fn reads_calls_lists_maps_and_positions() {
-        let ast = parse("(\n  main: \"a\",\n  trees: {\"a\": Seq([X, Y(k: -1.5e2, s: \"q\\\"\")])},\n)").unwrap();
-        let AstKind::Call { name, args } = &ast.kind else { panic!("{ast:?}") };
+        let ast =
+            parse("(\n  main: \"a\",\n  trees: {\"a\": Seq([X, Y(k: -1.5e2, s: \"q\\\"\")])},\n)")
+                .unwrap();
+        let AstKind::Call { name, args } = &ast.kind else {
+            panic!("{ast:?}")
+        };
         assert!(name.is_empty());
         assert_eq!(args[0].name.as_ref().unwrap().0, "main");
         assert_eq!(args[1].value.pos, Pos { line: 3, col: 10 });
-        let AstKind::Map(entries) = &args[1].value.kind else { panic!() };
-        let AstKind::Call { name, args } = &entries[0].1.kind else { panic!() };
+        let AstKind::Map(entries) = &args[1].value.kind else {
+            panic!()
+        };
+        let AstKind::Call { name, args } = &entries[0].1.kind else {
+            panic!()
+        };
         assert_eq!(name, "Seq");
-        let AstKind::List(items) = &args[0].value.kind else { panic!() };
+        let AstKind::List(items) = &args[0].value.kind else {
+            panic!()
+        };
         assert_eq!(items[0].kind, AstKind::Ident("X".into()));
-        let AstKind::Call { args, .. } = &items[1].kind else { panic!() };
+        let AstKind::Call { args, .. } = &items[1].kind else {
+            panic!()
+        };
         assert_eq!(args[0].value.kind, AstKind::Float(-150.0));
         assert_eq!(args[1].value.kind, AstKind::Str("q\"".into()));
     }
@@ -425,10 +497,19 @@ mod tests {
     #[test]
     fn comments_and_trailing_commas_are_fine() {
         let ast = parse("// c\n[1, /* x /* nested */ */ 2,]").unwrap();
-        assert_eq!(ast.kind, AstKind::List(vec![
-            Ast { pos: Pos { line: 2, col: 2 }, kind: AstKind::Int(1) },
-            Ast { pos: Pos { line: 2, col: 28 }, kind: AstKind::Int(2) },
-        ]));
+        assert_eq!(
+            ast.kind,
+            AstKind::List(vec![
+                Ast {
+                    pos: Pos { line: 2, col: 2 },
+                    kind: AstKind::Int(1)
+                },
+                Ast {
+                    pos: Pos { line: 2, col: 26 },
+                    kind: AstKind::Int(2)
+                },
+            ])
+        );
     }
 
     #[test]
@@ -456,7 +537,9 @@ mod tests {
             let len = (state % 24) as usize;
             let mut s = String::new();
             for _ in 0..len {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
                 s.push(alphabet[(state >> 33) as usize % alphabet.len()]);
             }
             let _ = parse(&s);

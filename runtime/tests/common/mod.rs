@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use tuck_api::{
-    Backend, BackendError, Context, Manifest, Manipulation, Motion, Node, NodeError, NodeResult, NodeType,
-    Observation, Params, Registrar, Status, Ty, Value,
+    Backend, BackendError, Context, Manifest, Manipulation, Motion, Node, NodeError, NodeResult,
+    NodeType, Observation, Params, Registrar, Status, Ty, Value,
 };
 use tuck_runtime::exec::clock::ManualClock;
 use tuck_runtime::observer::{Event, Recorder};
@@ -23,19 +23,30 @@ pub struct Script {
 impl NodeType for Script {
     fn manifest() -> Manifest {
         Manifest::action("Script", "plays a script of statuses")
-            .required_param("script", Ty::Text, "letters R S F E P, activations split by |")
+            .required_param(
+                "script",
+                Ty::Text,
+                "letters R S F E P, activations split by |",
+            )
             .output("ticks", Ty::Int, "ticks of this activation so far")
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {
         let text: String = params.get("script")?;
-        Ok(Script { activations: text.split('|').map(|a| a.chars().collect()).collect(), activation: 0, tick: 0 })
+        Ok(Script {
+            activations: text.split('|').map(|a| a.chars().collect()).collect(),
+            activation: 0,
+            tick: 0,
+        })
     }
 }
 
 impl Script {
     fn play(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        let act = &self.activations[self.activation.saturating_sub(1).min(self.activations.len() - 1)];
+        let act = &self.activations[self
+            .activation
+            .saturating_sub(1)
+            .min(self.activations.len() - 1)];
         let letter = act.get(self.tick).or(act.last()).copied().unwrap_or('S');
         self.tick += 1;
         ctx.output("ticks", self.tick as i64)?;
@@ -193,7 +204,12 @@ pub fn start<'r>(registry: &'r Registry, name: &str, text: &str) -> Run<'r> {
         observers: vec![Box::new(recorder.clone())],
     };
     let exec = Executor::new(&spec, registry, options).unwrap_or_else(|e| panic!("{e}"));
-    Run { exec, recorder, clock, backend }
+    Run {
+        exec,
+        recorder,
+        clock,
+        backend,
+    }
 }
 
 impl Run<'_> {

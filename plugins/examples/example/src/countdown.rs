@@ -15,11 +15,18 @@ impl ExampleCountdown {
 
 impl NodeType for ExampleCountdown {
     fn manifest() -> Manifest {
-        Manifest::action("ExampleCountdown", "Running for `from` ticks, writing the ticks left, then Success")
-            .param(Self::FROM, 3, "ticks to count down")
-            .range(0.0, 1e9)
-            .output(Self::LEFT, Ty::Int, "ticks left")
-            .output(Self::HALTED, Ty::Bool, "set to true when the countdown is halted")
+        Manifest::action(
+            "ExampleCountdown",
+            "Running for `from` ticks, writing the ticks left, then Success",
+        )
+        .param(Self::FROM, 3, "ticks to count down")
+        .range(0.0, 1e9)
+        .output(Self::LEFT, Ty::Int, "ticks left")
+        .output(
+            Self::HALTED,
+            Ty::Bool,
+            "set to true when the countdown is halted",
+        )
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {

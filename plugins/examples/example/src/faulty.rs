@@ -8,13 +8,18 @@ pub struct ExampleFaulty {
 
 impl NodeType for ExampleFaulty {
     fn manifest() -> Manifest {
-        Manifest::action("ExampleFaulty", "fails in the chosen way: `panic` panics, `error` returns an error")
-            .param("mode", "panic", "how to fail")
-            .choices(&["panic", "error"])
+        Manifest::action(
+            "ExampleFaulty",
+            "fails in the chosen way: `panic` panics, `error` returns an error",
+        )
+        .param("mode", "panic", "how to fail")
+        .choices(&["panic", "error"])
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {
-        Ok(ExampleFaulty { mode: params.get("mode")? })
+        Ok(ExampleFaulty {
+            mode: params.get("mode")?,
+        })
     }
 }
 

@@ -1,0 +1,309 @@
+//! The `tuck` binary as a user drives it: exit codes, the `--json` last line, the run log on disk, Ctrl-C.
+
+mod common;
+
+use serde_json::Value as Json;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn tuck(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tuck"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn last_json_line(out: &Output) -> Json {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout.lines().last().unwrap_or_else(|| {
+        panic!(
+            "no stdout; stderr: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("last line is not JSON ({e}): {line}"))
+}
+
+fn log_dir(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("runs")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn events(dir: &Path) -> Vec<Json> {
+    std::fs::read_to_string(dir.join("events.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("bad JSONL line {l}: {e}")))
+        .collect()
+}
+
+#[test]
+fn validate_exits_0_for_a_valid_tree_and_2_with_the_position_otherwise() {
+    let good = common::tree_file("cli_good", &common::single("Wait(seconds: 0.0)"));
+    let out = tuck(&["validate", good.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0));
+
+    let text = common::single("Sequence([Wait(secs: 1.0)])");
+    let col = text.lines().nth(3).unwrap().find("secs").unwrap() + 1;
+    let bad = common::tree_file("cli_bad", &text);
+    let out = tuck(&["validate", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.starts_with(&format!(
+            "{}:4:{col}: unknown port or parameter `secs`",
+            bad.display()
+        )),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn run_json_reports_success_failure_and_error_with_exit_codes() {
+    for (name, tree, status, code) in [
+        ("ok", "Wait(seconds: 0.0)", "success", 0),
+        ("fails", "Compare(a: 1, op: \">\", b: 2)", "failure", 1),
+    ] {
+        let path = common::tree_file(&format!("cli_run_{name}"), &common::single(tree));
+        let dir = log_dir(name);
+        let out = tuck(&[
+            "run",
+            path.to_str().unwrap(),
+            "--log",
+            dir.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let report = last_json_line(&out);
+        assert_eq!(report["status"], status);
+        assert_eq!(report["ticks"], 1);
+        assert!(report["wall_s"].as_f64().unwrap() >= 0.0);
+        assert_eq!(report["log"], dir.to_str().unwrap());
+    }
+    let bad = common::tree_file("cli_run_bad", &common::single("Nope"));
+    let out = tuck(&["run", bad.to_str().unwrap(), "--json"]);
+    assert_eq!(out.status.code(), Some(2));
+    let report = last_json_line(&out);
+    assert_eq!(report["status"], "error");
+    assert!(
+        report["error"]
+            .as_str()
+            .unwrap()
+            .contains(":4:14: unknown node `Nope`"),
+        "{report}"
+    );
+
+    let out = tuck(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--backend",
+        "warp-drive",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn nodes_json_lists_manifests_with_ports_params_and_origins() {
+    let out = tuck(&["nodes", "--json"]);
+    assert_eq!(out.status.code(), Some(0));
+    let listing = last_json_line(&out);
+    let nodes = listing["nodes"].as_array().unwrap();
+    let wait = nodes.iter().find(|n| n["name"] == "Wait").unwrap();
+    assert_eq!(wait["kind"], "action");
+    assert_eq!(wait["params"][0]["name"], "seconds");
+    assert_eq!(
+        wait["params"][0]["default"],
+        serde_json::json!({ "Float": 1.0 })
+    );
+    assert!(wait["origin"].as_str().unwrap().contains("built-in"));
+    assert!(listing["control_nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|c| c == "ReactiveSequence"));
+
+    let human = tuck(&["nodes"]);
+    let text = String::from_utf8_lossy(&human.stdout);
+    assert!(
+        text.contains("Compare (Condition)")
+            && text.contains("par op")
+            && text.contains("[<|<=|==|!=|>=|>]"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_run_log_records_transitions_writes_faults_and_a_summary() {
+    let text = r#"(
+        main: "t",
+        blackboard: { "goal": 3 },
+        trees: { "t": Sequence([
+            SetValue(value: "hello", output: "{greeting}"),
+            Fallback([Compare(a: "{missing}", b: 1), LogMessage(message: "recovered")]),
+        ]) },
+    )"#;
+    let path = common::tree_file("cli_log", text);
+    let dir = log_dir("log");
+    let out = tuck(&[
+        "run",
+        path.to_str().unwrap(),
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let ev = events(&dir);
+    assert_eq!(ev[0]["event"], "start");
+    assert_eq!(ev.last().unwrap()["event"], "end");
+    let writes: Vec<(&str, &str)> = ev
+        .iter()
+        .filter(|e| e["event"] == "write")
+        .map(|e| (e["key"].as_str().unwrap(), e["type"].as_str().unwrap()))
+        .collect();
+    assert_eq!(writes, vec![("goal", "Int"), ("greeting", "Text")]);
+    let greeting = ev.iter().find(|e| e["key"] == "greeting").unwrap();
+    assert_eq!(greeting["value"], "hello");
+    let fault = ev.iter().find(|e| e["event"] == "fault").unwrap();
+    assert_eq!(fault["path"], "t/Fallback[1]/Compare[0]");
+    assert!(fault["message"]
+        .as_str()
+        .unwrap()
+        .contains("input `a` has no value yet"));
+    let transitions: Vec<String> = ev
+        .iter()
+        .filter(|e| e["event"] == "transition")
+        .map(|e| {
+            format!(
+                "{} {}→{}",
+                e["path"].as_str().unwrap(),
+                e["from"].as_str().unwrap(),
+                e["to"].as_str().unwrap()
+            )
+        })
+        .collect();
+    assert_eq!(
+        transitions,
+        vec![
+            "t/SetValue[0] idle→success",
+            "t/Fallback[1]/Compare[0] idle→failure",
+            "t/Fallback[1]/LogMessage[1] idle→success",
+        ]
+    );
+    assert!(
+        ev.windows(2)
+            .all(|w| w[0]["t"].as_f64() <= w[1]["t"].as_f64()),
+        "times never go back"
+    );
+    let summary: Json =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "success");
+    assert_eq!(summary["faults"], 1);
+    assert_eq!(summary["fault_list"][0]["path"], "t/Fallback[1]/Compare[0]");
+}
+
+#[test]
+fn the_run_log_survives_a_panicking_plugin_node() {
+    let deps = std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let plugin = deps.join("libtuck_example.so");
+    let path = common::tree_file(
+        "cli_panic",
+        &common::single(
+            r#"Sequence([LogMessage(message: "before"), ExampleFaulty(mode: "panic")])"#,
+        ),
+    );
+    let dir = log_dir("panic");
+    let out = tuck(&[
+        "run",
+        path.to_str().unwrap(),
+        "--plugin",
+        plugin.to_str().unwrap(),
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "the panic is a failure, not a crash: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let ev = events(&dir);
+    assert!(ev
+        .iter()
+        .any(|e| e["event"] == "log" && e["message"] == "before"));
+    let fault = ev.iter().find(|e| e["event"] == "fault").unwrap();
+    assert_eq!(fault["path"], "t/ExampleFaulty[1]");
+    assert!(fault["message"]
+        .as_str()
+        .unwrap()
+        .contains("panicked: ExampleFaulty panicked on purpose"));
+    assert_eq!(
+        ev[0]["plugins"][0],
+        plugin.canonicalize().unwrap().to_str().unwrap()
+    );
+    assert!(dir.join("summary.json").exists());
+}
+
+#[test]
+fn ctrl_c_halts_the_running_nodes_and_keeps_the_log() {
+    let path = common::tree_file(
+        "cli_ctrlc",
+        &common::single(r#"Sequence([Wait(seconds: 0.0), Wait(seconds: 600.0)])"#),
+    );
+    let dir = log_dir("ctrlc");
+    let child = Command::new(env!("CARGO_BIN_EXE_tuck"))
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--log",
+            dir.to_str().unwrap(),
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Ready once the long Wait is running (seen in the log); bounded so a broken build cannot hang the test.
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        let running = std::fs::read_to_string(dir.join("events.jsonl"))
+            .map(|t| t.contains("\"path\":\"t/Wait[1]\"") && t.contains("\"to\":\"running\""))
+            .unwrap_or(false);
+        if running {
+            break;
+        }
+        assert!(Instant::now() < deadline, "the run never started");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let report = last_json_line(&out);
+    assert_eq!(report["status"], "error");
+    assert!(report["error"].as_str().unwrap().contains("interrupted"));
+    let ev = events(&dir);
+    assert!(ev
+        .iter()
+        .any(|e| e["event"] == "transition" && e["path"] == "t/Wait[1]" && e["to"] == "halted"));
+    let summary: Json =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["interrupted"], true);
+}
