@@ -240,3 +240,23 @@ fn every_shipped_tree_is_valid_ron_and_a_valid_tuck_tree() {
     }
     assert!(checked >= 1);
 }
+
+#[test]
+fn a_key_read_as_one_type_and_written_as_another_is_refused() {
+    let text = "(\n  main: \"t\",\n  trees: {\n    \"t\": Sequence([SetValue(value: 1, output: \"{x}\"), SubTree(id: \"s\", remap: {\"img\": \"{pic}\"})]),\n    \"s\": Takes(model: \"m\", rgb: \"{img}\"),\n  },\n  blackboard: { \"pic\": 3 },\n)\n";
+    let (l, c, m) = error_of("types", text);
+    assert_eq!((l, c), pos_of(text, "Takes"));
+    assert!(
+        m.contains("`{img}` is read as Rgb here but written as Int at 7:17"),
+        "{m}"
+    );
+
+    let text = tree_with(
+        r#"Sequence([Takes(model: "m", rgb: "{a}", out: "{k}"), Compare(a: "{k}", b: 1), Echo(input: 1, output: "{k}")])"#,
+    );
+    let path = tree_file("types_ok", &text);
+    let reg = registry();
+    tree::read_header(&path)
+        .and_then(|raw| tree::validate(&raw, &reg))
+        .expect("Int widens to Float; Any matches anything");
+}

@@ -9,7 +9,7 @@ use crate::error::{LoadError, RunError};
 use crate::registry::Registry;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use tuck_api::{Params, Value};
+use tuck_api::{Params, Ty, Value};
 
 /// A parsed tree file whose nodes are not checked yet: enough to know which plugins it needs.
 #[derive(Clone, Debug)]
@@ -18,7 +18,8 @@ pub struct RawTree {
     pub plugins: Vec<PathBuf>,
     main: (String, Pos),
     trees: Vec<(String, Pos, Ast)>,
-    blackboard: BTreeMap<String, Value>,
+    /// Initial values with the position of their key.
+    blackboard: BTreeMap<String, (Value, Pos)>,
     on_error: ErrorPolicy,
 }
 
@@ -132,7 +133,7 @@ pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
         for (key, value) in entries {
             let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
             check_key_name(&name).map_err(|m| at(key.pos, m))?;
-            blackboard.insert(name, literal(value).map_err(|(p, m)| at(p, m))?);
+            blackboard.insert(name, (literal(value).map_err(|(p, m)| at(p, m))?, key.pos));
         }
     }
     let on_error = match fields.get("on_error") {
@@ -186,12 +187,17 @@ pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadErro
     }
     check_recursion(&trees).map_err(|(p, m)| at(p, m))?;
     check_remaps(&trees).map_err(|(p, m)| at(p, m))?;
+    check_types(&trees, &raw.main.0, &raw.blackboard, registry).map_err(|(p, m)| at(p, m))?;
     Ok(TreeFile {
         path: raw.path.clone(),
         main: raw.main.0.clone(),
         trees,
         plugins: raw.plugins.clone(),
-        blackboard: raw.blackboard.clone(),
+        blackboard: raw
+            .blackboard
+            .iter()
+            .map(|(k, (v, _))| (k.clone(), v.clone()))
+            .collect(),
         on_error: raw.on_error,
     })
 }
@@ -416,9 +422,12 @@ impl Checker<'_> {
                 param
                     .check(&value)
                     .map_err(|e| (v.pos, format!("parameter `{arg_name}` of {name}: {e}")))?;
-                let value = value
-                    .coerce(param.ty)
-                    .unwrap_or_else(|| unreachable!("checked above"));
+                let value = value.coerce(param.ty).ok_or_else(|| {
+                    (
+                        v.pos,
+                        format!("parameter `{arg_name}` of {name}: expected {}", param.ty),
+                    )
+                })?;
                 spec.params.values.insert(arg_name.to_string(), value);
             } else {
                 let mut expected: Vec<String> = Vec::new();
@@ -635,41 +644,68 @@ fn check_key_name(key: &str) -> Result<(), String> {
     }
 }
 
-fn subtree_refs<'a>(node: &'a NodeSpec, out: &mut Vec<(&'a str, Pos)>) {
+/// Nodes from the root of a tree to its deepest leaf, subtrees included, are capped so that executing a
+/// tree (which recurses over it) cannot exhaust the stack however the file is written.
+const MAX_TREE_DEPTH: usize = 256;
+
+/// Every SubTree reference in `node` with its nesting depth; returns the tree's own depth.
+fn subtree_refs<'a>(
+    node: &'a NodeSpec,
+    depth: usize,
+    out: &mut Vec<(&'a str, Pos, usize)>,
+) -> usize {
     match &node.kind {
-        NodeSpecKind::Control(_, children) => children.iter().for_each(|c| subtree_refs(c, out)),
-        NodeSpecKind::SubTree { id, .. } => out.push((id, node.pos)),
-        NodeSpecKind::Leaf(_) => {}
+        NodeSpecKind::Control(_, children) => children
+            .iter()
+            .map(|c| subtree_refs(c, depth + 1, out))
+            .max()
+            .unwrap_or(depth),
+        NodeSpecKind::SubTree { id, .. } => {
+            out.push((id, node.pos, depth));
+            depth
+        }
+        NodeSpecKind::Leaf(_) => depth,
     }
 }
 
+/// Refuses recursive subtrees and trees nested deeper than [`MAX_TREE_DEPTH`].
 fn check_recursion(trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
+    /// Returns the depth of `name` with its subtrees expanded.
     fn visit<'a>(
         name: &'a str,
         trees: &'a BTreeMap<String, NodeSpec>,
         stack: &mut Vec<&'a str>,
-        done: &mut BTreeSet<&'a str>,
-    ) -> Result<(), Fail> {
-        if done.contains(name) {
-            return Ok(());
+        depths: &mut BTreeMap<&'a str, usize>,
+    ) -> Result<usize, Fail> {
+        if let Some(&d) = depths.get(name) {
+            return Ok(d);
         }
         stack.push(name);
         let mut refs = Vec::new();
-        subtree_refs(&trees[name], &mut refs);
-        for (id, pos) in refs {
+        let mut depth = subtree_refs(&trees[name], 1, &mut refs);
+        for (id, pos, at) in refs {
             if let Some(start) = stack.iter().position(|s| *s == id) {
                 let cycle: Vec<&str> = stack[start..].iter().copied().chain([id]).collect();
                 return Err((pos, format!("recursive subtree: {}", cycle.join(" → "))));
             }
-            visit(id, trees, stack, done)?;
+            if stack.len() >= MAX_TREE_DEPTH {
+                return Err((
+                    pos,
+                    format!("subtrees nested more than {MAX_TREE_DEPTH} deep"),
+                ));
+            }
+            depth = depth.max(at + visit(id, trees, stack, depths)?);
+            if depth > MAX_TREE_DEPTH {
+                return Err((pos, format!("the tree is nested {depth} nodes deep with its subtrees; at most {MAX_TREE_DEPTH}")));
+            }
         }
         stack.pop();
-        done.insert(name);
-        Ok(())
+        depths.insert(name, depth);
+        Ok(depth)
     }
-    let mut done = BTreeSet::new();
+    let mut depths = BTreeMap::new();
     for name in trees.keys() {
-        visit(name, trees, &mut Vec::new(), &mut done)?;
+        visit(name, trees, &mut Vec::new(), &mut depths)?;
     }
     Ok(())
 }
@@ -753,4 +789,152 @@ impl RawTree {
     pub fn tree_names(&self) -> Vec<&str> {
         self.trees.iter().map(|(n, _, _)| n.as_str()).collect()
     }
+}
+
+/// One read or write of a blackboard entry, for the type check.
+struct KeyUse {
+    key: String,
+    ty: Ty,
+    pos: Pos,
+    write: bool,
+}
+
+/// Every reader of a blackboard entry must accept what its writers write, and writers must agree, across
+/// subtree remaps, for the trees reachable from `main`.
+fn check_types(
+    trees: &BTreeMap<String, NodeSpec>,
+    main: &str,
+    initial: &BTreeMap<String, (Value, Pos)>,
+    registry: &Registry,
+) -> Result<(), Fail> {
+    enum Source {
+        Entry(String),
+        Literal(Ty),
+    }
+    struct Walk<'a> {
+        trees: &'a BTreeMap<String, NodeSpec>,
+        registry: &'a Registry,
+        uses: BTreeMap<String, Vec<KeyUse>>,
+        instances: usize,
+    }
+    impl Walk<'_> {
+        fn resolve(scope: &(String, BTreeMap<String, Source>), key: &str) -> Source {
+            match scope.1.get(key) {
+                Some(Source::Entry(e)) => Source::Entry(e.clone()),
+                Some(Source::Literal(t)) => Source::Literal(*t),
+                None => Source::Entry(format!("{}{key}", scope.0)),
+            }
+        }
+        fn note(
+            &mut self,
+            scope: &(String, BTreeMap<String, Source>),
+            key: &str,
+            ty: Ty,
+            pos: Pos,
+            write: bool,
+        ) -> Result<(), Fail> {
+            match Self::resolve(scope, key) {
+                Source::Entry(entry) => {
+                    self.uses.entry(entry).or_default().push(KeyUse {
+                        key: key.to_string(),
+                        ty,
+                        pos,
+                        write,
+                    });
+                    Ok(())
+                }
+                Source::Literal(lit) if !write && !ty.accepts(lit) => Err((
+                    pos,
+                    format!("`{{{key}}}` is remapped to a {lit} literal, but this port takes {ty}"),
+                )),
+                Source::Literal(_) => Ok(()),
+            }
+        }
+        fn walk(
+            &mut self,
+            node: &NodeSpec,
+            scope: &(String, BTreeMap<String, Source>),
+        ) -> Result<(), Fail> {
+            match &node.kind {
+                NodeSpecKind::Control(_, children) => {
+                    children.iter().try_for_each(|c| self.walk(c, scope))
+                }
+                NodeSpecKind::Leaf(leaf) => {
+                    let Some(manifest) = self.registry.manifest(&leaf.name) else {
+                        return Ok(());
+                    };
+                    for (port, binding) in &leaf.inputs {
+                        if let (Binding::Key(key), Some(spec)) =
+                            (binding, manifest.find_input(port))
+                        {
+                            self.note(scope, key, spec.ty, node.pos, false)?;
+                        }
+                    }
+                    for (port, key) in &leaf.outputs {
+                        if let Some(spec) = manifest.find_output(port) {
+                            self.note(scope, key, spec.ty, node.pos, true)?;
+                        }
+                    }
+                    Ok(())
+                }
+                NodeSpecKind::SubTree { id, remap } => {
+                    self.instances += 1;
+                    let mut inner = BTreeMap::new();
+                    for (key, binding) in remap {
+                        let source = match binding {
+                            Binding::Key(outer) => Self::resolve(scope, outer),
+                            Binding::Literal(v) => Source::Literal(v.ty()),
+                        };
+                        inner.insert(key.clone(), source);
+                    }
+                    let sub_scope = (format!("{id}#{}/", self.instances), inner);
+                    self.walk(&self.trees[id], &sub_scope)
+                }
+            }
+        }
+    }
+    let mut walk = Walk {
+        trees,
+        registry,
+        uses: BTreeMap::new(),
+        instances: 0,
+    };
+    for (key, (value, pos)) in initial {
+        walk.uses.entry(key.clone()).or_default().push(KeyUse {
+            key: key.clone(),
+            ty: value.ty(),
+            pos: *pos,
+            write: true,
+        });
+    }
+    walk.walk(&trees[main], &(String::new(), BTreeMap::new()))?;
+    for uses in walk.uses.values() {
+        let writers: Vec<&KeyUse> = uses.iter().filter(|u| u.write && u.ty != Ty::Any).collect();
+        if let Some(first) = writers.first() {
+            if let Some(other) = writers
+                .iter()
+                .find(|w| !first.ty.accepts(w.ty) && !w.ty.accepts(first.ty))
+            {
+                return Err((
+                    other.pos,
+                    format!(
+                        "`{{{}}}` is written as {} here but as {} at {}",
+                        other.key, other.ty, first.ty, first.pos
+                    ),
+                ));
+            }
+        }
+        for reader in uses.iter().filter(|u| !u.write) {
+            if let Some(w) = writers.iter().find(|w| !reader.ty.accepts(w.ty)) {
+                return Err((
+                    reader.pos,
+                    format!(
+                        "`{{{}}}` is read as {} here but written as {} at {}",
+                        reader.key, reader.ty, w.ty, w.pos
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
