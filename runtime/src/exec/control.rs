@@ -46,7 +46,7 @@ impl Executor<'_> {
             Control::Parallel { success, failure } => self.parallel(id, n, success, failure),
             Control::Retry { attempts } => self.retry(id, attempts),
             Control::Repeat { times } => self.repeat(id, times),
-            Control::Timeout { seconds } => self.timeout(id, seconds),
+            Control::Timeout { seconds } => self.timeout(id, seconds, was_running),
             Control::While { max_iterations } => self.while_loop(id, max_iterations),
             // Lowered onto bonsai; never an executor slot.
             Control::Sequence
@@ -155,13 +155,14 @@ impl Executor<'_> {
         }
     }
 
-    fn timeout(&mut self, id: NodeId, seconds: f64) -> Status {
+    /// The child always gets its first tick; the limit is checked on every later one.
+    fn timeout(&mut self, id: NodeId, seconds: f64, was_running: bool) -> Status {
         let since = match self.state(id) {
             Some(State::Since(t)) => t,
             _ => self.world.now(),
         };
         let elapsed = self.world.now() - since;
-        if elapsed >= seconds {
+        if was_running && elapsed >= seconds {
             self.halt_children(id, 0..1);
             let path = self.slots[id].path.clone();
             self.world.log(
