@@ -18,3 +18,9 @@ pub use model::{ForwardModel, GridAction, Latent, LevelMap};
 pub use node::{Context, Node, NodeResult, NodeType, Status};
 pub use plugin::{PluginHeader, Registrar};
 pub use value::*;
+
+/// The README's plugin example is compiled and run as a doctest, so the documented way to write a plugin
+/// cannot rot.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;

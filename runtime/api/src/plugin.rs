@@ -339,11 +339,26 @@ impl<M: ForwardModel> ForwardModel for Guarded<M> {
 
 /// Exports a cdylib's header and entry function. Use once, in the plugin crate's `lib.rs`:
 ///
-/// ```ignore
+/// ```
+/// use tuck_api::{Context, Manifest, Node, NodeError, NodeResult, NodeType, Params, Status};
+/// struct Ping;
+/// impl NodeType for Ping {
+///     fn manifest() -> Manifest { Manifest::condition("Ping", "always succeeds") }
+///     fn create(_: &Params) -> Result<Self, NodeError> { Ok(Ping) }
+/// }
+/// impl Node for Ping {
+///     fn on_start(&mut self, _: &mut dyn Context) -> NodeResult { Ok(Status::Success) }
+/// }
 /// pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
-///     r.node::<MyNode>()
+///     r.node::<Ping>()
 /// }
 /// tuck_api::declare_plugin!(register);
+///
+/// // What the host does after checking the header:
+/// assert!(TUCK_PLUGIN_HEADER.check_compatible(&tuck_api::PluginHeader::current()).is_ok());
+/// let mut registrar = tuck_api::Registrar::new("doc");
+/// tuck_plugin_register(&mut registrar).unwrap();
+/// assert_eq!(registrar.nodes[0].manifest.name, "Ping");
 /// ```
 #[macro_export]
 macro_rules! declare_plugin {
