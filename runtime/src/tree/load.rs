@@ -36,18 +36,22 @@ pub fn load(path: &Path, registry: &mut Registry) -> Result<TreeFile, RunError> 
 
 /// Reads and parses `path`: top-level fields checked, trees not yet.
 pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
+    let text = std::fs::read_to_string(path).map_err(|e| LoadError {
+        file: path.to_path_buf(),
+        pos: Pos { line: 0, col: 0 },
+        message: format!("cannot read the tree file: {e}"),
+    })?;
+    parse_header(&text, path)
+}
+
+/// Parses tree-file `text` as if read from `path` (which names errors and anchors relative plugin paths).
+pub fn parse_header(text: &str, path: &Path) -> Result<RawTree, LoadError> {
     let at = |pos: Pos, message: String| LoadError {
         file: path.to_path_buf(),
         pos,
         message,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        at(
-            Pos { line: 0, col: 0 },
-            format!("cannot read the tree file: {e}"),
-        )
-    })?;
-    let ast = syntax::parse(&text).map_err(|e| at(e.pos, e.message))?;
+    let ast = syntax::parse(text).map_err(|e| at(e.pos, e.message))?;
     let AstKind::Call { name, args } = &ast.kind else {
         return Err(at(
             ast.pos,

@@ -4,7 +4,7 @@
 mod load;
 pub mod syntax;
 
-pub use load::{load, read_header, validate, RawTree};
+pub use load::{load, parse_header, read_header, validate, RawTree};
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
