@@ -275,27 +275,18 @@ impl<'r> Executor<'r> {
             // A control node starts before its children do; log it in that order.
             self.notify(id, NodeState::Idle, NodeState::Running);
         }
-        let result = match &mut self.slots[id] {
-            Slot {
-                kind: SlotKind::Control(_),
-                ..
-            } => self.tick_control(id, was_running),
-            Slot {
-                kind: SlotKind::Leaf { node, bindings },
-                path,
-                ..
-            } => {
-                let mut ctx = LeafCtx {
-                    world: &mut self.world,
-                    bindings,
-                    path,
-                };
+        let result = if is_control {
+            self.tick_control(id, was_running)
+        } else {
+            let hook = |node: &mut dyn Node, ctx: &mut LeafCtx| {
                 if was_running {
-                    node.on_running(&mut ctx)
+                    node.on_running(ctx)
                 } else {
-                    node.on_start(&mut ctx)
+                    node.on_start(ctx)
                 }
-            }
+            };
+            call_leaf(&mut self.slots[id], &mut self.world, hook)
+                .unwrap_or_else(|| Err(NodeError::Logic("not a leaf".into())))
         };
         let status = match result {
             Ok(status) => status,
@@ -328,25 +319,15 @@ impl<'r> Executor<'r> {
                 continue;
             }
             self.slots[id].running = false;
-            let error = match &mut self.slots[id] {
-                Slot {
-                    kind: SlotKind::Leaf { node, bindings },
-                    path,
-                    ..
-                } => {
-                    let mut ctx = LeafCtx {
-                        world: &mut self.world,
-                        bindings,
-                        path,
-                    };
-                    node.on_halted(&mut ctx).err()
-                }
-                Slot {
-                    kind: SlotKind::Control(c),
-                    ..
-                } => {
+            let slot = &mut self.slots[id];
+            let error = match &mut slot.kind {
+                SlotKind::Control(c) => {
                     c.reset();
                     None
+                }
+                SlotKind::Leaf { .. } => {
+                    call_leaf(slot, &mut self.world, |node, ctx| node.on_halted(ctx).err())
+                        .flatten()
                 }
             };
             if let Some(e) = error {
@@ -387,6 +368,28 @@ impl ControlSlot {
         }
         self.state = control::State::Idle;
     }
+}
+
+/// Runs `hook` on a leaf's node with a context over its bindings; `None` for a control node.
+fn call_leaf<R>(
+    slot: &mut Slot,
+    world: &mut World,
+    hook: impl FnOnce(&mut dyn Node, &mut LeafCtx) -> R,
+) -> Option<R> {
+    let Slot {
+        kind: SlotKind::Leaf { node, bindings },
+        path,
+        ..
+    } = slot
+    else {
+        return None;
+    };
+    let mut ctx = LeafCtx {
+        world,
+        bindings,
+        path,
+    };
+    Some(hook(node.as_mut(), &mut ctx))
 }
 
 fn to_bonsai(s: Status) -> bonsai_bt::Status {
