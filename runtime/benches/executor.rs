@@ -34,8 +34,8 @@ fn bonsai_baseline() -> f64 {
     ns_per(elapsed, calls)
 }
 
-/// The same shape through tuck: `Repeat(ROUNDS, Sequence([Compare × LEAVES]))`, one tick; every leaf reads
-/// two literal inputs through its context.
+/// The same shape through tuck: `Repeat(ROUNDS, Sequence([Compare × LEAVES]))`, one repetition per tick;
+/// every leaf reads two literal inputs through its context.
 fn tuck_executor(registry: &Registry) -> (f64, f64) {
     let leaves = vec!["Compare(a: 1, op: \">=\", b: 0)"; LEAVES].join(", ");
     let text = format!("(main: \"t\", trees: {{ \"t\": Repeat({ROUNDS}, Sequence([{leaves}])) }})");
@@ -45,14 +45,17 @@ fn tuck_executor(registry: &Registry) -> (f64, f64) {
     let mut exec = Executor::new(&spec, registry, ExecOptions::default()).unwrap();
     let load_us = started.elapsed().as_secs_f64() * 1e6;
     let start = Instant::now();
-    assert_eq!(exec.tick(), Outcome::Success);
+    while exec.tick() == Outcome::Running {}
+    assert_eq!(exec.outcome(), &Outcome::Success);
+    assert_eq!(exec.ticks(), ROUNDS as u64);
     (
         ns_per(start.elapsed(), LEAVES as u64 * ROUNDS as u64),
         load_us,
     )
 }
 
-/// Halt cost: each tick a Timeout expires, halts its running Wait, and the Repeat starts a fresh one.
+/// Halt cost: every other tick a Timeout expires and halts its running Wait; the Repeat starts a fresh one on
+/// the tick after.
 fn halt_cycle(registry: &Registry) -> f64 {
     let text = r#"(main: "t", trees: { "t": Repeat(1000000000, ForceSuccess(Timeout(0.000000001, Wait(seconds: 1000.0)))) })"#;
     let raw = tree::parse_header(text, Path::new("halt.ron")).unwrap();
@@ -74,11 +77,7 @@ fn halt_cycle(registry: &Registry) -> f64 {
         .iter()
         .filter(|(_, _, to)| *to == NodeState::Halted)
         .count() as u64;
-    assert_eq!(
-        halts,
-        ticks - 1,
-        "every tick after the first halts the Wait"
-    );
+    assert_eq!(halts, ticks / 2, "every second tick halts the Wait");
     ns_per(elapsed, ticks)
 }
 

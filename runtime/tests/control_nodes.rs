@@ -367,3 +367,21 @@ fn every_tick_is_reported_with_the_root_status() {
         ]
     );
 }
+
+#[test]
+fn a_condition_that_returns_running_is_a_fault() {
+    let reg = registry();
+    let mut run = start(
+        &reg,
+        "cond",
+        &single(r#"Fallback([Check(script: "R"), Script(script: "S")])"#),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Success);
+    assert!(
+        run.exec.faults()[0]
+            .message
+            .contains("a condition returned Running"),
+        "{:?}",
+        run.exec.faults()
+    );
+}

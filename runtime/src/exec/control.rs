@@ -123,35 +123,31 @@ impl Executor<'_> {
         verdict
     }
 
+    /// A failed attempt restarts on the next tick, so each tick does bounded work and anything above (a
+    /// timeout, a reactive guard, Ctrl-C) can step in between attempts.
     fn retry(&mut self, id: NodeId, attempts: u32) -> Status {
-        loop {
-            match self.tick_child(id, 0) {
-                Status::Failure => {
-                    let failed = self.bump_count(id);
-                    if failed >= attempts {
-                        return Status::Failure;
-                    }
-                    let path = self.slots[id].path.clone();
-                    self.world.log(
-                        &path,
-                        &format!("attempt {failed} of {attempts} failed; retrying"),
-                    );
+        match self.tick_child(id, 0) {
+            Status::Failure => {
+                let failed = self.bump_count(id);
+                if failed >= attempts {
+                    return Status::Failure;
                 }
-                other => return other,
+                let path = self.slots[id].path.clone();
+                self.world.log(
+                    &path,
+                    &format!("attempt {failed} of {attempts} failed; retrying"),
+                );
+                Status::Running
             }
+            other => other,
         }
     }
 
+    /// One repetition per tick at most, like `retry`.
     fn repeat(&mut self, id: NodeId, times: u32) -> Status {
-        loop {
-            match self.tick_child(id, 0) {
-                Status::Success => {
-                    if self.bump_count(id) >= times {
-                        return Status::Success;
-                    }
-                }
-                other => return other,
-            }
+        match self.tick_child(id, 0) {
+            Status::Success if self.bump_count(id) < times => Status::Running,
+            other => other,
         }
     }
 

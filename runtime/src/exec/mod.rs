@@ -16,6 +16,8 @@
 //! stops before the node that started it. Limits: a halted node is not ticked again in the same tick; an
 //! error from `on_halted` is recorded as a fault and the remaining halts still happen.
 //!
+//! Ticks do bounded work: Retry, Repeat and While finish at most one pass of their child per tick.
+//!
 //! Faults. A hook's error (a caught panic included) is recorded with the node's path and the node fails; under
 //! `on_error: "abort_tree"`, or when the backend reports its link down, the run stops instead: no further node
 //! is ticked, running nodes are halted and the backend is told to stop.
@@ -34,7 +36,7 @@ use clock::{Clock, WallClock};
 pub use context::Blackboard;
 use context::{Bindings, EntryId, LeafCtx, Resolved, World};
 use std::collections::BTreeMap;
-use tuck_api::{Backend, BackendError, Node, NodeError, Status, Value};
+use tuck_api::{Backend, BackendError, Node, NodeError, NodeKind, Status, Value};
 
 /// Index of a node in the executor's table (tree order: a node's descendants follow it).
 pub type NodeId = usize;
@@ -285,8 +287,18 @@ impl<'r> Executor<'r> {
                     node.on_start(ctx)
                 }
             };
-            call_leaf(&mut self.slots[id], &mut self.world, hook)
-                .unwrap_or_else(|| Err(NodeError::Logic("not a leaf".into())))
+            let result = call_leaf(&mut self.slots[id], &mut self.world, hook)
+                .unwrap_or_else(|| Err(NodeError::Logic("not a leaf".into())));
+            match (result, &self.slots[id].kind) {
+                (Ok(Status::Running), SlotKind::Leaf { bindings, .. })
+                    if bindings.manifest.kind == NodeKind::Condition =>
+                {
+                    Err(NodeError::Logic(
+                        "a condition returned Running; conditions answer at once".into(),
+                    ))
+                }
+                (result, _) => result,
+            }
         };
         let status = match result {
             Ok(status) => status,

@@ -80,6 +80,28 @@ impl Node for Script {
     }
 }
 
+/// `Check(script: "S|F")`: a Script registered as a condition node.
+pub struct Check(Script);
+
+impl NodeType for Check {
+    fn manifest() -> Manifest {
+        let mut m = Manifest::condition("Check", "a scripted condition");
+        let script = Script::manifest();
+        m.params = script.params;
+        m.outputs = script.outputs;
+        m
+    }
+    fn create(params: &Params) -> Result<Self, NodeError> {
+        Script::create(params).map(Check)
+    }
+}
+
+impl Node for Check {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        self.0.on_start(ctx)
+    }
+}
+
 /// `Echo(input: ..., output: "{key}")`: copies its input to its output.
 pub struct Echo;
 
@@ -155,6 +177,7 @@ impl Backend for RecordingBackend {
 
 pub fn register_test_nodes(r: &mut Registrar) -> Result<(), tuck_api::RegisterError> {
     r.node::<Script>()?;
+    r.node::<Check>()?;
     r.node::<Echo>()?;
     r.node::<Takes>()?;
     Ok(())
