@@ -2,6 +2,8 @@
 
 use clap::{Parser, Subcommand};
 use serde_json::json;
+use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -121,6 +123,7 @@ fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
             return 2;
         }
     };
+    let mut out = String::new();
     if as_json {
         let nodes: Vec<serde_json::Value> = registry
             .nodes
@@ -141,42 +144,46 @@ fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
             .iter()
             .map(|(k, m)| json!({ "name": k, "doc": m.doc, "origin": m.origin }))
             .collect();
-        println!(
+        let _ = writeln!(
+            out,
             "{}",
             json!({ "nodes": nodes, "backends": backends, "forward_models": models, "control_nodes": CONTROL_NODES })
         );
+        emit(&out);
         return 0;
     }
-    println!(
+    let _ = writeln!(
+        out,
         "Control nodes (built into the tree format): {}\n",
         CONTROL_NODES.join(", ")
     );
     for n in registry.nodes.values() {
-        print_manifest(&n.manifest, &n.origin);
+        print_manifest(&mut out, &n.manifest, &n.origin);
     }
     if !registry.backends.is_empty() {
-        println!("Backends:");
+        let _ = writeln!(out, "Backends:");
         for (name, b) in &registry.backends {
-            println!("  {name:<12} {}  [{}]", b.doc, b.origin);
+            let _ = writeln!(out, "  {name:<12} {}  [{}]", b.doc, b.origin);
         }
     }
     if !registry.models.is_empty() {
-        println!("Forward models:");
+        let _ = writeln!(out, "Forward models:");
         for (name, m) in &registry.models {
-            println!("  {name:<12} {}  [{}]", m.doc, m.origin);
+            let _ = writeln!(out, "  {name:<12} {}  [{}]", m.doc, m.origin);
         }
     }
+    emit(&out);
     0
 }
 
-fn print_manifest(m: &Manifest, origin: &str) {
-    println!("{} ({:?}) — {}  [{}]", m.name, m.kind, m.doc, origin);
+fn print_manifest(out: &mut String, m: &Manifest, origin: &str) {
+    let _ = writeln!(out, "{} ({:?}) — {}  [{}]", m.name, m.kind, m.doc, origin);
     for p in &m.inputs {
         let req = if p.required { "" } else { ", optional" };
-        println!("    in  {:<14} {}{req}  {}", p.name, p.ty, p.doc);
+        let _ = writeln!(out, "    in  {:<14} {}{req}  {}", p.name, p.ty, p.doc);
     }
     for p in &m.outputs {
-        println!("    out {:<14} {}  {}", p.name, p.ty, p.doc);
+        let _ = writeln!(out, "    out {:<14} {}  {}", p.name, p.ty, p.doc);
     }
     for p in &m.params {
         let default = p
@@ -191,12 +198,13 @@ fn print_manifest(m: &Manifest, origin: &str) {
         if !p.choices.is_empty() {
             limits = format!(" [{}]", p.choices.join("|"));
         }
-        println!(
+        let _ = writeln!(
+            out,
             "    par {:<14} {}{default}{limits}  {}",
             p.name, p.ty, p.doc
         );
     }
-    println!();
+    let _ = writeln!(out);
 }
 
 /// A value as a tree file would spell it.
@@ -280,4 +288,9 @@ fn run(config: &RunConfig, as_json: bool) -> u8 {
     } else {
         report.status.exit_code() as u8
     }
+}
+
+/// Writes to stdout; a closed pipe (`tuck nodes | head`) is not an error worth a panic.
+fn emit(text: &str) {
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }

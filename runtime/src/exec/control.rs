@@ -1,7 +1,7 @@
 //! The control nodes the executor runs itself because they abandon running children: reactive sequences and
 //! fallbacks, parallel, retry, repeat, timeout and the condition-guarded loop.
 
-use super::{Executor, NodeId, SlotKind};
+use super::{ControlSlot, Executor, NodeId, SlotKind};
 use crate::tree::Control;
 use tuck_api::{NodeError, NodeResult, Status};
 
@@ -273,8 +273,11 @@ impl Executor<'_> {
     }
 
     fn parallel_result(&self, id: NodeId, i: usize) -> Option<Status> {
-        match self.state(id) {
-            Some(State::Parallel(results)) => results.get(i).copied().flatten(),
+        match self.slots.get(id).map(|s| &s.kind) {
+            Some(SlotKind::Control(ControlSlot {
+                state: State::Parallel(results),
+                ..
+            })) => results.get(i).copied().flatten(),
             _ => None,
         }
     }

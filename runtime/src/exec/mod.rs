@@ -147,7 +147,11 @@ impl<'r> Executor<'r> {
             prefix: String::new(),
             remap: BTreeMap::new(),
         };
-        let root_spec = &tree.trees[&tree.main];
+        let root_spec = tree.trees.get(&tree.main).ok_or_else(|| LoadError {
+            file: tree.path.clone(),
+            pos: Pos::default(),
+            message: format!("main tree \"{}\" is not defined", tree.main),
+        })?;
         let behavior = lowering.lower(root_spec, &tree.main, &main_scope)?;
         let Lowering {
             slots,
@@ -484,7 +488,9 @@ impl<'r> Lowering<'_, 'r> {
                     prefix,
                     remap: inner,
                 };
-                let sub = &self.tree.trees[id];
+                let Some(sub) = self.tree.trees.get(id) else {
+                    return Err(self.error(spec.pos, format!("unknown subtree \"{id}\"")));
+                };
                 self.lower(sub, &format!("{path}:{id}"), &sub_scope)
             }
             NodeSpecKind::Control(control, children) => {
