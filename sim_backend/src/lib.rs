@@ -1,0 +1,6 @@
+//! tuck-sim: a quilt over a sleeping infant. XPBD cloth, a static capsule/ellipsoid body, an RGB-D camera,
+//! ground truth, the paper's score, scenarios and datasets, and the `sim` backend.
+
+pub mod geometry;
+pub mod math;
+pub mod render;
