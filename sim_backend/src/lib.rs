@@ -2,6 +2,7 @@
 //! ground truth, the paper's score, scenarios and datasets, and the `sim` backend.
 
 pub mod cloth;
+pub mod body;
 pub mod geometry;
 pub mod manipulate;
 pub mod math;
