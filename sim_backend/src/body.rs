@@ -219,7 +219,7 @@ impl Body {
     }
 
     pub fn shape(&self, part: Part) -> &Shape {
-        &self.parts.iter().find(|(p, _)| *p == part).map(|(_, s)| s).unwrap_or(&self.parts[0].1)
+        self.parts.iter().find(|(p, _)| *p == part).map(|(_, s)| s).unwrap_or(&self.parts[0].1)
     }
 
     pub fn shapes(&self) -> Vec<Shape> {

@@ -70,9 +70,7 @@ pub struct Cloth {
     lambda_shear: Vec<f32>,
     lambda_bend: Vec<V3>,
     self_pairs: Vec<(u32, u32)>,
-    touched: Vec<bool>,
-    /// Per vertex: how persistently self-contacts have had to push it (see self_collision).
-    frustration: Vec<u8>,
+    contact_scratch: self_collision::Scratch,
     substeps_since_candidates: usize,
     gains_dt: f32,
     stretch_gains: Gains,
@@ -174,8 +172,7 @@ impl Cloth {
             bend,
             triangles,
             self_pairs: Vec::new(),
-            touched: vec![false; count],
-            frustration: vec![0; count],
+            contact_scratch: self_collision::Scratch { touched: vec![false; count], frustration: vec![0; count] },
             substeps_since_candidates: usize::MAX,
             gains_dt: 0.0,
             stretch_gains: Gains::default(),
@@ -338,7 +335,7 @@ impl Cloth {
             // it a fold that cannot satisfy both its constraints and its contacts (a corner wedged between
             // layers) ratchets energy into motion.
             for k in 0..self.pos.len() {
-                if std::mem::take(&mut self.touched[k]) {
+                if std::mem::take(&mut self.contact_scratch.touched[k]) {
                     self.pos[k] = add(
                         self.prev[k],
                         scale(sub(self.pos[k], self.prev[k]), 1.0 - SELF_CONTACT_DAMPING),

@@ -174,6 +174,15 @@ fn projected_barycentric(p: V3, a: V3, b: V3, c: V3) -> Option<[f32; 3]> {
 /// A vertex whose frustration count reaches this is let through until it calms down (see `resolve`).
 pub(super) const FRUSTRATED: u8 = 40;
 
+/// Per-vertex bookkeeping kept between substeps.
+#[derive(Clone, Default)]
+pub(super) struct Scratch {
+    /// Moved by a self-contact this substep (its motion gets damped).
+    pub touched: Vec<bool>,
+    /// How persistently contacts have had to push it (see `resolve`).
+    pub frustration: Vec<u8>,
+}
+
 /// How self-contacts respond.
 #[derive(Clone, Copy)]
 pub(super) struct Response {
@@ -192,9 +201,9 @@ pub(super) fn resolve(
     pairs: &[(u32, u32)],
     triangles: &[[u32; 3]],
     response: &Response,
-    touched: &mut [bool],
-    frustration: &mut [u8],
+    scratch: &mut Scratch,
 ) -> (f32, u32, u32) {
+    let Scratch { touched, frustration } = scratch;
     let Response {
         thickness,
         friction,
