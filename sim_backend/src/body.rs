@@ -78,7 +78,17 @@ impl Part {
     /// the shin and foot of a leg (the paper's "right foot on the quilt").
     pub fn rests_on_quilt_for(self, limb: Limb) -> bool {
         self.limb() == Some(limb)
-            && matches!(self, Part::LeftForearm | Part::LeftHand | Part::RightForearm | Part::RightHand | Part::LeftShin | Part::LeftFoot | Part::RightShin | Part::RightFoot)
+            && matches!(
+                self,
+                Part::LeftForearm
+                    | Part::LeftHand
+                    | Part::RightForearm
+                    | Part::RightHand
+                    | Part::LeftShin
+                    | Part::LeftFoot
+                    | Part::RightShin
+                    | Part::RightFoot
+            )
     }
 
     /// Mass, kg (infant segment fractions: head ~20%, torso ~45%, each arm ~4.5%, each leg ~13%).
@@ -156,8 +166,22 @@ impl Body {
             [[d[0], d[1], 0.0], [-d[1], d[0], 0.0], [0.0, 0.0, 1.0]]
         };
         let mut parts = vec![
-            (Part::Head, Shape::Ellipsoid { center: head_c, radii: [0.062, 0.072, 0.062], axes: axes(head_tilt) }),
-            (Part::Torso, Shape::Ellipsoid { center: torso_c, radii: [0.088, 0.145, 0.056], axes: axes(0.0) }),
+            (
+                Part::Head,
+                Shape::Ellipsoid {
+                    center: head_c,
+                    radii: [0.062, 0.072, 0.062],
+                    axes: axes(head_tilt),
+                },
+            ),
+            (
+                Part::Torso,
+                Shape::Ellipsoid {
+                    center: torso_c,
+                    radii: [0.088, 0.145, 0.056],
+                    axes: axes(0.0),
+                },
+            ),
         ];
         let mut points: Vec<(usize, V3)> = Vec::new();
         // Face points on the upper surface of the head (the infant looks up).
@@ -171,9 +195,23 @@ impl Body {
         // is on the image's left? No: the infant faces the camera, so its left appears on the image's right).
         for (side, sign) in [(0usize, 1.0f32), (1, -1.0)] {
             let (upper, fore, hand, thigh, shin, foot) = if side == 0 {
-                (Part::LeftUpperArm, Part::LeftForearm, Part::LeftHand, Part::LeftThigh, Part::LeftShin, Part::LeftFoot)
+                (
+                    Part::LeftUpperArm,
+                    Part::LeftForearm,
+                    Part::LeftHand,
+                    Part::LeftThigh,
+                    Part::LeftShin,
+                    Part::LeftFoot,
+                )
             } else {
-                (Part::RightUpperArm, Part::RightForearm, Part::RightHand, Part::RightThigh, Part::RightShin, Part::RightFoot)
+                (
+                    Part::RightUpperArm,
+                    Part::RightForearm,
+                    Part::RightHand,
+                    Part::RightThigh,
+                    Part::RightShin,
+                    Part::RightFoot,
+                )
             };
             let shoulder = [sign * 0.085, 0.17];
             // Arm: from the shoulder, pointing down the body and out by the abduction angle.
@@ -183,9 +221,30 @@ impl Body {
             let fore_dir = turn(arm_dir, -sign * j(-10.0, 50.0));
             let wrist = at([elbow[0], elbow[1]], fore_dir, 0.085, 0.03);
             let hand_c = at([wrist[0], wrist[1]], fore_dir, 0.025, 0.026);
-            parts.push((upper, Shape::Capsule { a: [shoulder[0], shoulder[1], 0.04], b: elbow, radius: 0.022 }));
-            parts.push((fore, Shape::Capsule { a: elbow, b: wrist, radius: 0.019 }));
-            parts.push((hand, Shape::Capsule { a: hand_c, b: at([hand_c[0], hand_c[1]], fore_dir, 0.012, 0.026), radius: 0.02 }));
+            parts.push((
+                upper,
+                Shape::Capsule {
+                    a: [shoulder[0], shoulder[1], 0.04],
+                    b: elbow,
+                    radius: 0.022,
+                },
+            ));
+            parts.push((
+                fore,
+                Shape::Capsule {
+                    a: elbow,
+                    b: wrist,
+                    radius: 0.019,
+                },
+            ));
+            parts.push((
+                hand,
+                Shape::Capsule {
+                    a: hand_c,
+                    b: at([hand_c[0], hand_c[1]], fore_dir, 0.012, 0.026),
+                    radius: 0.02,
+                },
+            ));
             points.push((5 + side, [shoulder[0], shoulder[1], 0.05]));
             points.push((7 + side, add(elbow, [0.0, 0.0, 0.019])));
             points.push((9 + side, add(wrist, [0.0, 0.0, 0.017])));
@@ -195,31 +254,88 @@ impl Body {
             let knee = at(hip, leg_dir, 0.12, 0.035);
             let shin_dir = turn(leg_dir, -sign * j(-5.0, 20.0));
             let ankle = at([knee[0], knee[1]], shin_dir, 0.105, 0.028);
-            let toe = at([ankle[0], ankle[1]], turn(shin_dir, sign * 10.0), 0.06, 0.03);
-            parts.push((thigh, Shape::Capsule { a: [hip[0], hip[1], 0.04], b: knee, radius: 0.03 }));
-            parts.push((shin, Shape::Capsule { a: knee, b: ankle, radius: 0.024 }));
-            parts.push((foot, Shape::Capsule { a: ankle, b: toe, radius: 0.02 }));
+            let toe = at(
+                [ankle[0], ankle[1]],
+                turn(shin_dir, sign * 10.0),
+                0.06,
+                0.03,
+            );
+            parts.push((
+                thigh,
+                Shape::Capsule {
+                    a: [hip[0], hip[1], 0.04],
+                    b: knee,
+                    radius: 0.03,
+                },
+            ));
+            parts.push((
+                shin,
+                Shape::Capsule {
+                    a: knee,
+                    b: ankle,
+                    radius: 0.024,
+                },
+            ));
+            parts.push((
+                foot,
+                Shape::Capsule {
+                    a: ankle,
+                    b: toe,
+                    radius: 0.02,
+                },
+            ));
             points.push((11 + side, [hip[0], hip[1], 0.06]));
             points.push((13 + side, add(knee, [0.0, 0.0, 0.03])));
             points.push((15 + side, add(ankle, [0.0, 0.0, 0.024])));
             // Foot: big toe, small toe, heel (left 17-19, right 20-22).
             let base = if side == 0 { 17 } else { 20 };
             let across = [shin_dir[1] * sign, -shin_dir[0] * sign];
-            points.push((base, add(toe, [across[0] * -0.008, across[1] * -0.008, 0.02])));
-            points.push((base + 1, add(toe, [across[0] * 0.012, across[1] * 0.012, 0.018])));
-            points.push((base + 2, add(ankle, [-shin_dir[0] * 0.012, -shin_dir[1] * 0.012, 0.005])));
+            points.push((
+                base,
+                add(toe, [across[0] * -0.008, across[1] * -0.008, 0.02]),
+            ));
+            points.push((
+                base + 1,
+                add(toe, [across[0] * 0.012, across[1] * 0.012, 0.018]),
+            ));
+            points.push((
+                base + 2,
+                add(ankle, [-shin_dir[0] * 0.012, -shin_dir[1] * 0.012, 0.005]),
+            ));
         }
         points.sort_by_key(|(k, _)| *k);
-        let tones = [[241, 194, 167], [224, 172, 138], [198, 134, 100], [141, 85, 60], [255, 214, 190]];
-        let suits = [[150, 190, 230], [240, 200, 210], [200, 230, 190], [250, 240, 200], [220, 220, 220]];
+        let tones = [
+            [241, 194, 167],
+            [224, 172, 138],
+            [198, 134, 100],
+            [141, 85, 60],
+            [255, 214, 190],
+        ];
+        let suits = [
+            [150, 190, 230],
+            [240, 200, 210],
+            [200, 230, 190],
+            [250, 240, 200],
+            [220, 220, 220],
+        ];
         let skin = tones[rng.random_range(0..tones.len())];
         let suit = suits[rng.random_range(0..suits.len())];
         let suit_print = [suit[0] / 2 + 60, suit[1] / 2 + 40, suit[2] / 2 + 50];
-        Body { parts, skeleton: Skeleton { points }, skin, suit, suit_print }
+        Body {
+            parts,
+            skeleton: Skeleton { points },
+            skin,
+            suit,
+            suit_print,
+        }
     }
 
     pub fn shape(&self, part: Part) -> &Shape {
-        self.parts.iter().find(|(p, _)| *p == part).map(|(_, s)| s).unwrap_or(&self.parts[0].1)
+        self.parts
+            .iter()
+            .find(|(p, _)| *p == part)
+            .map(|(_, s)| s)
+            .unwrap_or(&self.parts[0].1)
     }
 
     pub fn shapes(&self) -> Vec<Shape> {

@@ -1,8 +1,8 @@
 //! tuck-sim: a quilt over a sleeping infant. XPBD cloth, a static capsule/ellipsoid body, an RGB-D camera,
 //! ground truth, the paper's score, scenarios and datasets, and the `sim` backend.
 
-pub mod cloth;
 pub mod body;
+pub mod cloth;
 pub mod geometry;
 pub mod manipulate;
 pub mod math;

@@ -172,7 +172,10 @@ impl Cloth {
             bend,
             triangles,
             self_pairs: Vec::new(),
-            contact_scratch: self_collision::Scratch { touched: vec![false; count], frustration: vec![0; count] },
+            contact_scratch: self_collision::Scratch {
+                touched: vec![false; count],
+                frustration: vec![0; count],
+            },
             substeps_since_candidates: usize::MAX,
             gains_dt: 0.0,
             stretch_gains: Gains::default(),
@@ -325,10 +328,10 @@ impl Cloth {
                     friction: self.params.self_friction,
                     max_depenetration: MAX_DEPENETRATION_SPEED * dt,
                 },
-                &mut self.touched,
-                &mut self.frustration,
+                &mut self.contact_scratch,
             );
-            self.frustration
+            let frustration = &mut self.contact_scratch.frustration;
+            frustration
                 .iter_mut()
                 .for_each(|f| *f = f.saturating_sub(1));
             // Cloth-on-cloth contact is dissipative: damp the motion of every particle in self-contact. Without

@@ -203,7 +203,10 @@ pub(super) fn resolve(
     response: &Response,
     scratch: &mut Scratch,
 ) -> (f32, u32, u32) {
-    let Scratch { touched, frustration } = scratch;
+    let Scratch {
+        touched,
+        frustration,
+    } = scratch;
     let Response {
         thickness,
         friction,
