@@ -71,7 +71,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The simulator: scenarios, pictures, the physics check.
+    Sim {
+        #[command(subcommand)]
+        command: sim_cli::SimCommand,
+    },
 }
+
+mod sim_cli;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -103,6 +110,13 @@ fn main() -> ExitCode {
             };
             run(&config, json)
         }
+        Command::Sim { command } => match sim_cli::run(command) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
     };
     ExitCode::from(code)
 }
@@ -291,6 +305,6 @@ fn run(config: &RunConfig, as_json: bool) -> u8 {
 }
 
 /// Writes to stdout; a closed pipe (`tuck nodes | head`) is not an error worth a panic.
-fn emit(text: &str) {
+pub(crate) fn emit(text: &str) {
     let _ = std::io::stdout().lock().write_all(text.as_bytes());
 }

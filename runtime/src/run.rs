@@ -77,6 +77,8 @@ impl RunStatus {
 #[derive(Clone, Debug)]
 pub struct RunReport {
     pub status: RunStatus,
+    /// What the backend reports at the end of the episode (the simulator's score, coverage, …).
+    pub backend_report: serde_json::Map<String, serde_json::Value>,
     pub ticks: u64,
     pub wall_s: f64,
     pub log: Option<PathBuf>,
@@ -88,14 +90,18 @@ pub struct RunReport {
 impl RunReport {
     /// The last line `tuck run --json` prints.
     pub fn to_json(&self) -> serde_json::Value {
-        json!({
+        let mut out = json!({
             "status": self.status.as_str(),
             "ticks": self.ticks,
             "wall_s": (self.wall_s * 1e3).round() / 1e3,
             "log": self.log.as_ref().map(|p| p.display().to_string()),
             "faults": self.faults,
             "error": self.error,
-        })
+        });
+        if let serde_json::Value::Object(map) = &mut out {
+            map.extend(self.backend_report.clone());
+        }
+        out
     }
 }
 
@@ -148,6 +154,7 @@ impl Observer for Console {
 fn error_report(started: Instant, log: Option<PathBuf>, error: String) -> RunReport {
     RunReport {
         status: RunStatus::Error,
+        backend_report: Default::default(),
         ticks: 0,
         wall_s: started.elapsed().as_secs_f64(),
         log,
@@ -264,8 +271,10 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         Outcome::Error(e) => (RunStatus::Error, Some(e)),
         Outcome::Running => (RunStatus::Error, Some("stopped while running".into())),
     };
+    let backend_report = exec.backend_report();
     let report = RunReport {
         status,
+        backend_report,
         ticks: exec.ticks(),
         wall_s: started.elapsed().as_secs_f64(),
         log: Some(dir.clone()),

@@ -1,10 +1,17 @@
 //! tuck-sim: a quilt over a sleeping infant. XPBD cloth, a static capsule/ellipsoid body, an RGB-D camera,
 //! ground truth, the paper's score, scenarios and datasets, and the `sim` backend.
 
+pub mod backend;
 pub mod body;
 pub mod cloth;
 pub mod geometry;
 pub mod manipulate;
 pub mod math;
 pub mod npz;
+pub mod pick_place;
 pub mod render;
+pub mod scenario;
+pub mod truth;
+pub mod world;
+
+pub use backend::{register, SimBackend};

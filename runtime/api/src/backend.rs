@@ -1,7 +1,7 @@
 //! The world a tree acts on: the simulator in process, or a robot over zenoh. Only backends touch the world.
 
 use crate::error::BackendError;
-use crate::value::{Camera, DepthImage, Manipulation, RgbImage, Value};
+use crate::value::{Camera, DepthImage, Manipulation, RgbImage, Value, Workspace};
 use std::collections::BTreeMap;
 
 /// One RGB-D observation.
@@ -10,6 +10,8 @@ pub struct Observation {
     pub rgb: RgbImage,
     pub depth: DepthImage,
     pub camera: Camera,
+    /// The bed workspace the grid and grid-coordinate manipulations refer to.
+    pub workspace: Workspace,
     /// Backend time of the frame, seconds.
     pub stamp_s: f64,
     /// Ground truth, only from backends that have it (the simulator); empty otherwise.
@@ -63,4 +65,9 @@ pub trait Backend: Send {
     fn poll(&mut self) -> Result<Motion, BackendError>;
     /// Stops the arm now (halt, Ctrl-C, abort). Must be safe to call at any time, repeatedly.
     fn stop(&mut self) -> Result<(), BackendError>;
+
+    /// Figures for the end of an episode (the simulator's score, coverage, …); empty by default.
+    fn episode_report(&mut self) -> BTreeMap<String, Value> {
+        BTreeMap::new()
+    }
 }

@@ -313,6 +313,9 @@ impl<B: Backend> Backend for Guarded<B> {
     fn stop(&mut self) -> Result<(), BackendError> {
         guard(|| self.0.stop()).map_err(BackendError::Panic)?
     }
+    fn episode_report(&mut self) -> std::collections::BTreeMap<String, crate::value::Value> {
+        guard(|| self.0.episode_report()).unwrap_or_default()
+    }
 }
 
 impl<M: ForwardModel> ForwardModel for Guarded<M> {

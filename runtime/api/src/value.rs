@@ -312,10 +312,56 @@ mod tests {
     }
 
     #[test]
+    fn workspace_maps_grid_cells_and_back() {
+        let w = Workspace {
+            center_x: 0.0,
+            center_y: 0.0,
+            size: 0.64,
+        };
+        assert_eq!(w.grid_to_world(0.0, 0.0), (-0.315, 0.315));
+        let (c, r) = w.world_to_grid(0.1, -0.2);
+        let (x, y) = w.grid_to_world(c, r);
+        assert!((x - 0.1).abs() < 1e-12 && (y + 0.2).abs() < 1e-12);
+    }
+
+    #[test]
     fn any_accepts_everything_and_literal_types_are_the_plain_ones() {
         assert!(Ty::Any.accepts(Ty::Rgb));
         assert!(!Ty::Grid.accepts(Ty::Rgb));
         assert!(Ty::Int.has_literal());
         assert!(!Ty::Camera.has_literal());
+    }
+}
+
+/// The bed workspace the 64×64 grid covers: a square of `size` metres centred on (`center_x`, `center_y`) in the
+/// world's x–y plane. Row 0 is the head end (+y), column 0 the −x side; cells are `size / GRID_SIZE` wide.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Workspace {
+    pub center_x: f64,
+    pub center_y: f64,
+    pub size: f64,
+}
+
+impl Workspace {
+    pub fn cell(&self) -> f64 {
+        self.size / GRID_SIZE as f64
+    }
+
+    /// World (x, y) of a (fractional) grid position; integer positions are cell centres.
+    pub fn grid_to_world(&self, col: f64, row: f64) -> (f64, f64) {
+        let c = self.cell();
+        (
+            self.center_x - self.size / 2.0 + (col + 0.5) * c,
+            self.center_y + self.size / 2.0 - (row + 0.5) * c,
+        )
+    }
+
+    /// The (fractional) grid position of a world (x, y); the inverse of [`Workspace::grid_to_world`].
+    pub fn world_to_grid(&self, x: f64, y: f64) -> (f64, f64) {
+        let c = self.cell();
+        (
+            (x - self.center_x + self.size / 2.0) / c - 0.5,
+            (self.center_y + self.size / 2.0 - y) / c - 0.5,
+        )
     }
 }

@@ -10,7 +10,10 @@ use tuck_api::plugin::RegisterFn;
 use tuck_api::{RegisterError, Registrar};
 
 /// `(origin, register)` of every built-in plugin; later crates (simulator, perception, planners) join here.
-pub const PLUGINS: &[(&str, RegisterFn)] = &[("built-in tuck-runtime core", register_core)];
+pub const PLUGINS: &[(&str, RegisterFn)] = &[
+    ("built-in tuck-runtime core", register_core),
+    ("built-in tuck-sim", tuck_sim::register),
+];
 
 /// The runtime's own general-purpose nodes.
 pub fn register_core(r: &mut Registrar) -> Result<(), RegisterError> {

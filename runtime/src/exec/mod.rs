@@ -234,6 +234,18 @@ impl<'r> Executor<'r> {
         }
     }
 
+    /// The backend's end-of-episode figures as JSON (empty without a backend).
+    pub fn backend_report(&mut self) -> serde_json::Map<String, serde_json::Value> {
+        let Some(backend) = self.world.backend.as_deref_mut() else {
+            return Default::default();
+        };
+        backend
+            .episode_report()
+            .into_iter()
+            .map(|(k, v)| (k, plain_json(&v)))
+            .collect()
+    }
+
     pub fn ticks(&self) -> u64 {
         self.ticks
     }
@@ -406,6 +418,21 @@ fn call_leaf<R>(
         path,
     };
     Some(hook(node.as_mut(), &mut ctx))
+}
+
+/// A value as plain JSON: numbers, strings, bools, lists and maps as themselves; anything else tagged.
+fn plain_json(v: &Value) -> serde_json::Value {
+    match v {
+        Value::Bool(b) => serde_json::json!(b),
+        Value::Int(i) => serde_json::json!(i),
+        Value::Float(x) => serde_json::json!(x),
+        Value::Text(s) => serde_json::json!(s),
+        Value::List(items) => serde_json::Value::Array(items.iter().map(plain_json).collect()),
+        Value::Map(m) => {
+            serde_json::Value::Object(m.iter().map(|(k, v)| (k.clone(), plain_json(v))).collect())
+        }
+        other => serde_json::to_value(other).unwrap_or(serde_json::Value::Null),
+    }
 }
 
 fn to_bonsai(s: Status) -> bonsai_bt::Status {

@@ -1,0 +1,201 @@
+//! The `sim` backend: the simulated world behind tuck-api's `Backend`, so a tree runs on it exactly as on the
+//! robot. Observations are rendered frames with ground truth attached; a manipulation is simulated in slices
+//! as the executor polls it.
+
+use crate::body::PARTS;
+use crate::cloth::ClothParams;
+use crate::manipulate::{Motion, PickPlace};
+use crate::scenario;
+use crate::truth;
+use crate::world::{World, INSTANCE_QUILT};
+use std::collections::BTreeMap;
+use tuck_api::{
+    Backend, BackendError, BackendOptions, DepthImage, Manipulation, Mask, Motion as MotionStatus,
+    Observation, RgbImage, Target, Value,
+};
+
+/// The gripper closes within this distance of the requested grasp point, metres.
+pub const GRASP_RADIUS_M: f32 = 0.03;
+/// Simulated seconds advanced per poll: short enough that a halt stops the arm promptly.
+const SLICE_S: f32 = 0.25;
+
+pub struct SimBackend {
+    pub world: World,
+    motion: Option<Motion>,
+    failed: Option<String>,
+    stamp_s: f64,
+    pub actions: u32,
+}
+
+impl SimBackend {
+    pub fn new(options: &BackendOptions) -> Result<SimBackend, BackendError> {
+        let name = options.scenario.as_deref().unwrap_or("none");
+        let s = scenario::load(name).map_err(BackendError::Rejected)?;
+        let world = World::from_scenario(&s, options.seed, ClothParams::default())
+            .map_err(BackendError::Rejected)?;
+        Ok(SimBackend {
+            world,
+            motion: None,
+            failed: None,
+            stamp_s: 0.0,
+            actions: 0,
+        })
+    }
+
+    fn world_point(&self, t: &Target) -> (f32, f32) {
+        match *t {
+            Target::World { x, y, .. } => (x as f32, y as f32),
+            Target::Grid { x, y } => {
+                let (wx, wy) = self.world.workspace.grid_to_world(x, y);
+                (wx as f32, wy as f32)
+            }
+        }
+    }
+}
+
+fn mask_of(frame: &crate::render::Frame, keep: impl Fn(u8) -> bool) -> Mask {
+    Mask {
+        width: frame.width,
+        height: frame.height,
+        data: frame.instance.iter().map(|&i| u8::from(keep(i))).collect(),
+    }
+}
+
+impl Backend for SimBackend {
+    fn name(&self) -> &str {
+        "sim"
+    }
+
+    fn observe(&mut self) -> Result<Observation, BackendError> {
+        let frame = self.world.render();
+        let mut truth_map = BTreeMap::new();
+        truth_map.insert(
+            "keypoints".into(),
+            Value::Keypoints(truth::keypoints(
+                &self.world.body,
+                &self.world.camera,
+                &frame,
+            )),
+        );
+        truth_map.insert("grid".into(), Value::Grid(self.world.grid()));
+        truth_map.insert(
+            "mask/quilt".into(),
+            Value::Mask(mask_of(&frame, |i| i == INSTANCE_QUILT)),
+        );
+        truth_map.insert(
+            "mask/infant".into(),
+            Value::Mask(mask_of(&frame, |i| (2..2 + PARTS.len() as u8).contains(&i))),
+        );
+        for part in PARTS {
+            let id = part.instance();
+            truth_map.insert(
+                format!("mask/{}", part.name()),
+                Value::Mask(mask_of(&frame, |i| i == id)),
+            );
+        }
+        let limbs: Vec<Value> = self
+            .world
+            .limbs_on_quilt()
+            .iter()
+            .map(|l| Value::Text(format!("{l:?}")))
+            .collect();
+        truth_map.insert("limbs_on_quilt".into(), Value::List(limbs));
+        for (k, v) in self.episode_report() {
+            truth_map.insert(k, v);
+        }
+        Ok(Observation {
+            rgb: RgbImage {
+                width: frame.width,
+                height: frame.height,
+                data: frame.rgb,
+            },
+            depth: DepthImage {
+                width: frame.width,
+                height: frame.height,
+                data: frame.depth,
+            },
+            camera: self.world.camera.clone(),
+            workspace: self.world.workspace,
+            stamp_s: self.stamp_s,
+            ground_truth: truth_map,
+        })
+    }
+
+    fn start(&mut self, m: &Manipulation) -> Result<(), BackendError> {
+        if self.motion.is_some() {
+            return Err(BackendError::Rejected(
+                "a manipulation is already running".into(),
+            ));
+        }
+        let (gx, gy) = self.world_point(&m.grasp);
+        let (rx, ry) = self.world_point(&m.release);
+        self.actions += 1;
+        let Some(particle) = self.world.grasp(gx, gy, GRASP_RADIUS_M) else {
+            self.failed = Some(format!("failed grasp: no quilt within {GRASP_RADIUS_M} m of ({gx:.3}, {gy:.3}); the quilt is untouched"));
+            return Ok(());
+        };
+        let lift = m.lift_m as f32;
+        let plan = PickPlace {
+            particle,
+            release: [rx, ry],
+            lift_z: lift,
+            release_z: lift / 3.0,
+            speed: m.speed_mps as f32,
+            settle_s: 2.0,
+            rest_energy: Some(2e-5),
+        };
+        self.motion = Some(Motion::start(&mut self.world.cloth, plan));
+        Ok(())
+    }
+
+    fn poll(&mut self) -> Result<MotionStatus, BackendError> {
+        if let Some(reason) = self.failed.take() {
+            return Ok(MotionStatus::Failed(reason));
+        }
+        let Some(mut motion) = self.motion.take() else {
+            return Ok(MotionStatus::Idle);
+        };
+        let done = self.world.advance(&mut motion, SLICE_S);
+        self.stamp_s += f64::from(SLICE_S);
+        if done {
+            return Ok(MotionStatus::Done);
+        }
+        let progress = motion.progress();
+        self.motion = Some(motion);
+        Ok(MotionStatus::Moving { progress })
+    }
+
+    fn stop(&mut self) -> Result<(), BackendError> {
+        if let Some(mut motion) = self.motion.take() {
+            motion.release_now(&mut self.world.cloth);
+            while !self.world.advance(&mut motion, SLICE_S) {}
+        }
+        Ok(())
+    }
+
+    fn episode_report(&mut self) -> BTreeMap<String, Value> {
+        let cov = self.world.coverage();
+        let mut parts = BTreeMap::new();
+        for (part, f) in &cov.parts {
+            parts.insert(
+                part.name().to_string(),
+                Value::Float((f64::from(*f) * 1000.0).round() / 1000.0),
+            );
+        }
+        BTreeMap::from([
+            ("score".to_string(), Value::Float(f64::from(cov.score))),
+            ("face_covered".to_string(), Value::Bool(cov.face_covered)),
+            ("coverage".to_string(), Value::Map(parts)),
+            ("actions".to_string(), Value::Int(i64::from(self.actions))),
+        ])
+    }
+}
+
+/// Registers the `sim` backend.
+pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
+    r.backend(
+        "sim",
+        "the in-process simulator: quilt, infant, RGB-D camera (--scenario NAME --seed N)",
+        SimBackend::new,
+    )
+}

@@ -1,0 +1,358 @@
+//! The simulated world: the quilt, the infant, the mattress and the camera, built from a scenario and a seed.
+//! Everything is deterministic from the seed.
+
+use crate::body::{Body, Part, PARTS};
+use crate::cloth::{Cloth, ClothParams, StepParams};
+use crate::geometry::Shape;
+use crate::manipulate::{grasp_particle, Motion, PickPlace};
+use crate::math::*;
+use crate::render::{self, Frame, Material, Mesh, RenderOptions};
+use crate::scenario::Scenario;
+use crate::truth::{self, Coverage};
+use rand::{Rng, SeedableRng};
+use tuck_api::{Camera, Grid, Limb, Workspace};
+
+/// Recompute which particles a resting limb presses every this many substeps.
+const PRESS_INTERVAL: usize = 10;
+
+pub struct World {
+    pub cloth: Cloth,
+    pub body: Body,
+    pub step: StepParams,
+    pub workspace: Workspace,
+    pub camera: Camera,
+    pub seed: u64,
+    /// Body parts lying on the quilt (raised onto it, pressing it with their weight).
+    pub resting: Vec<Part>,
+    colliders: Vec<Shape>,
+    substeps: usize,
+    /// Meshes of the body and the mattress (static), built once.
+    static_meshes: Vec<Mesh>,
+    frames_rendered: u64,
+}
+
+/// The workspace: a 0.9 m square centred under the infant, a little larger than the quilt.
+pub const WORKSPACE: Workspace = Workspace {
+    center_x: 0.0,
+    center_y: 0.0,
+    size: 0.9,
+};
+
+/// The default RGB-D camera: 640×480, 1.15 m above the mattress, looking straight down.
+pub fn default_camera() -> Camera {
+    render::overhead_camera(640, 480, 520.0, [0.0, 0.0, 1.15])
+}
+
+impl World {
+    /// An empty bed (no infant) with a flat quilt laid at `origin` (the corner of particle (0, 0)).
+    pub fn free_cloth(params: ClothParams, origin: V3) -> Result<World, String> {
+        Ok(World::assemble(
+            Cloth::flat(params, origin)?,
+            Body::new(0),
+            Vec::new(),
+            0,
+            false,
+        ))
+    }
+
+    fn assemble(cloth: Cloth, body: Body, resting: Vec<Part>, seed: u64, with_body: bool) -> World {
+        let colliders = if with_body { body.shapes() } else { Vec::new() };
+        let mut w = World {
+            cloth,
+            body,
+            step: StepParams::default(),
+            workspace: WORKSPACE,
+            camera: default_camera(),
+            seed,
+            resting,
+            colliders,
+            substeps: 0,
+            static_meshes: Vec::new(),
+            frames_rendered: 0,
+        };
+        w.static_meshes = w.build_static_meshes(with_body);
+        w
+    }
+
+    /// The start of an episode of `scenario` for `seed`.
+    pub fn from_scenario(
+        scenario: &Scenario,
+        seed: u64,
+        params: ClothParams,
+    ) -> Result<World, String> {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0x5CE7_A210);
+        let body = Body::new(seed);
+        let resting: Vec<Part> = PARTS
+            .iter()
+            .copied()
+            .filter(|p| {
+                scenario
+                    .on_quilt
+                    .iter()
+                    .any(|&limb| p.rests_on_quilt_for(limb))
+            })
+            .collect();
+        // Drop the quilt flat from above the infant, rotated, then let it settle.
+        let q = &scenario.quilt;
+        let center = [
+            q.center.0 + rng.random_range(-1.0..1.0) * q.jitter_m,
+            q.center.1 + rng.random_range(-1.0..1.0) * q.jitter_m,
+        ];
+        let angle = (q.rotation_deg + rng.random_range(-1.0..1.0) * q.jitter_deg).to_radians();
+        let (s, c) = angle.sin_cos();
+        let n = params.n;
+        let h = params.spacing();
+        let half = params.size_m / 2.0;
+        let mut pos = Vec::with_capacity(n * n);
+        for i in 0..n {
+            for j in 0..n {
+                let (lx, ly) = (j as f32 * h - half, i as f32 * h - half);
+                pos.push([
+                    center[0] + c * lx - s * ly,
+                    center[1] + s * lx + c * ly,
+                    0.16,
+                ]);
+            }
+        }
+        params.validate()?;
+        let cloth = Cloth::from_positions(params, pos);
+        let mut world = World::assemble(cloth, body, resting, seed, true);
+        // While the quilt settles and is kicked about, the limbs that will rest on it are out of the way.
+        world.colliders = world
+            .body
+            .parts
+            .iter()
+            .filter(|(p, _)| !world.resting.contains(p))
+            .map(|(_, s)| s.clone())
+            .collect();
+        world.settle(2.0);
+        for _ in 0..q.kicks {
+            let k = rng.random_range(0..world.cloth.pos.len());
+            let p = world.cloth.pos[k];
+            // Kicks push the lower half of the quilt about: toward the feet or sideways, by 5–15 cm.
+            if p[1] > -0.05 {
+                continue;
+            }
+            let dir = rng.random_range(-2.4f32..-0.7);
+            let dist = rng.random_range(0.05..0.15);
+            let plan = PickPlace {
+                particle: k,
+                release: [p[0] + dist * dir.cos(), p[1] + dist * dir.sin()],
+                lift_z: p[2] + 0.04,
+                release_z: p[2] + 0.01,
+                speed: 0.4,
+                settle_s: 1.5,
+                rest_energy: Some(2e-5),
+            };
+            world.run(plan);
+        }
+        // Lay each resting part on the quilt: its underside just above the highest quilt beneath it.
+        let thickness = world.cloth.params.thickness_m;
+        for part in world.resting.clone() {
+            let shape = world.body.shape(part).clone();
+            let beneath = world
+                .cloth
+                .pos
+                .iter()
+                .filter(|p| under(&shape, **p))
+                .map(|p| p[2])
+                .fold(f32::NEG_INFINITY, f32::max);
+            if beneath.is_finite() {
+                let lift = (beneath + thickness - shape.bottom_z()).max(0.0);
+                world.body.raise(part, lift);
+            }
+        }
+        world.colliders = world.body.shapes();
+        world.static_meshes = world.build_static_meshes(true);
+        world.update_press();
+        world.settle(1.0);
+        Ok(world)
+    }
+
+    pub fn colliders(&self) -> &[Shape] {
+        &self.colliders
+    }
+
+    /// One substep of the world (the cloth under gravity, the body's contacts and the resting limbs' weight).
+    pub fn substep(&mut self, held: Option<(usize, V3)>) {
+        if self.substeps % PRESS_INTERVAL == 0 {
+            self.update_press();
+        }
+        self.cloth.substep(&self.step, &self.colliders, held);
+        self.substeps += 1;
+    }
+
+    /// Lets the cloth settle for at most `max_s` seconds (less once it is at rest).
+    pub fn settle(&mut self, max_s: f32) {
+        let steps = (max_s / self.step.dt) as usize;
+        for k in 0..steps {
+            self.substep(None);
+            if k > 30 && self.cloth.kinetic_energy() < 2e-5 {
+                break;
+            }
+        }
+    }
+
+    /// Runs one pick-and-place to the end.
+    pub fn run(&mut self, plan: PickPlace) {
+        let mut motion = Motion::start(&mut self.cloth, plan);
+        loop {
+            if self.substeps % PRESS_INTERVAL == 0 {
+                self.update_press();
+            }
+            self.substeps += 1;
+            if motion.substep(&mut self.cloth, &self.step, &self.colliders) {
+                break;
+            }
+        }
+    }
+
+    /// Advances a motion by at most `seconds` of simulated time; `true` once it has finished.
+    pub fn advance(&mut self, motion: &mut Motion, seconds: f32) -> bool {
+        let steps = (seconds / self.step.dt).ceil() as usize;
+        for _ in 0..steps {
+            if self.substeps % PRESS_INTERVAL == 0 {
+                self.update_press();
+            }
+            self.substeps += 1;
+            if motion.substep(&mut self.cloth, &self.step, &self.colliders) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// The particle a gripper closing at world (x, y) would take.
+    pub fn grasp(&self, x: f32, y: f32, radius: f32) -> Option<usize> {
+        grasp_particle(&self.cloth, [x, y], radius)
+    }
+
+    /// Friction budgets of the particles pressed under resting parts: each carries its share of the part's
+    /// weight (the part's weight times the particle's area over the part's footprint), and both faces rub —
+    /// the mattress below and the limb above.
+    fn update_press(&mut self) {
+        self.cloth.press_budget.iter_mut().for_each(|b| *b = 0.0);
+        if self.resting.is_empty() {
+            return;
+        }
+        let p = &self.cloth.params;
+        let h = p.spacing();
+        let mu = p.friction + p.body_friction;
+        let dt = self.step.dt;
+        let m = self.cloth.particle_mass();
+        for &part in &self.resting {
+            let shape = self.body.shape(part);
+            let Shape::Capsule { a, b, radius } = shape else {
+                continue;
+            };
+            let length = norm(sub([b[0], b[1], 0.0], [a[0], a[1], 0.0]));
+            let footprint = 2.0 * radius * length + std::f32::consts::PI * radius * radius;
+            let force = part.mass_kg() * 9.81 * (h * h / footprint).min(1.0);
+            let budget = mu * force * dt * dt / m;
+            for (k, q) in self.cloth.pos.iter().enumerate() {
+                if under(shape, *q) {
+                    self.cloth.press_budget[k] += budget;
+                }
+            }
+        }
+    }
+
+    /// The limbs that lie on the quilt right now: a resting part still pressing some of it.
+    pub fn limbs_on_quilt(&self) -> Vec<Limb> {
+        let mut limbs: Vec<Limb> = Vec::new();
+        for &part in &self.resting {
+            let shape = self.body.shape(part);
+            if self.cloth.pos.iter().any(|q| under(shape, *q)) {
+                if let Some(limb) = part.limb() {
+                    if !limbs.contains(&limb) {
+                        limbs.push(limb);
+                    }
+                }
+            }
+        }
+        limbs
+    }
+
+    pub fn grid(&self) -> Grid {
+        truth::level_grid(&self.cloth, &self.workspace)
+    }
+
+    pub fn coverage(&self) -> Coverage {
+        truth::coverage(&self.cloth, &self.body, &self.workspace)
+    }
+
+    fn build_static_meshes(&self, with_body: bool) -> Vec<Mesh> {
+        let half = 0.6;
+        let mut meshes = vec![render::quad_mesh(
+            [
+                [-half, -0.75, 0.0],
+                [half, -0.75, 0.0],
+                [half, 0.75, 0.0],
+                [-half, 0.75, 0.0],
+            ],
+            INSTANCE_MATTRESS,
+            Material::Sheet { seed: self.seed },
+        )];
+        if with_body {
+            for (part, shape) in &self.body.parts {
+                let material = match part {
+                    Part::Head | Part::LeftHand | Part::RightHand => Material::Skin {
+                        tone: self.body.skin,
+                    },
+                    _ => Material::Clothing {
+                        base: self.body.suit,
+                        print: self.body.suit_print,
+                    },
+                };
+                meshes.push(render::tessellate(shape, 16, part.instance(), material));
+            }
+        }
+        meshes
+    }
+
+    /// Renders the camera's view: RGB, depth and instance ids (0 nothing, 1 quilt, see [`INSTANCE_QUILT`]).
+    pub fn render(&mut self) -> Frame {
+        let quilt = render::grid_mesh(
+            &self.cloth.pos,
+            self.cloth.n(),
+            INSTANCE_QUILT,
+            Material::Quilt { seed: self.seed },
+        );
+        let mut meshes: Vec<&Mesh> = self.static_meshes.iter().collect();
+        meshes.push(&quilt);
+        self.frames_rendered += 1;
+        let options = RenderOptions {
+            seed: self
+                .seed
+                .wrapping_mul(1_000_003)
+                .wrapping_add(self.frames_rendered),
+            ..RenderOptions::default()
+        };
+        render::render(&self.camera, &meshes, &options)
+    }
+}
+
+/// Instance id of the mattress in the instance buffer.
+pub const INSTANCE_MATTRESS: u8 = 250;
+/// Instance id of the quilt; body parts are `Part::instance()` (2 and up).
+pub const INSTANCE_QUILT: u8 = 1;
+
+/// Whether particle `q` lies under a resting body part: within its footprint seen from above, below it.
+fn under(shape: &Shape, q: V3) -> bool {
+    match shape {
+        Shape::Capsule { a, b, radius } => {
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+            let t = if len2 > 0.0 {
+                (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (cx, cy) = (a[0] + ab[0] * t, a[1] + ab[1] * t);
+            let d2 = (q[0] - cx).powi(2) + (q[1] - cy).powi(2);
+            let cz = a[2] + (b[2] - a[2]) * t;
+            d2 < (0.8 * radius).powi(2) && q[2] < cz
+        }
+        Shape::Ellipsoid { .. } => false,
+    }
+}
