@@ -307,3 +307,100 @@ fn ctrl_c_halts_the_running_nodes_and_keeps_the_log() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["interrupted"], true);
 }
+
+#[test]
+fn a_run_on_the_simulator_reports_the_score_face_and_coverage() {
+    let trees = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../trees/demo.ron");
+    let dir = log_dir("sim");
+    let out = tuck(&[
+        "run",
+        trees.to_str().unwrap(),
+        "--backend",
+        "sim",
+        "--scenario",
+        "right_foot_left_arm",
+        "--seed",
+        "1",
+        "--tick-ms",
+        "1",
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = last_json_line(&out);
+    let score = report["score"].as_f64().unwrap();
+    assert!(
+        score > 0.0 && score < 100.0,
+        "the quilt is kicked off part of the body: {score}"
+    );
+    assert_eq!(report["face_covered"], false);
+    assert!(report["coverage"]["torso"].as_f64().unwrap() <= 1.0);
+    assert_eq!(report["coverage"].as_object().unwrap().len(), 14);
+
+    let out = tuck(&[
+        "run",
+        trees.to_str().unwrap(),
+        "--backend",
+        "sim",
+        "--scenario",
+        "no_such_scenario",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(last_json_line(&out)["error"]
+        .as_str()
+        .unwrap()
+        .contains("unknown scenario `no_such_scenario`"));
+}
+
+#[test]
+fn sim_scenarios_lists_the_papers_cases_and_render_writes_pngs() {
+    let out = tuck(&["sim", "scenarios"]);
+    let names: Vec<String> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| l.split_whitespace().next().unwrap().to_string())
+        .collect();
+    for want in [
+        "none",
+        "left_arm",
+        "right_arm",
+        "both_arms",
+        "left_foot",
+        "right_foot",
+        "both_feet",
+        "right_foot_left_arm",
+        "all_limbs",
+    ] {
+        assert!(names.iter().any(|n| n == want), "{want} in {names:?}");
+    }
+    let dir = log_dir("render");
+    let out = tuck(&[
+        "sim",
+        "render",
+        "--scenario",
+        "both_arms",
+        "--seed",
+        "4",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for file in ["rgb.png", "depth.png", "instance.png", "grid.png"] {
+        let decoder = png::Decoder::new(std::io::BufReader::new(
+            std::fs::File::open(dir.join(file)).unwrap(),
+        ));
+        let info = decoder.read_info().unwrap().info().clone();
+        assert!(info.width >= 64 && info.height >= 64, "{file}");
+    }
+}
