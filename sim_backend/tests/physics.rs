@@ -89,12 +89,15 @@ fn the_default_quilt_bends_as_its_converged_solution_with_one_iteration() {
     // One iteration per substep is exact only while bending is compliant relative to the particle masses
     // (ρ_A h⁴ / (6 D dt²) ≳ 1, about 5 for the default quilt). Check the production setting against the
     // converged solver on a cantilever of the default material.
+    // A 12×12 patch of the default quilt: the same spacing, hence the same particle masses and regime.
+    let quilt = ClothParams::default();
+    let size = 11.0 * quilt.spacing();
     let params = ClothParams {
         n: 12,
-        size_m: 0.12,
-        mass_kg: 0.3 * (0.12f32 / 0.7).powi(2),
+        size_m: size,
+        mass_kg: quilt.mass_kg * (size / quilt.size_m).powi(2),
         self_collision: false,
-        ..ClothParams::default()
+        ..quilt
     };
     let production = cantilever_deflection(params.clone(), &StepParams::default());
     let converged = cantilever_deflection(

@@ -104,7 +104,8 @@ impl ClothParams {
 #[serde(default)]
 pub struct StepParams {
     /// Substep, seconds. XPBD with one iteration per small substep ("small steps") converges to the right
-    /// stiffness; 1/300 s keeps the stiff stretch constraints and fast drags stable.
+    /// stiffness for the default quilt; 1/250 s keeps a 0.3 m/s drag to 1.2 mm per substep (a quarter of the
+    /// thickness, so self-contacts see it coming) and a pick-and-place at n = 32 near 0.15 s.
     pub dt: f32,
     /// Gravity, m/s².
     pub gravity: [f32; 3],
@@ -117,7 +118,7 @@ pub struct StepParams {
 impl Default for StepParams {
     fn default() -> Self {
         StepParams {
-            dt: 1.0 / 300.0,
+            dt: 1.0 / 250.0,
             gravity: [0.0, 0.0, -9.81],
             candidate_interval: 4,
             iterations: 1,

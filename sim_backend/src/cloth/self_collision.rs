@@ -49,20 +49,36 @@ pub(super) fn candidates(
         let cy = (((y - lo[1]) / cell) as isize).clamp(0, rows as isize - 1) as usize;
         (cx, cy)
     };
+    // Each bucket entry carries the vertex's grid coordinates, so the neighbourhood test needs no division.
+    #[derive(Clone, Copy, Default)]
+    struct Entry {
+        vertex: u32,
+        i: i32,
+        j: i32,
+    }
     let mut start = vec![0u32; cols * rows + 1];
-    for p in pos {
-        let (cx, cy) = cell_of(p[0], p[1]);
-        start[cy * cols + cx + 1] += 1;
+    let cells: Vec<usize> = pos
+        .iter()
+        .map(|p| {
+            let (cx, cy) = cell_of(p[0], p[1]);
+            cy * cols + cx
+        })
+        .collect();
+    for &c in &cells {
+        start[c + 1] += 1;
     }
     for c in 1..start.len() {
         start[c] += start[c - 1];
     }
     let mut fill = start.clone();
-    let mut bucket = vec![0u32; pos.len()];
-    for (k, p) in pos.iter().enumerate() {
-        let (cx, cy) = cell_of(p[0], p[1]);
-        let slot = &mut fill[cy * cols + cx];
-        bucket[*slot as usize] = k as u32;
+    let mut bucket = vec![Entry::default(); pos.len()];
+    for (k, &c) in cells.iter().enumerate() {
+        let slot = &mut fill[c];
+        bucket[*slot as usize] = Entry {
+            vertex: k as u32,
+            i: (k / n) as i32,
+            j: (k % n) as i32,
+        };
         *slot += 1;
     }
     let mut pairs = Vec::new();
@@ -82,24 +98,23 @@ pub(super) fn candidates(
             a[0].max(b[0]).max(c[0]) + radius,
             a[1].max(b[1]).max(c[1]) + radius,
         );
-        let corners = tri.map(|v| ((v as usize / n) as i32, (v as usize % n) as i32));
+        // The triangle's corners span a 2×2 block of the grid: (i0..=i0+1, j0..=j0+1).
+        let i0 = (tri.iter().map(|&v| v as usize / n).min().unwrap_or(0)) as i32;
+        let j0 = (tri.iter().map(|&v| v as usize % n).min().unwrap_or(0)) as i32;
         for cy in y0..=y1 {
             for cx in x0..=x1 {
                 let cell_index = cy * cols + cx;
-                for &v in &bucket[start[cell_index] as usize..start[cell_index + 1] as usize] {
-                    let p = pos[v as usize];
+                for e in &bucket[start[cell_index] as usize..start[cell_index + 1] as usize] {
+                    // Within two grid steps of any corner: the vertex's own neighbourhood.
+                    if e.i >= i0 - 2 && e.i <= i0 + 3 && e.j >= j0 - 2 && e.j <= j0 + 3 {
+                        continue;
+                    }
+                    let p = pos[e.vertex as usize];
                     if p[2] < zlo || p[2] > zhi {
                         continue;
                     }
-                    let (vi, vj) = ((v as usize / n) as i32, (v as usize % n) as i32);
-                    if corners
-                        .iter()
-                        .any(|&(ci, cj)| (ci - vi).abs() <= 2 && (cj - vj).abs() <= 2)
-                    {
-                        continue;
-                    }
                     if point_triangle_distance(p, a, b, c).0 < radius {
-                        pairs.push((v, t as u32));
+                        pairs.push((e.vertex, t as u32));
                     }
                 }
             }
