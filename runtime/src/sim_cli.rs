@@ -22,6 +22,27 @@ pub enum SimCommand {
     },
     /// One pick-and-place on a free square quilt on the ground (no body), for checking against other simulators.
     PickPlace(PickPlaceArgs),
+    /// The EM*D datasets: random 4-step sequences and final covering, ×8 symmetries, as .npz shards.
+    Datagen {
+        #[arg(long)]
+        out: PathBuf,
+        /// Random transitions wanted (after augmentation).
+        #[arg(long, default_value_t = 50_000)]
+        random: usize,
+        /// Final-covering transitions wanted (after augmentation).
+        #[arg(long = "final", default_value_t = 2_000)]
+        final_covering: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Threads (default: every core).
+        #[arg(long)]
+        workers: Option<usize>,
+        #[arg(long = "episodes-per-shard", default_value_t = 16)]
+        episodes_per_shard: usize,
+        /// Cloth particles per side.
+        #[arg(long, default_value_t = 32)]
+        n: usize,
+    },
 }
 
 #[derive(Args)]
@@ -101,6 +122,44 @@ pub fn run(command: SimCommand) -> Result<(), String> {
             out,
         } => render_scenario(&name, seed, &out),
         SimCommand::PickPlace(args) => pick_place_command(args),
+        SimCommand::Datagen {
+            out,
+            random,
+            final_covering,
+            seed,
+            workers,
+            episodes_per_shard,
+            n,
+        } => {
+            let workers = workers.unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            });
+            let config = tuck_sim::datagen::Config {
+                out: out.clone(),
+                random,
+                final_covering,
+                seed,
+                episodes_per_shard: episodes_per_shard.max(1),
+                workers,
+                cloth: ClothParams {
+                    n,
+                    ..ClothParams::default()
+                },
+            };
+            let summary = tuck_sim::datagen::run(&config)?;
+            let rate = summary.transitions_made as f64 / summary.seconds.max(1e-9);
+            crate::emit(&format!(
+                "{{\"out\": \"{}\", \"shards_made\": {}, \"shards_kept\": {}, \"transitions_made\": {}, \"seconds\": {:.1}, \"transitions_per_s\": {rate:.1}, \"workers\": {workers}, \"seed\": {seed}}}\n",
+                out.display(),
+                summary.shards_made,
+                summary.shards_kept,
+                summary.transitions_made,
+                summary.seconds
+            ));
+            Ok(())
+        }
     }
 }
 

@@ -1,9 +1,11 @@
 //! tuck-sim: a quilt over a sleeping infant. XPBD cloth, a static capsule/ellipsoid body, an RGB-D camera,
 //! ground truth, the paper's score, scenarios and datasets, and the `sim` backend.
 
+pub mod augment;
 pub mod backend;
 pub mod body;
 pub mod cloth;
+pub mod datagen;
 pub mod geometry;
 pub mod manipulate;
 pub mod math;
