@@ -45,6 +45,9 @@ pub struct Config {
     pub cloth: ClothParams,
 }
 
+/// One simulated transition before augmentation: (action, grid before, grid after).
+type Raw = ([f32; 4], Vec<u8>, Vec<u8>);
+
 /// One stored transition.
 struct Sample {
     before: Vec<u8>,
@@ -93,7 +96,7 @@ fn plan(particle: usize, release: [f32; 2]) -> PickPlace {
 fn random_episode(
     seed: u64,
     cloth: &ClothParams,
-) -> Result<Vec<([f32; 4], Vec<u8>, Vec<u8>)>, String> {
+) -> Result<Vec<Raw>, String> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut world = World::from_scenario(&spread(), seed, cloth.clone())?;
     let mut out = Vec::new();
@@ -121,7 +124,7 @@ fn random_episode(
 fn final_episode(
     seed: u64,
     cloth: &ClothParams,
-) -> Result<Vec<([f32; 4], Vec<u8>, Vec<u8>)>, String> {
+) -> Result<Vec<Raw>, String> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut world = World::from_scenario(&spread(), seed, cloth.clone())?;
     let n = world.cloth.n();
