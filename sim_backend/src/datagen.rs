@@ -93,10 +93,7 @@ fn plan(particle: usize, release: [f32; 2]) -> PickPlace {
 }
 
 /// The raw transitions of one random episode.
-fn random_episode(
-    seed: u64,
-    cloth: &ClothParams,
-) -> Result<Vec<Raw>, String> {
+fn random_episode(seed: u64, cloth: &ClothParams) -> Result<Vec<Raw>, String> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut world = World::from_scenario(&spread(), seed, cloth.clone())?;
     let mut out = Vec::new();
@@ -121,10 +118,7 @@ fn random_episode(
 }
 
 /// The raw transition of one final-covering episode (the drag back).
-fn final_episode(
-    seed: u64,
-    cloth: &ClothParams,
-) -> Result<Vec<Raw>, String> {
+fn final_episode(seed: u64, cloth: &ClothParams) -> Result<Vec<Raw>, String> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut world = World::from_scenario(&spread(), seed, cloth.clone())?;
     let n = world.cloth.n();

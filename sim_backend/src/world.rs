@@ -146,6 +146,42 @@ impl World {
             };
             world.run(plan);
         }
+        // A limb meant to lie on the quilt needs quilt under it: where the drop left none, pull the nearest
+        // edge of the quilt in under the limb (as the infant's limb came down on it).
+        for part in world.resting.clone() {
+            let shape = world.body.shape(part).clone();
+            if world.cloth.pos.iter().any(|p| under(&shape, *p)) {
+                continue;
+            }
+            let Shape::Capsule { a, b, .. } = shape else {
+                continue;
+            };
+            let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
+            let nearest = (0..world.cloth.pos.len()).min_by(|&i, &j| {
+                let d = |k: usize| {
+                    (world.cloth.pos[k][0] - mid[0]).powi(2)
+                        + (world.cloth.pos[k][1] - mid[1]).powi(2)
+                };
+                d(i).total_cmp(&d(j))
+            });
+            if let Some(k) = nearest {
+                let p = world.cloth.pos[k];
+                let beyond = [
+                    mid[0] + (mid[0] - p[0]) * 0.3,
+                    mid[1] + (mid[1] - p[1]) * 0.3 + 0.04,
+                ];
+                let lift = 0.06;
+                world.run(PickPlace {
+                    particle: k,
+                    release: beyond,
+                    lift_z: lift,
+                    release_z: 0.02,
+                    speed: 0.3,
+                    settle_s: 1.5,
+                    rest_energy: Some(2e-5),
+                });
+            }
+        }
         // Lay each resting part on the quilt: its underside just above the highest quilt beneath it.
         let thickness = world.cloth.params.thickness_m;
         for part in world.resting.clone() {
@@ -282,13 +318,14 @@ impl World {
     }
 
     fn build_static_meshes(&self, with_body: bool) -> Vec<Mesh> {
-        let half = 0.6;
+        // A cot mattress large enough to fill the camera's view (1.4 × 1.1 m at 1.15 m).
+        let half = 0.75;
         let mut meshes = vec![render::quad_mesh(
             [
-                [-half, -0.75, 0.0],
-                [half, -0.75, 0.0],
-                [half, 0.75, 0.0],
-                [-half, 0.75, 0.0],
+                [-half, -half, 0.0],
+                [half, -half, 0.0],
+                [half, half, 0.0],
+                [-half, half, 0.0],
             ],
             INSTANCE_MATTRESS,
             Material::Sheet { seed: self.seed },

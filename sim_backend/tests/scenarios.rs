@@ -52,3 +52,19 @@ fn the_papers_interference_cases_start_with_those_limbs_on_the_quilt() {
     }
     let _ = Limb::LeftArm;
 }
+
+#[test]
+fn every_scenario_lays_exactly_its_limbs_on_the_quilt_across_seeds() {
+    for name in scenario::names() {
+        let s = scenario::load(name).unwrap();
+        for seed in 0..4 {
+            let world = World::from_scenario(&s, seed, ClothParams::default()).unwrap();
+            let mut on = world.limbs_on_quilt();
+            on.sort_by_key(|l| format!("{l:?}"));
+            let mut want = s.on_quilt.clone();
+            want.sort_by_key(|l| format!("{l:?}"));
+            assert_eq!(on, want, "{name} seed {seed}");
+            assert!(!world.coverage().face_covered, "{name} seed {seed}");
+        }
+    }
+}

@@ -1,0 +1,128 @@
+//! The `sim` backend through tuck-api's `Backend` trait, as the executor drives it.
+
+use tuck_api::{Backend, BackendOptions, Manipulation, Motion, Target, Value};
+use tuck_sim::SimBackend;
+
+fn backend(scenario: &str, seed: u64) -> SimBackend {
+    SimBackend::new(&BackendOptions {
+        scenario: Some(scenario.into()),
+        seed,
+        settings: Default::default(),
+    })
+    .unwrap()
+}
+
+fn finish(b: &mut SimBackend) -> Motion {
+    for _ in 0..200 {
+        match b.poll().unwrap() {
+            Motion::Moving { .. } => continue,
+            other => return other,
+        }
+    }
+    panic!("the manipulation never finished");
+}
+
+#[test]
+fn observations_carry_images_camera_workspace_and_ground_truth() {
+    let mut b = backend("right_foot_left_arm", 3);
+    let obs = b.observe().unwrap();
+    assert_eq!((obs.rgb.width, obs.rgb.height), (640, 480));
+    assert_eq!(obs.depth.data.len(), 640 * 480);
+    let (lo, hi) = obs
+        .depth
+        .data
+        .iter()
+        .fold((f32::MAX, f32::MIN), |(lo, hi), d| (lo.min(*d), hi.max(*d)));
+    assert!(
+        lo > 0.9 && hi <= 1.15 + 1e-4,
+        "the camera sees the bed everywhere: depth {lo}..{hi}"
+    );
+    for key in [
+        "keypoints",
+        "grid",
+        "mask/quilt",
+        "mask/infant",
+        "mask/left_forearm",
+        "limbs_on_quilt",
+        "score",
+        "face_covered",
+        "coverage",
+    ] {
+        assert!(obs.ground_truth.contains_key(key), "{key}");
+    }
+    let Some(Value::List(limbs)) = obs.ground_truth.get("limbs_on_quilt") else {
+        panic!()
+    };
+    assert_eq!(limbs.len(), 2);
+}
+
+#[test]
+fn a_manipulation_in_grid_coordinates_moves_the_quilt_and_a_missed_grasp_leaves_it_alone() {
+    let mut b = backend("none", 1);
+    let grid = |b: &mut SimBackend| match b.observe().unwrap().ground_truth.remove("grid") {
+        Some(Value::Grid(g)) => g,
+        other => panic!("{other:?}"),
+    };
+    let before = grid(&mut b);
+    // Grasp a cell the quilt covers (the lowest row with quilt, in the middle), release 12 rows higher.
+    let row = (0..64)
+        .rev()
+        .find(|&r| before.levels[r * 64 + 32] > 0)
+        .unwrap() as f64;
+    let m = Manipulation {
+        grasp: Target::Grid {
+            x: 32.0,
+            y: row - 2.0,
+        },
+        release: Target::Grid {
+            x: 32.0,
+            y: row - 14.0,
+        },
+        lift_m: 0.15,
+        speed_mps: 0.4,
+    };
+    b.start(&m).unwrap();
+    assert_eq!(finish(&mut b), Motion::Done);
+    let after = grid(&mut b);
+    assert_ne!(before, after, "the quilt moved");
+
+    let miss = Manipulation {
+        grasp: Target::World {
+            x: 0.44,
+            y: 0.44,
+            z: 0.0,
+        },
+        release: Target::World {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        },
+        lift_m: 0.15,
+        speed_mps: 0.4,
+    };
+    b.start(&miss).unwrap();
+    let Motion::Failed(reason) = finish(&mut b) else {
+        panic!("a grasp of the empty corner fails")
+    };
+    assert!(reason.contains("failed grasp"), "{reason}");
+    assert_eq!(grid(&mut b), after, "the quilt is untouched");
+}
+
+#[test]
+fn stopping_mid_motion_drops_the_quilt_and_reports_the_episode() {
+    let mut b = backend("both_arms", 2);
+    let m = Manipulation {
+        grasp: Target::Grid { x: 32.0, y: 50.0 },
+        release: Target::Grid { x: 32.0, y: 20.0 },
+        lift_m: 0.15,
+        speed_mps: 0.3,
+    };
+    b.start(&m).unwrap();
+    assert!(matches!(b.poll().unwrap(), Motion::Moving { .. }));
+    b.stop().unwrap();
+    assert_eq!(b.poll().unwrap(), Motion::Idle);
+    b.stop().unwrap();
+    let report = b.episode_report();
+    assert!(matches!(report.get("score"), Some(Value::Float(s)) if (0.0..=100.0).contains(s)));
+    assert_eq!(report.get("actions"), Some(&Value::Int(1)));
+}

@@ -1,0 +1,132 @@
+//! The paper's interference: a limb lying on the quilt holds it by its weight. Drags far from the limb do not
+//! free it; pulling the quilt right beside the limb out from under it does.
+
+use tuck_api::Limb;
+use tuck_sim::body::Part;
+use tuck_sim::cloth::ClothParams;
+use tuck_sim::geometry::Shape;
+use tuck_sim::manipulate::PickPlace;
+use tuck_sim::scenario;
+use tuck_sim::world::World;
+
+fn drag(world: &mut World, from: [f32; 2], to: [f32; 2]) -> bool {
+    let Some(particle) = world.grasp(from[0], from[1], 0.03) else {
+        return false;
+    };
+    world.run(PickPlace {
+        particle,
+        release: to,
+        lift_z: 0.15,
+        release_z: 0.05,
+        speed: 0.3,
+        settle_s: 1.5,
+        rest_energy: Some(2e-5),
+    });
+    true
+}
+
+fn segment(world: &World, part: Part) -> ([f32; 3], [f32; 3], f32) {
+    match world.body.shape(part) {
+        Shape::Capsule { a, b, radius } => (*a, *b, *radius),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn a_resting_shin_holds_the_quilt_against_a_far_drag_but_not_against_a_pull_beside_it() {
+    let s = scenario::load("right_foot").unwrap();
+    let mut world = World::from_scenario(&s, 4, ClothParams::default()).unwrap();
+    assert_eq!(world.limbs_on_quilt(), vec![Limb::RightLeg]);
+    // Far drag: the quilt's far (left) side pulled 10 cm further left.
+    let far = world
+        .cloth
+        .pos
+        .iter()
+        .copied()
+        .filter(|p| p[0] > 0.15 && p[1] < -0.1)
+        .fold([0.0f32; 3], |a, p| if p[0] > a[0] { p } else { a });
+    assert!(drag(&mut world, [far[0], far[1]], [far[0] + 0.1, far[1]]));
+    assert_eq!(
+        world.limbs_on_quilt(),
+        vec![Limb::RightLeg],
+        "a far drag does not free the foot"
+    );
+    // Pull beside the shin, away from the body toward the foot end, past the toes.
+    let (knee, ankle, radius) = segment(&world, Part::RightShin);
+    let beside = [
+        (knee[0] + ankle[0]) / 2.0 - radius - 0.02,
+        (knee[1] + ankle[1]) / 2.0,
+    ];
+    let freed = drag(&mut world, beside, [beside[0] - 0.05, ankle[1] - 0.25]);
+    assert!(freed, "grasped the quilt beside the shin");
+    assert!(
+        world.limbs_on_quilt().is_empty(),
+        "pulled out from under the foot; still on: {:?}",
+        world.limbs_on_quilt()
+    );
+}
+
+#[test]
+fn dragging_both_sides_of_a_forearm_downward_frees_it() {
+    let s = scenario::load("left_arm").unwrap();
+    let mut world = World::from_scenario(&s, 6, ClothParams::default()).unwrap();
+    assert_eq!(world.limbs_on_quilt(), vec![Limb::LeftArm]);
+    // A far drag first: the quilt's right-hand foot corner pulled 10 cm outward.
+    let far = world
+        .cloth
+        .pos
+        .iter()
+        .copied()
+        .fold([0.0f32, 1.0, 0.0], |a, p| {
+            if p[1] - p[0] < a[1] - a[0] {
+                p
+            } else {
+                a
+            }
+        });
+    assert!(drag(
+        &mut world,
+        [far[0], far[1]],
+        [far[0] - 0.1, far[1] - 0.05]
+    ));
+    assert_eq!(
+        world.limbs_on_quilt(),
+        vec![Limb::LeftArm],
+        "a far drag does not free the arm"
+    );
+    let (elbow, wrist, radius) = segment(&world, Part::LeftForearm);
+    let hand = segment(&world, Part::LeftHand);
+    let lowest = elbow[1].min(wrist[1]).min(hand.1[1]) - hand.2;
+    // Where the arm lies on the quilt: the resting part nearest the quilt's top edge decides the grasps.
+    let on: Vec<[f32; 3]> = [Part::LeftForearm, Part::LeftHand]
+        .iter()
+        .map(|&p| segment(&world, p))
+        .filter(|(a, _, _)| a[2] > 0.04)
+        .map(|(a, b, _)| [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0, a[2]])
+        .collect();
+    let center = on.first().copied().unwrap_or([wrist[0], wrist[1], 0.0]);
+    for side in [-1.0f32, 1.0] {
+        let target = [center[0] + side * (radius + 0.025), center[1]];
+        // The quilt point nearest that spot, beside the arm.
+        let nearest = world
+            .cloth
+            .pos
+            .iter()
+            .copied()
+            .min_by(|a, b| {
+                let d = |p: &[f32; 3]| (p[0] - target[0]).powi(2) + (p[1] - target[1]).powi(2);
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap();
+        assert!(drag(
+            &mut world,
+            [nearest[0], nearest[1]],
+            [nearest[0], lowest - 0.15]
+        ));
+    }
+    assert!(
+        world.limbs_on_quilt().is_empty(),
+        "still on: {:?}",
+        world.limbs_on_quilt()
+    );
+}
