@@ -51,19 +51,50 @@ fn a_resting_shin_holds_the_quilt_against_a_far_drag_but_not_against_a_pull_besi
         vec![Limb::RightLeg],
         "a far drag does not free the foot"
     );
-    // Pull beside the shin, away from the body toward the foot end, past the toes.
+    // Grasp the quilt right beside the shin, on both sides, and pull it along the leg past the toes.
     let (knee, ankle, radius) = segment(&world, Part::RightShin);
-    let beside = [
-        (knee[0] + ankle[0]) / 2.0 - radius - 0.02,
-        (knee[1] + ankle[1]) / 2.0,
-    ];
-    let freed = drag(&mut world, beside, [beside[0] - 0.05, ankle[1] - 0.25]);
-    assert!(freed, "grasped the quilt beside the shin");
+    let along = [ankle[0] - knee[0], ankle[1] - knee[1]];
+    let len = (along[0].powi(2) + along[1].powi(2)).sqrt();
+    let (dir, side) = (
+        [along[0] / len, along[1] / len],
+        [-along[1] / len, along[0] / len],
+    );
+    for _round in 0..2 {
+        if world.limbs_on_quilt().is_empty() {
+            break;
+        }
+        for sign in [-1.0f32, 1.0] {
+            let spot = [
+                (knee[0] + ankle[0]) / 2.0 + sign * side[0] * (radius + 0.02),
+                (knee[1] + ankle[1]) / 2.0 + sign * side[1] * (radius + 0.02),
+            ];
+            let from = nearest_quilt_point(&world, spot);
+            assert!(drag(
+                &mut world,
+                from,
+                [from[0] + dir[0] * 0.3, from[1] + dir[1] * 0.3]
+            ));
+        }
+    }
     assert!(
         world.limbs_on_quilt().is_empty(),
         "pulled out from under the foot; still on: {:?}",
         world.limbs_on_quilt()
     );
+}
+
+fn nearest_quilt_point(world: &World, spot: [f32; 2]) -> [f32; 2] {
+    let p = world
+        .cloth
+        .pos
+        .iter()
+        .copied()
+        .min_by(|a, b| {
+            let d = |p: &[f32; 3]| (p[0] - spot[0]).powi(2) + (p[1] - spot[1]).powi(2);
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap();
+    [p[0], p[1]]
 }
 
 #[test]

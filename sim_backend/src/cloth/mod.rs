@@ -283,6 +283,7 @@ impl Cloth {
                 &self.stretch,
                 &mut self.lambda_stretch,
                 self.stretch_gains,
+                false,
             );
             solve_links(
                 &mut self.pos,
@@ -291,6 +292,10 @@ impl Cloth {
                 &self.shear,
                 &mut self.lambda_shear,
                 self.shear_gains,
+                // Fabric buckles instead of resisting compression. A bilateral diagonal would also forbid
+                // folding along the other diagonal (a bias fold shortens it to nothing), so a corner folded
+                // over would spring back open; in shear the lengthening diagonal still resists.
+                true,
             );
             solve_bending(
                 &mut self.pos,
@@ -378,6 +383,7 @@ impl Cloth {
     }
 }
 
+/// `tension_only`: the link resists stretching but not shortening (see the shear links).
 fn solve_links(
     pos: &mut [V3],
     prev: &[V3],
@@ -385,6 +391,7 @@ fn solve_links(
     links: &[Link],
     lambda: &mut [f32],
     gains: Gains,
+    tension_only: bool,
 ) {
     for (l, lambda) in links.iter().zip(lambda.iter_mut()) {
         let (a, b) = (l.i as usize, l.j as usize);
@@ -397,8 +404,11 @@ fn solve_links(
         if len < 1e-9 {
             continue;
         }
-        let n = scale(d, 1.0 / len);
         let c = len - l.rest;
+        if tension_only && c < 0.0 {
+            continue;
+        }
+        let n = scale(d, 1.0 / len);
         // Damping acts on the relative motion along the constraint during this substep.
         let rel = dot(n, sub(sub(pos[a], prev[a]), sub(pos[b], prev[b])));
         let dlambda = (-c - gains.alpha_tilde * *lambda - gains.gamma * rel)

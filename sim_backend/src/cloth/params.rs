@@ -14,7 +14,9 @@ pub struct ClothParams {
     pub mass_kg: f32,
     /// In-plane stretch stiffness Y, N/m: barely stretchy woven cotton.
     pub stretch_n_per_m: f32,
-    /// Shear stiffness as a fraction of Y: woven fabric shears far more easily than it stretches.
+    /// Stiffness of the diagonal (shear) links as a fraction of Y: woven fabric shears far more easily than it
+    /// stretches. Diagonals resist lengthening only (fabric buckles rather than resisting compression, and a
+    /// fold along a diagonal must be free), so under shear the one diagonal that lengthens carries it.
     pub shear_ratio: f32,
     /// Bending rigidity D, N·m: a padded quilt, stiffer than a sheet, still drapes over a limb.
     pub bend_nm: f32,
