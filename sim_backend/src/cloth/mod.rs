@@ -14,6 +14,11 @@ use crate::math::*;
 /// Fraction of a self-contacting particle's motion removed per substep (≈ 1/s time constant of 0.07 s at 300 Hz).
 const SELF_CONTACT_DAMPING: f32 = 0.05;
 
+/// Self-collision candidates are searched with at least this margin beyond the thickness, metres.
+const MIN_CANDIDATE_MARGIN_M: f32 = 5e-4;
+/// …and searched again at least this often, substeps.
+const MAX_CANDIDATE_AGE: usize = 50;
+
 /// Fastest a self-contact may push apart layers that already overlapped, m/s (see self_collision).
 const MAX_DEPENETRATION_SPEED: f32 = 0.1;
 
@@ -72,6 +77,9 @@ pub struct Cloth {
     self_pairs: Vec<(u32, u32)>,
     contact_scratch: self_collision::Scratch,
     substeps_since_candidates: usize,
+    /// Margin the current candidate list was searched with, and the largest motion since, metres.
+    candidate_margin: f32,
+    travel_since_candidates: f32,
     gains_dt: f32,
     stretch_gains: Gains,
     shear_gains: Gains,
@@ -177,6 +185,8 @@ impl Cloth {
                 frustration: vec![0; count],
             },
             substeps_since_candidates: usize::MAX,
+            candidate_margin: 0.0,
+            travel_since_candidates: f32::INFINITY,
             gains_dt: 0.0,
             stretch_gains: Gains::default(),
             shear_gains: Gains::default(),
@@ -311,14 +321,22 @@ impl Cloth {
         }
         contact::resolve(self, colliders);
         if self.params.self_collision {
-            if self.substeps_since_candidates >= step.candidate_interval {
-                let margin = self_collision::motion_margin(&self.vel, dt, step.candidate_interval);
+            // The search radius covers the motion expected over `candidate_interval` substeps at the current
+            // top speed; the list is rebuilt once that much motion has happened (so a cloth at rest keeps its
+            // list, up to a long interval), or at once after a rebuild-free stretch of MAX_CANDIDATE_AGE.
+            if self.travel_since_candidates >= self.candidate_margin
+                || self.substeps_since_candidates >= MAX_CANDIDATE_AGE
+            {
+                let margin = self_collision::motion_margin(&self.vel, dt, step.candidate_interval)
+                    .max(MIN_CANDIDATE_MARGIN_M);
                 self.self_pairs = self_collision::candidates(
                     &self.pos,
                     &self.triangles,
                     self.params.n,
                     self.params.thickness_m + margin,
                 );
+                self.candidate_margin = margin;
+                self.travel_since_candidates = 0.0;
                 self.substeps_since_candidates = 0;
             }
             self.substeps_since_candidates += 1;
@@ -352,9 +370,13 @@ impl Cloth {
             }
         }
         let inv_dt = 1.0 / dt;
+        let mut max_step2 = 0.0f32;
         for k in 0..self.pos.len() {
-            self.vel[k] = scale(sub(self.pos[k], self.prev[k]), inv_dt);
+            let d = sub(self.pos[k], self.prev[k]);
+            max_step2 = max_step2.max(dot(d, d));
+            self.vel[k] = scale(d, inv_dt);
         }
+        self.travel_since_candidates += max_step2.sqrt();
         self.time += f64::from(dt);
     }
 }

@@ -113,7 +113,10 @@ pub(super) fn candidates(
                     if p[2] < zlo || p[2] > zhi {
                         continue;
                     }
-                    if point_triangle_distance(p, a, b, c).0 < radius {
+                    // Only a vertex that is (nearly) over the triangle's interior can be pushed by it.
+                    let over = projected_barycentric(p, a, b, c)
+                        .is_some_and(|w| w.iter().all(|&x| x > -0.25));
+                    if over && point_triangle_distance(p, a, b, c).0 < radius {
                         pairs.push((e.vertex, t as u32));
                     }
                 }
