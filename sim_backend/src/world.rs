@@ -157,13 +157,7 @@ impl World {
                 continue;
             };
             let mid = [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0];
-            let nearest = (0..world.cloth.pos.len()).min_by(|&i, &j| {
-                let d = |k: usize| {
-                    (world.cloth.pos[k][0] - mid[0]).powi(2)
-                        + (world.cloth.pos[k][1] - mid[1]).powi(2)
-                };
-                d(i).total_cmp(&d(j))
-            });
+            let nearest = world.nearest_particle(mid[0], mid[1]);
             if let Some(k) = nearest {
                 let p = world.cloth.pos[k];
                 let beyond = [
@@ -256,6 +250,13 @@ impl World {
             }
         }
         false
+    }
+
+    /// The particle nearest to world (x, y) horizontally, however far.
+    pub fn nearest_particle(&self, x: f32, y: f32) -> Option<usize> {
+        let d = |p: &V3| (p[0] - x).powi(2) + (p[1] - y).powi(2);
+        (0..self.cloth.pos.len())
+            .min_by(|&i, &j| d(&self.cloth.pos[i]).total_cmp(&d(&self.cloth.pos[j])))
     }
 
     /// The particle a gripper closing at world (x, y) would take.

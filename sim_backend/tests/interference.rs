@@ -84,16 +84,7 @@ fn a_resting_shin_holds_the_quilt_against_a_far_drag_but_not_against_a_pull_besi
 }
 
 fn nearest_quilt_point(world: &World, spot: [f32; 2]) -> [f32; 2] {
-    let p = world
-        .cloth
-        .pos
-        .iter()
-        .copied()
-        .min_by(|a, b| {
-            let d = |p: &[f32; 3]| (p[0] - spot[0]).powi(2) + (p[1] - spot[1]).powi(2);
-            d(a).total_cmp(&d(b))
-        })
-        .unwrap();
+    let p = world.cloth.pos[world.nearest_particle(spot[0], spot[1]).unwrap()];
     [p[0], p[1]]
 }
 
@@ -139,16 +130,7 @@ fn dragging_both_sides_of_a_forearm_downward_frees_it() {
     for side in [-1.0f32, 1.0] {
         let target = [center[0] + side * (radius + 0.025), center[1]];
         // The quilt point nearest that spot, beside the arm.
-        let nearest = world
-            .cloth
-            .pos
-            .iter()
-            .copied()
-            .min_by(|a, b| {
-                let d = |p: &[f32; 3]| (p[0] - target[0]).powi(2) + (p[1] - target[1]).powi(2);
-                d(a).total_cmp(&d(b))
-            })
-            .unwrap();
+        let nearest = nearest_quilt_point(&world, target);
         assert!(drag(
             &mut world,
             [nearest[0], nearest[1]],
