@@ -65,7 +65,12 @@ pub fn write_grid_png(path: &Path, levels: &[u8], side: usize, max_level: u8) ->
     for row in 0..px {
         let cells = &levels[(row / GRID_CELL_PX) * side..][..side];
         for &level in cells {
-            let colour = colour_scale(f32::from(level.min(max_level)) / top);
+            // Level 0 means no quilt: black, so a single flat layer (level 1) stands out from bare mattress.
+            let colour = if level == 0 {
+                [0, 0, 0]
+            } else {
+                colour_scale(f32::from(level.min(max_level)) / top)
+            };
             for _ in 0..GRID_CELL_PX {
                 rgb.extend_from_slice(&colour);
             }
