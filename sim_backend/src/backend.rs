@@ -10,8 +10,8 @@ use crate::truth;
 use crate::world::{World, INSTANCE_QUILT};
 use std::collections::BTreeMap;
 use tuck_api::{
-    Backend, BackendError, BackendOptions, DepthImage, Manipulation, Mask, Motion as MotionStatus,
-    Observation, RgbImage, Target, Value,
+    Backend, BackendError, BackendOptions, DepthImage, Limb, Manipulation, Mask,
+    Motion as MotionStatus, Observation, RgbImage, Target, Value,
 };
 
 /// The gripper closes within this distance of the requested grasp point, metres.
@@ -91,6 +91,22 @@ impl Backend for SimBackend {
             truth_map.insert(
                 format!("mask/{}", part.name()),
                 Value::Mask(mask_of(&frame, |i| i == id)),
+            );
+        }
+        for (limb, name) in [
+            (Limb::LeftArm, "left_arm"),
+            (Limb::RightArm, "right_arm"),
+            (Limb::LeftLeg, "left_leg"),
+            (Limb::RightLeg, "right_leg"),
+        ] {
+            let ids: Vec<u8> = PARTS
+                .iter()
+                .filter(|p| p.limb() == Some(limb))
+                .map(|p| p.instance())
+                .collect();
+            truth_map.insert(
+                format!("mask/{name}"),
+                Value::Mask(mask_of(&frame, |i| ids.contains(&i))),
             );
         }
         let limbs: Vec<Value> = self

@@ -43,6 +43,8 @@ fn observations_carry_images_camera_workspace_and_ground_truth() {
         "mask/quilt",
         "mask/infant",
         "mask/left_forearm",
+        "mask/left_arm",
+        "mask/right_leg",
         "limbs_on_quilt",
         "score",
         "face_covered",

@@ -234,7 +234,7 @@ fn hundreds_of_random_actions_never_explode() {
     let step = StepParams::default();
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     let mut done = 0;
-    for _ in 0..120 {
+    for _ in 0..200 {
         // Aim near some particle, as a planner would (random points often miss a crumpled cloth).
         let target = cloth.pos[rng.random_range(0..cloth.pos.len())];
         let g = [
@@ -266,5 +266,5 @@ fn hundreds_of_random_actions_never_explode() {
         assert!(ke < 0.05, "kinetic energy {ke} J after settling");
         done += 1;
     }
-    assert!(done > 100, "{done} actions grasped something");
+    assert!(done > 180, "{done} actions grasped something");
 }
