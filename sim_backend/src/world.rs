@@ -205,7 +205,7 @@ impl World {
 
     /// One substep of the world (the cloth under gravity, the body's contacts and the resting limbs' weight).
     pub fn substep(&mut self, held: Option<(usize, V3)>) {
-        if self.substeps % PRESS_INTERVAL == 0 {
+        if self.substeps.is_multiple_of(PRESS_INTERVAL) {
             self.update_press();
         }
         self.cloth.substep(&self.step, &self.colliders, held);
@@ -227,7 +227,7 @@ impl World {
     pub fn run(&mut self, plan: PickPlace) {
         let mut motion = Motion::start(&mut self.cloth, plan);
         loop {
-            if self.substeps % PRESS_INTERVAL == 0 {
+            if self.substeps.is_multiple_of(PRESS_INTERVAL) {
                 self.update_press();
             }
             self.substeps += 1;
@@ -241,7 +241,7 @@ impl World {
     pub fn advance(&mut self, motion: &mut Motion, seconds: f32) -> bool {
         let steps = (seconds / self.step.dt).ceil() as usize;
         for _ in 0..steps {
-            if self.substeps % PRESS_INTERVAL == 0 {
+            if self.substeps.is_multiple_of(PRESS_INTERVAL) {
                 self.update_press();
             }
             self.substeps += 1;

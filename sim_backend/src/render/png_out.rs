@@ -109,7 +109,7 @@ fn instance_colour(id: u8) -> [u8; 3] {
     if id == 0 {
         return [0, 0, 0];
     }
-    let value = if id % 2 == 0 { 0.8 } else { 1.0 };
+    let value = if id.is_multiple_of(2) { 0.8 } else { 1.0 };
     hsv(f32::from(id) * 0.618_034, 0.75, value).map(|c| (c * 255.0).round() as u8)
 }
 

@@ -1,0 +1,707 @@
+//! ONNX Runtime setup shared by every tuck model plugin.
+//!
+//! * [`environment`] loads the ONNX Runtime shared library once per process and builds the one
+//!   ORT environment all sessions share (ORT allows only one per process).
+//! * [`Model::load`] opens a `.onnx` file and checks its inputs and outputs against the
+//!   [`Signature`] the plugin was written for, so a wrong or stale model fails at load time with
+//!   a message naming the file and the difference, not with a shape error mid-episode.
+//! * [`Model::run_f32`] feeds named `f32` arrays, checked against the signature first.
+//!
+//! The library is found at `$ORT_DYLIB_PATH` if set, else at
+//! `<repo>/.cache/onnxruntime/libonnxruntime.so.1.31.1`, where
+//! `python3 scripts/fetch_onnxruntime.py` puts it.
+
+use std::borrow::Cow;
+use std::ffi::OsStr;
+use std::fmt;
+use std::panic::{self, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock, PoisonError};
+
+use ndarray::{ArrayD, ArrayViewD};
+use ort::environment::Environment;
+use ort::session::{Session, SessionInputValue};
+use ort::value::{TensorRef, ValueType};
+
+/// Re-exported so plugins use exactly the `ort` and `ndarray` versions this crate links.
+pub use ndarray;
+pub use ort;
+/// Element type of a tensor in a [`Signature`].
+pub use ort::value::TensorElementType as ElementType;
+
+/// The ONNX Runtime release the crate is built and tested against.
+pub const ORT_VERSION: &str = "1.31.1";
+/// Environment variable that overrides where the runtime library is loaded from.
+pub const DYLIB_PATH_ENV: &str = "ORT_DYLIB_PATH";
+/// What to tell a user who has no runtime library.
+pub const FETCH_HINT: &str =
+    "run `python3 scripts/fetch_onnxruntime.py` or set ORT_DYLIB_PATH to a libonnxruntime 1.31";
+
+/// Everything that can go wrong setting up ONNX Runtime, loading a model or running it.
+#[derive(Debug, thiserror::Error)]
+pub enum OnnxError {
+    /// No runtime library where we looked.
+    #[error("{}", missing_runtime_message(.env_path.as_deref(), .default_path))]
+    RuntimeMissing {
+        /// `$ORT_DYLIB_PATH`, when it was set (and named a file that does not exist).
+        env_path: Option<PathBuf>,
+        /// The repository-local path the fetch script writes to.
+        default_path: PathBuf,
+    },
+    /// A file was there but ONNX Runtime could not be loaded or initialised from it.
+    #[error("could not load ONNX Runtime from {}: {reason} ({FETCH_HINT})", .path.display())]
+    RuntimeUnloadable { path: PathBuf, reason: String },
+    /// The model file does not exist.
+    #[error("model file {} not found; {hint}", .path.display())]
+    ModelMissing { path: PathBuf, hint: String },
+    /// The file exists but ONNX Runtime cannot build a session from it.
+    #[error("{} is not a valid ONNX model: {reason}", .path.display())]
+    ModelInvalid { path: PathBuf, reason: String },
+    /// The model loads, but its inputs/outputs differ from what the caller expects.
+    #[error(
+        "{} does not match the expected signature: {problem}\n  expected: {expected}\n  model has: {actual}",
+        .path.display()
+    )]
+    SignatureMismatch {
+        path: PathBuf,
+        /// The first offending input or output, and how it differs.
+        problem: String,
+        /// The full expected signature.
+        expected: String,
+        /// The model's actual signature.
+        actual: String,
+    },
+    /// Inputs passed to a run do not fit the signature; caught before ORT is called.
+    #[error("bad input for {}: {problem} (expected inputs: {expected})", .path.display())]
+    BadInput {
+        path: PathBuf,
+        problem: String,
+        expected: String,
+    },
+    /// ONNX Runtime failed while running, or returned something other than the signature.
+    #[error("inference with {} failed: {reason}", .path.display())]
+    Inference { path: PathBuf, reason: String },
+}
+
+fn missing_runtime_message(env_path: Option<&Path>, default_path: &Path) -> String {
+    match env_path {
+        Some(p) => format!(
+            "ONNX Runtime library not found: {DYLIB_PATH_ENV} is set to {}, which does not exist \
+             (the fetch script puts the library at {}); {FETCH_HINT}",
+            p.display(),
+            default_path.display()
+        ),
+        None => format!(
+            "ONNX Runtime library not found: {DYLIB_PATH_ENV} is not set and {} does not exist; \
+             {FETCH_HINT}",
+            default_path.display()
+        ),
+    }
+}
+
+/// Where `scripts/fetch_onnxruntime.py` puts the library: `<repo>/.cache/onnxruntime/...`.
+pub fn default_library_path() -> PathBuf {
+    // The crate lives at <repo>/plugins/onnx; resolved at compile time because a plugin .so
+    // has no other reliable way to find the checkout it was built from.
+    let repo = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
+    let repo = repo.canonicalize().unwrap_or_else(|_| repo.to_path_buf());
+    repo.join(".cache")
+        .join("onnxruntime")
+        .join(format!("libonnxruntime.so.{ORT_VERSION}"))
+}
+
+/// The library [`environment`] would load, or why there is none. Reads `$ORT_DYLIB_PATH`.
+pub fn library_path() -> Result<PathBuf, OnnxError> {
+    resolve_library_path(
+        std::env::var_os(DYLIB_PATH_ENV).as_deref(),
+        &default_library_path(),
+    )
+}
+
+/// Path resolution without the process environment, so it can be tested directly.
+fn resolve_library_path(env: Option<&OsStr>, default: &Path) -> Result<PathBuf, OnnxError> {
+    match env.filter(|v| !v.is_empty()) {
+        Some(value) => {
+            // Absolute against the cwd: ort would otherwise try relative paths against the
+            // executable's directory first, which is not what a user typing a path expects.
+            let path = std::path::absolute(value).unwrap_or_else(|_| PathBuf::from(value));
+            if path.exists() {
+                Ok(path)
+            } else {
+                Err(OnnxError::RuntimeMissing {
+                    env_path: Some(path),
+                    default_path: default.to_path_buf(),
+                })
+            }
+        }
+        None if default.exists() => Ok(default.to_path_buf()),
+        None => Err(OnnxError::RuntimeMissing {
+            env_path: None,
+            default_path: default.to_path_buf(),
+        }),
+    }
+}
+
+static ENVIRONMENT: OnceLock<Environment> = OnceLock::new();
+// Serialises first-time initialisation; failures are not cached, so a process can retry after
+// the library has been fetched.
+static INIT: Mutex<()> = Mutex::new(());
+
+/// The process-wide ONNX Runtime environment, loading the library on first use.
+///
+/// Never panics: a missing library is [`OnnxError::RuntimeMissing`], one that fails to load or
+/// initialise is [`OnnxError::RuntimeUnloadable`].
+pub fn environment() -> Result<&'static Environment, OnnxError> {
+    if let Some(env) = ENVIRONMENT.get() {
+        return Ok(env);
+    }
+    let _guard = INIT.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some(env) = ENVIRONMENT.get() {
+        return Ok(env);
+    }
+    let path = library_path()?;
+    let env = build_environment(&path)?;
+    Ok(ENVIRONMENT.get_or_init(|| env))
+}
+
+fn build_environment(path: &Path) -> Result<Environment, OnnxError> {
+    // ort reports most load failures as errors, but a few paths (e.g. a library whose OrtApi
+    // table is missing) `expect`/`assert` inside `ort::api()`; turn those into errors too.
+    let attempt = panic::catch_unwind(AssertUnwindSafe(|| -> Result<Environment, String> {
+        ort::init_from(path)
+            .map_err(|e| e.to_string())?
+            .with_name("tuck")
+            .with_telemetry(false)
+            .build()
+            .map_err(|e| e.to_string())
+    }));
+    let reason = match attempt {
+        Ok(Ok(env)) => return Ok(env),
+        Ok(Err(reason)) => reason,
+        Err(payload) => format!("ONNX Runtime panicked: {}", panic_message(&*payload)),
+    };
+    Err(OnnxError::RuntimeUnloadable {
+        path: path.to_path_buf(),
+        reason,
+    })
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+/// One expected input or output: name, element type, shape (`None` = dynamic dimension).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TensorSpec {
+    pub name: String,
+    pub ty: ElementType,
+    pub shape: Vec<Option<usize>>,
+}
+
+impl TensorSpec {
+    pub fn new(name: impl Into<String>, ty: ElementType, shape: &[Option<usize>]) -> Self {
+        TensorSpec {
+            name: name.into(),
+            ty,
+            shape: shape.to_vec(),
+        }
+    }
+
+    /// An `f32` tensor, the common case.
+    pub fn f32(name: impl Into<String>, shape: &[Option<usize>]) -> Self {
+        Self::new(name, ElementType::Float32, shape)
+    }
+
+    fn shape_matches(&self, actual: &[usize]) -> bool {
+        actual.len() == self.shape.len()
+            && self
+                .shape
+                .iter()
+                .zip(actual)
+                .all(|(want, &got)| want.is_none_or(|w| w == got))
+    }
+
+    fn shape_string(&self) -> String {
+        let dims: Vec<String> = self
+            .shape
+            .iter()
+            .map(|d| d.map_or_else(|| "?".to_string(), |n| n.to_string()))
+            .collect();
+        format!("[{}]", dims.join(", "))
+    }
+}
+
+impl fmt::Display for TensorSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}{}", self.name, self.ty, self.shape_string())
+    }
+}
+
+/// The inputs and outputs a plugin expects its model to have, plus how to get such a model.
+///
+/// Matching is by name and exact: the model must have these inputs and outputs and no others,
+/// with the same element types and ranks. A fixed expected dimension needs the same fixed
+/// dimension or a dynamic one in the model; a dynamic (`None`) one needs a dynamic one, since
+/// the plugin will feed varying sizes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Signature {
+    pub inputs: Vec<TensorSpec>,
+    pub outputs: Vec<TensorSpec>,
+    /// Shown when the model file is missing, e.g. "run `scripts/fetch_models.py`".
+    pub hint: String,
+}
+
+impl Signature {
+    pub fn new(hint: impl Into<String>) -> Self {
+        Signature {
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+            hint: hint.into(),
+        }
+    }
+
+    #[must_use]
+    pub fn input(mut self, spec: TensorSpec) -> Self {
+        self.inputs.push(spec);
+        self
+    }
+
+    #[must_use]
+    pub fn output(mut self, spec: TensorSpec) -> Self {
+        self.outputs.push(spec);
+        self
+    }
+
+    fn io_string(inputs: &[TensorSpec], outputs: &[TensorSpec]) -> String {
+        let list = |specs: &[TensorSpec]| {
+            specs
+                .iter()
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        format!("({}) -> ({})", list(inputs), list(outputs))
+    }
+
+    fn inputs_string(&self) -> String {
+        self.inputs
+            .iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl fmt::Display for Signature {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&Self::io_string(&self.inputs, &self.outputs))
+    }
+}
+
+/// What the model itself declares for one input/output.
+#[derive(Debug, Clone)]
+struct ModelSpec {
+    name: String,
+    /// `None` for sequences, maps and optionals, which a [`Signature`] cannot express.
+    tensor: Option<(ElementType, Vec<Option<usize>>)>,
+    display: String,
+}
+
+impl ModelSpec {
+    fn from_outlet(name: &str, dtype: &ValueType) -> Self {
+        let (tensor, display) = match dtype {
+            ValueType::Tensor { ty, shape, .. } => {
+                // ORT marks dynamic (and symbolic) dimensions with -1.
+                let dims: Vec<Option<usize>> =
+                    shape.iter().map(|&d| usize::try_from(d).ok()).collect();
+                let spec = TensorSpec::new(name, *ty, &dims);
+                (Some((*ty, dims)), spec.to_string())
+            }
+            other => (None, format!("{name}: {other}")),
+        };
+        ModelSpec {
+            name: name.to_string(),
+            tensor,
+            display,
+        }
+    }
+}
+
+/// First difference between what is expected and what the model declares, for one side.
+fn compare(kind: &str, expected: &[TensorSpec], actual: &[ModelSpec]) -> Option<String> {
+    for want in expected {
+        let Some(got) = actual.iter().find(|a| a.name == want.name) else {
+            return Some(format!("{kind} `{}` is missing from the model", want.name));
+        };
+        let ok = match &got.tensor {
+            Some((ty, dims)) => {
+                *ty == want.ty
+                    && dims.len() == want.shape.len()
+                    && want.shape.iter().zip(dims).all(|(w, g)| match (w, g) {
+                        (Some(w), Some(g)) => w == g,
+                        (Some(_), None) => true,
+                        (None, g) => g.is_none(),
+                    })
+            }
+            None => false,
+        };
+        if !ok {
+            return Some(format!(
+                "{kind} `{}`: expected {want}, model has {}",
+                want.name, got.display
+            ));
+        }
+    }
+    actual
+        .iter()
+        .find(|a| !expected.iter().any(|w| w.name == a.name))
+        .map(|extra| format!("model has an unexpected {kind} `{}`", extra.display))
+}
+
+/// A loaded model whose inputs and outputs are known to match a [`Signature`].
+#[derive(Debug)]
+pub struct Model {
+    session: Session,
+    path: PathBuf,
+    signature: Signature,
+}
+
+impl Model {
+    /// Loads `path` and checks it against `expected`.
+    ///
+    /// A missing file is reported before the runtime is touched, so that error (and its hint)
+    /// shows even on a machine without ONNX Runtime.
+    pub fn load(path: &Path, expected: &Signature) -> Result<Model, OnnxError> {
+        if !path.exists() {
+            return Err(OnnxError::ModelMissing {
+                path: path.to_path_buf(),
+                hint: expected.hint.clone(),
+            });
+        }
+        let env = environment()?;
+        let invalid = |reason: String| OnnxError::ModelInvalid {
+            path: path.to_path_buf(),
+            reason,
+        };
+        let session = Session::builder(env)
+            // Behaviour trees run inference once per tick at most; spinning pool threads would
+            // burn cores between ticks that the simulator and planners need.
+            .and_then(|b| Ok(b.with_intra_op_spinning(false)?))
+            .and_then(|b| Ok(b.with_inter_op_spinning(false)?))
+            .and_then(|mut b| b.commit_from_file(path))
+            .map_err(|e| invalid(e.to_string()))?;
+
+        let inputs: Vec<ModelSpec> = session
+            .inputs()
+            .iter()
+            .map(|o| ModelSpec::from_outlet(o.name(), o.dtype()))
+            .collect();
+        let outputs: Vec<ModelSpec> = session
+            .outputs()
+            .iter()
+            .map(|o| ModelSpec::from_outlet(o.name(), o.dtype()))
+            .collect();
+        let problem = compare("input", &expected.inputs, &inputs)
+            .or_else(|| compare("output", &expected.outputs, &outputs));
+        if let Some(problem) = problem {
+            let list = |specs: &[ModelSpec]| {
+                specs
+                    .iter()
+                    .map(|s| s.display.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            return Err(OnnxError::SignatureMismatch {
+                path: path.to_path_buf(),
+                problem,
+                expected: expected.to_string(),
+                actual: format!("({}) -> ({})", list(&inputs), list(&outputs)),
+            });
+        }
+        Ok(Model {
+            session,
+            path: path.to_path_buf(),
+            signature: expected.clone(),
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn signature(&self) -> &Signature {
+        &self.signature
+    }
+
+    /// The underlying session, for inputs or outputs that are not `f32`.
+    pub fn session_mut(&mut self) -> &mut Session {
+        &mut self.session
+    }
+
+    /// Runs the model on `f32` inputs given by name (any order, each exactly once) and returns
+    /// every output in signature order. Names, element types and shapes are checked against
+    /// the signature before ONNX Runtime is called.
+    pub fn run_f32(
+        &mut self,
+        inputs: &[(&str, ArrayViewD<'_, f32>)],
+    ) -> Result<Vec<(String, ArrayD<f32>)>, OnnxError> {
+        self.check_inputs(inputs)?;
+
+        // ORT needs contiguous row-major data; this copies only views that are not.
+        let contiguous: Vec<_> = inputs
+            .iter()
+            .map(|(name, view)| (*name, view.as_standard_layout()))
+            .collect();
+        let mut feed: Vec<(Cow<'_, str>, SessionInputValue<'_>)> =
+            Vec::with_capacity(contiguous.len());
+        for (name, array) in &contiguous {
+            let tensor = TensorRef::from_array_view(array).map_err(|e| self.inference(e))?;
+            feed.push((Cow::Borrowed(*name), tensor.into()));
+        }
+
+        let path = &self.path;
+        let fail = |reason: String| OnnxError::Inference {
+            path: path.clone(),
+            reason,
+        };
+        let outputs = self.session.run(feed).map_err(|e| fail(e.to_string()))?;
+        let mut result = Vec::with_capacity(self.signature.outputs.len());
+        for spec in &self.signature.outputs {
+            let value = outputs
+                .get(&spec.name)
+                .ok_or_else(|| fail(format!("output `{}` was not returned", spec.name)))?;
+            let array = value
+                .try_extract_array::<f32>()
+                .map_err(|e| fail(format!("output `{}`: {e}", spec.name)))?;
+            if !spec.shape_matches(array.shape()) {
+                return Err(fail(format!(
+                    "output `{}` has shape {:?}, expected {}",
+                    spec.name,
+                    array.shape(),
+                    spec.shape_string()
+                )));
+            }
+            result.push((spec.name.clone(), array.to_owned()));
+        }
+        Ok(result)
+    }
+
+    fn check_inputs(&self, inputs: &[(&str, ArrayViewD<'_, f32>)]) -> Result<(), OnnxError> {
+        let bad = |problem: String| OnnxError::BadInput {
+            path: self.path.clone(),
+            problem,
+            expected: self.signature.inputs_string(),
+        };
+        for (i, (name, view)) in inputs.iter().enumerate() {
+            let Some(spec) = self.signature.inputs.iter().find(|s| s.name == *name) else {
+                return Err(bad(format!("unknown input `{name}`")));
+            };
+            if inputs[..i].iter().any(|(n, _)| n == name) {
+                return Err(bad(format!("input `{name}` given twice")));
+            }
+            if spec.ty != ElementType::Float32 {
+                return Err(bad(format!(
+                    "input `{name}` is {}, run_f32 feeds f32 only",
+                    spec.ty
+                )));
+            }
+            if !spec.shape_matches(view.shape()) {
+                return Err(bad(format!(
+                    "input `{name}` has shape {:?}, expected {}",
+                    view.shape(),
+                    spec.shape_string()
+                )));
+            }
+        }
+        if let Some(missing) = self
+            .signature
+            .inputs
+            .iter()
+            .find(|s| !inputs.iter().any(|(n, _)| *n == s.name))
+        {
+            return Err(bad(format!("input `{}` not given", missing.name)));
+        }
+        Ok(())
+    }
+
+    fn inference(&self, e: impl fmt::Display) -> OnnxError {
+        OnnxError::Inference {
+            path: self.path.clone(),
+            reason: e.to_string(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn env_var_wins_when_it_exists() {
+        let here = std::env::current_exe().unwrap();
+        let got = resolve_library_path(Some(here.as_os_str()), Path::new("/nope/default")).unwrap();
+        assert_eq!(got, here);
+    }
+
+    #[test]
+    fn env_var_naming_a_missing_file_is_an_error_naming_it() {
+        let err = resolve_library_path(
+            Some(OsStr::new("/nope/libonnxruntime.so")),
+            Path::new("/also/nope/default.so"),
+        )
+        .unwrap_err();
+        let msg = err.to_string();
+        assert!(matches!(
+            err,
+            OnnxError::RuntimeMissing {
+                env_path: Some(_),
+                ..
+            }
+        ));
+        assert!(
+            msg.contains("ORT_DYLIB_PATH is set to /nope/libonnxruntime.so"),
+            "{msg}"
+        );
+        assert!(msg.contains("/also/nope/default.so"), "{msg}");
+        assert!(
+            msg.contains("python3 scripts/fetch_onnxruntime.py"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn relative_env_var_is_taken_against_the_cwd() {
+        let err =
+            resolve_library_path(Some(OsStr::new("rel/lib.so")), Path::new("/d")).unwrap_err();
+        let OnnxError::RuntimeMissing {
+            env_path: Some(p), ..
+        } = err
+        else {
+            panic!("{err:?}")
+        };
+        assert_eq!(p, std::env::current_dir().unwrap().join("rel/lib.so"));
+    }
+
+    #[test]
+    fn default_is_used_without_env_var_and_empty_counts_as_unset() {
+        let here = std::env::current_exe().unwrap();
+        assert_eq!(resolve_library_path(None, &here).unwrap(), here);
+        assert_eq!(
+            resolve_library_path(Some(OsStr::new("")), &here).unwrap(),
+            here
+        );
+    }
+
+    #[test]
+    fn nothing_anywhere_names_both_places_and_the_fix() {
+        let msg = resolve_library_path(None, Path::new("/nope/default.so"))
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("ORT_DYLIB_PATH is not set"), "{msg}");
+        assert!(msg.contains("/nope/default.so"), "{msg}");
+        assert!(
+            msg.contains("run `python3 scripts/fetch_onnxruntime.py` or set ORT_DYLIB_PATH"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn default_path_is_under_the_repo_cache() {
+        let p = default_library_path();
+        assert!(
+            p.ends_with(".cache/onnxruntime/libonnxruntime.so.1.31.1"),
+            "{}",
+            p.display()
+        );
+        // Canonicalised: the repo root holds the workspace's scripts/ next to plugins/.
+        assert!(p
+            .parent()
+            .unwrap()
+            .parent()
+            .unwrap()
+            .parent()
+            .unwrap()
+            .join("plugins/onnx")
+            .is_dir());
+    }
+
+    fn spec(name: &str, ty: ElementType, dims: &[Option<usize>]) -> ModelSpec {
+        ModelSpec {
+            name: name.into(),
+            tensor: Some((ty, dims.to_vec())),
+            display: TensorSpec::new(name, ty, dims).to_string(),
+        }
+    }
+
+    #[test]
+    fn dimension_rules() {
+        let f = ElementType::Float32;
+        let fixed = [TensorSpec::f32("a", &[Some(2), Some(4)])];
+        let dynamic = [TensorSpec::f32("a", &[None, Some(4)])];
+        // Fixed expectation: same fixed dim or a dynamic one in the model.
+        assert_eq!(
+            compare("input", &fixed, &[spec("a", f, &[Some(2), Some(4)])]),
+            None
+        );
+        assert_eq!(
+            compare("input", &fixed, &[spec("a", f, &[None, Some(4)])]),
+            None
+        );
+        assert!(compare("input", &fixed, &[spec("a", f, &[Some(3), Some(4)])]).is_some());
+        // Dynamic expectation needs a dynamic model dim.
+        assert_eq!(
+            compare("input", &dynamic, &[spec("a", f, &[None, Some(4)])]),
+            None
+        );
+        assert!(compare("input", &dynamic, &[spec("a", f, &[Some(1), Some(4)])]).is_some());
+        // Rank and type.
+        assert!(compare("input", &fixed, &[spec("a", f, &[Some(2)])]).is_some());
+        assert!(compare(
+            "input",
+            &fixed,
+            &[spec("a", ElementType::Int64, &[Some(2), Some(4)])]
+        )
+        .is_some());
+    }
+
+    #[test]
+    fn missing_and_extra_names_are_reported() {
+        let f = ElementType::Float32;
+        let want = [TensorSpec::f32("a", &[Some(1)])];
+        let msg = compare("input", &want, &[spec("b", f, &[Some(1)])]).unwrap();
+        assert_eq!(msg, "input `a` is missing from the model");
+        let msg = compare(
+            "output",
+            &want,
+            &[spec("a", f, &[Some(1)]), spec("c", f, &[None])],
+        )
+        .unwrap();
+        assert_eq!(msg, "model has an unexpected output `c: f32[?]`");
+    }
+
+    #[test]
+    fn model_can_move_between_threads() {
+        // Plugins keep models inside nodes, which the executor may hand to other threads.
+        fn assert_send_sync<T: Send + Sync>() {}
+        assert_send_sync::<Model>();
+        assert_send_sync::<OnnxError>();
+    }
+
+    #[test]
+    fn signature_display() {
+        let sig = Signature::new("hint")
+            .input(TensorSpec::f32("a", &[None, Some(4)]))
+            .input(TensorSpec::new("k", ElementType::Int64, &[]))
+            .output(TensorSpec::f32("b", &[None, Some(2)]));
+        assert_eq!(
+            sig.to_string(),
+            "(a: f32[?, 4], k: i64[]) -> (b: f32[?, 2])"
+        );
+    }
+}
