@@ -68,11 +68,49 @@ pub fn load(name_or_path: &str) -> Result<Scenario, String> {
     parse(name, text).map_err(|e| format!("scenarios/{name}.ron:{e}"))
 }
 
+/// Parses a scenario; an error starts with `line:col: ` (syntax) or a space (a value out of range), to follow
+/// the file name.
 fn parse(name: &str, text: &str) -> Result<Scenario, String> {
     let mut s: Scenario = ron::from_str(text)
         .map_err(|e| format!("{}:{}: {}", e.span.start.line, e.span.start.col, e.code))?;
     s.name = name.to_string();
+    s.validate().map_err(|e| format!(" {e}"))?;
     Ok(s)
+}
+
+/// The most kicks a scenario may ask for (each is a simulated drag: this bounds the set-up time).
+pub const MAX_KICKS: u32 = 20;
+
+impl Scenario {
+    /// Checks the numbers; the message names the field and what is allowed.
+    pub fn validate(&self) -> Result<(), String> {
+        let q = &self.quilt;
+        let finite = [
+            ("quilt.center.0", q.center.0),
+            ("quilt.center.1", q.center.1),
+            ("quilt.rotation_deg", q.rotation_deg),
+        ];
+        for (field, v) in finite {
+            if !v.is_finite() || v.abs() > 1e3 {
+                return Err(format!("{field} must be a finite number, got {v}"));
+            }
+        }
+        for (field, v, max) in [
+            ("quilt.jitter_m", q.jitter_m, 0.5),
+            ("quilt.jitter_deg", q.jitter_deg, 180.0),
+        ] {
+            if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                return Err(format!("{field} must be in 0..={max}, got {v}"));
+            }
+        }
+        if q.kicks > MAX_KICKS {
+            return Err(format!(
+                "quilt.kicks must be at most {MAX_KICKS}, got {}",
+                q.kicks
+            ));
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -94,6 +132,20 @@ mod tests {
             vec![Limb::LeftArm, Limb::RightArm]
         );
         assert!(load("none").unwrap().on_quilt.is_empty());
+    }
+
+    #[test]
+    fn out_of_range_numbers_are_refused_by_name() {
+        let text = |center: &str, kicks: u32| {
+            format!("(description: \"d\", quilt: (center: ({center}), rotation_deg: 0.0, jitter_m: 0.0, jitter_deg: 0.0, kicks: {kicks}), on_quilt: [])")
+        };
+        assert!(parse("x", &text("NaN, 0.0", 0))
+            .unwrap_err()
+            .contains("quilt.center.0"));
+        assert!(parse("x", &text("0.0, 0.0", 1000))
+            .unwrap_err()
+            .contains("quilt.kicks must be at most 20"));
+        assert!(parse("x", &text("0.0, 0.0", 2)).is_ok());
     }
 
     #[test]
