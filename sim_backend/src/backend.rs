@@ -16,6 +16,9 @@ use tuck_api::{
 
 /// The gripper closes within this distance of the requested grasp point, metres.
 pub const GRASP_RADIUS_M: f32 = 0.03;
+/// The simulated arm's limits: highest lift, fastest motion.
+pub const MAX_LIFT_M: f64 = 0.6;
+pub const MAX_SPEED_MPS: f64 = 1.5;
 /// Simulated seconds advanced per poll: short enough that a halt stops the arm promptly.
 const SLICE_S: f32 = 0.25;
 
@@ -145,6 +148,18 @@ impl Backend for SimBackend {
         }
         let (gx, gy) = self.world_point(&m.grasp);
         let (rx, ry) = self.world_point(&m.release);
+        let finite = [gx, gy, rx, ry].iter().all(|v| v.is_finite());
+        if !finite || !(m.lift_m.is_finite() && m.lift_m > 0.0 && m.lift_m <= MAX_LIFT_M) {
+            return Err(BackendError::Rejected(format!(
+                "manipulation needs finite points and a lift in (0, {MAX_LIFT_M}] m, got {m:?}"
+            )));
+        }
+        if !(m.speed_mps.is_finite() && m.speed_mps > 0.0 && m.speed_mps <= MAX_SPEED_MPS) {
+            return Err(BackendError::Rejected(format!(
+                "speed must be in (0, {MAX_SPEED_MPS}] m/s, got {}",
+                m.speed_mps
+            )));
+        }
         self.actions += 1;
         let Some(particle) = self.world.grasp(gx, gy, GRASP_RADIUS_M) else {
             self.failed = Some(format!("failed grasp: no quilt within {GRASP_RADIUS_M} m of ({gx:.3}, {gy:.3}); the quilt is untouched"));

@@ -128,3 +128,42 @@ fn stopping_mid_motion_drops_the_quilt_and_reports_the_episode() {
     assert!(matches!(report.get("score"), Some(Value::Float(s)) if (0.0..=100.0).contains(s)));
     assert_eq!(report.get("actions"), Some(&Value::Int(1)));
 }
+
+#[test]
+fn manipulations_the_arm_cannot_do_are_rejected() {
+    let mut b = backend("none", 1);
+    let ok = Manipulation {
+        grasp: Target::Grid { x: 32.0, y: 50.0 },
+        release: Target::Grid { x: 32.0, y: 20.0 },
+        lift_m: 0.15,
+        speed_mps: 0.3,
+    };
+    for bad in [
+        Manipulation {
+            speed_mps: 0.0,
+            ..ok.clone()
+        },
+        Manipulation {
+            lift_m: f64::NAN,
+            ..ok.clone()
+        },
+        Manipulation {
+            lift_m: 5.0,
+            ..ok.clone()
+        },
+        Manipulation {
+            grasp: Target::World {
+                x: f64::INFINITY,
+                y: 0.0,
+                z: 0.0,
+            },
+            ..ok.clone()
+        },
+    ] {
+        assert!(
+            matches!(b.start(&bad), Err(tuck_api::BackendError::Rejected(_))),
+            "{bad:?}"
+        );
+    }
+    assert_eq!(b.poll().unwrap(), Motion::Idle, "nothing was started");
+}
