@@ -149,7 +149,7 @@ impl Backend for SimBackend {
         let (gx, gy) = self.world_point(&m.grasp);
         let (rx, ry) = self.world_point(&m.release);
         let finite = [gx, gy, rx, ry].iter().all(|v| v.is_finite());
-        if !finite || !(m.lift_m.is_finite() && m.lift_m > 0.0 && m.lift_m <= MAX_LIFT_M) {
+        if !(finite && m.lift_m.is_finite() && m.lift_m > 0.0 && m.lift_m <= MAX_LIFT_M) {
             return Err(BackendError::Rejected(format!(
                 "manipulation needs finite points and a lift in (0, {MAX_LIFT_M}] m, got {m:?}"
             )));
