@@ -86,8 +86,6 @@ pub struct Cloth {
     bend_gains: Gains,
     /// Simulated seconds so far.
     pub time: f64,
-    /// (push, vertex, triangle) of the largest self-contact push in the last substep, for diagnostics.
-    pub largest_self_push: (f32, u32, u32),
 }
 
 impl Cloth {
@@ -192,7 +190,6 @@ impl Cloth {
             shear_gains: Gains::default(),
             bend_gains: Gains::default(),
             time: 0.0,
-            largest_self_push: (0.0, 0, 0),
         }
         .with_free_particles()
     }
@@ -340,7 +337,7 @@ impl Cloth {
                 self.substeps_since_candidates = 0;
             }
             self.substeps_since_candidates += 1;
-            self.largest_self_push = self_collision::resolve(
+            self_collision::resolve(
                 &mut self.pos,
                 &self.prev,
                 &self.inv_mass,

@@ -210,8 +210,7 @@ pub(super) struct Response {
     pub max_depenetration: f32,
 }
 
-/// Resolves the candidate pairs; marks every particle it moved in `touched`. Returns the largest push as
-/// (metres, vertex, triangle), for diagnostics.
+/// Resolves the candidate pairs; marks every particle it moved in `touched`.
 pub(super) fn resolve(
     pos: &mut [V3],
     prev: &[V3],
@@ -220,7 +219,7 @@ pub(super) fn resolve(
     triangles: &[[u32; 3]],
     response: &Response,
     scratch: &mut Scratch,
-) -> (f32, u32, u32) {
+) {
     let Scratch {
         touched,
         frustration,
@@ -230,7 +229,6 @@ pub(super) fn resolve(
         friction,
         max_depenetration,
     } = *response;
-    let mut largest = (0.0f32, 0, 0);
     for &(v, t) in pairs {
         let v = v as usize;
         if frustration[v] >= FRUSTRATED {
@@ -314,9 +312,6 @@ pub(super) fn resolve(
         if push > 0.5 * thickness {
             frustration[v] = frustration[v].saturating_add(3);
         }
-        if push > largest.0 {
-            largest = (push, v as u32, t);
-        }
         pos[v] = add(pos[v], scale(n, wv * lambda));
         touched[v] = true;
         for (k, &corner) in tri.iter().enumerate() {
@@ -336,5 +331,4 @@ pub(super) fn resolve(
             pos[v] = with_friction(pos[v], relative_prev, n, friction * push * wv / wsum);
         }
     }
-    largest
 }
