@@ -138,6 +138,7 @@ pub enum Value {
     Plan(Plan),
     Interferences(Vec<Interference>),
     Camera(Camera),
+    Workspace(Workspace),
     List(Vec<Value>),
     Map(BTreeMap<String, Value>),
 }
@@ -158,6 +159,7 @@ pub enum Ty {
     Plan,
     Interferences,
     Camera,
+    Workspace,
     List,
     Map,
     Any,
@@ -204,6 +206,7 @@ impl Value {
             Value::Plan(_) => Ty::Plan,
             Value::Interferences(_) => Ty::Interferences,
             Value::Camera(_) => Ty::Camera,
+            Value::Workspace(_) => Ty::Workspace,
             Value::List(_) => Ty::List,
             Value::Map(_) => Ty::Map,
         }
@@ -258,6 +261,7 @@ value_conversions! {
     Plan => Plan,
     Vec<Interference> => Interferences,
     Camera => Camera,
+    Workspace => Workspace,
     Vec<Value> => List,
     BTreeMap<String, Value> => Map,
 }

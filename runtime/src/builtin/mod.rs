@@ -13,6 +13,7 @@ use tuck_api::{RegisterError, Registrar};
 pub const PLUGINS: &[(&str, RegisterFn)] = &[
     ("built-in tuck-runtime core", register_core),
     ("built-in tuck-sim", tuck_sim::register),
+    ("built-in tuck-resolve", tuck_resolve::register),
 ];
 
 /// The runtime's own general-purpose nodes.

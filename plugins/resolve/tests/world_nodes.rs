@@ -1,0 +1,117 @@
+//! Observe and Execute on the simulator, through the runtime, as a tree uses them.
+
+use std::sync::atomic::AtomicBool;
+use tuck_api::*;
+use tuck_runtime::run::{run_episode, RunConfig, RunStatus};
+use tuck_runtime::Registry;
+
+/// Writes a grid-coordinate manipulation (the planner's job, once it exists).
+struct Aim {
+    m: Manipulation,
+}
+
+impl NodeType for Aim {
+    fn manifest() -> Manifest {
+        Manifest::action("Aim", "test fixture: a manipulation in grid cells")
+            .param(
+                "g",
+                vec![Value::Float(32.0), Value::Float(50.0)],
+                "grasp cell",
+            )
+            .param(
+                "r",
+                vec![Value::Float(32.0), Value::Float(30.0)],
+                "release cell",
+            )
+            .output("manipulation", Ty::Manipulation, "")
+    }
+    fn create(p: &Params) -> Result<Self, NodeError> {
+        let cell = |name: &str| -> Result<(f64, f64), NodeError> {
+            let v: Vec<Value> = p.get(name)?;
+            match v.as_slice() {
+                [a, b] => Ok((
+                    f64::from_value(a.clone()).unwrap_or(0.0),
+                    f64::from_value(b.clone()).unwrap_or(0.0),
+                )),
+                _ => Err(NodeError::Param(format!("{name} needs two numbers"))),
+            }
+        };
+        let (g, r) = (cell("g")?, cell("r")?);
+        Ok(Aim {
+            m: Manipulation {
+                grasp: Target::Grid { x: g.0, y: g.1 },
+                release: Target::Grid { x: r.0, y: r.1 },
+                lift_m: 0.15,
+                speed_mps: 0.4,
+            },
+        })
+    }
+}
+
+impl Node for Aim {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        ctx.output("manipulation", self.m.clone())?;
+        Ok(Status::Success)
+    }
+}
+
+fn registry() -> Registry {
+    let mut reg = Registry::with_builtins();
+    let mut r = Registrar::new("tests");
+    r.node::<Aim>().unwrap();
+    reg.add(r).unwrap();
+    reg
+}
+
+fn run(name: &str, tree: &str) -> (RunStatus, serde_json::Value) {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let path = dir.join(format!("{name}.ron"));
+    std::fs::write(&path, format!("(main: \"t\", trees: {{ \"t\": {tree} }})")).unwrap();
+    let mut c = RunConfig::new(&path);
+    c.backend = Some("sim".into());
+    c.scenario = Some("none".into());
+    c.seed = 3;
+    c.tick_period = std::time::Duration::ZERO;
+    c.log_dir = Some(dir.join("runs").join(name));
+    let report = run_episode(&c, registry(), &AtomicBool::new(false));
+    (report.status, report.to_json())
+}
+
+#[test]
+fn observe_then_execute_moves_the_quilt_in_the_simulator() {
+    let (status, report) = run(
+        "observe_execute",
+        r#"Sequence([Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", truth: "{truth}"), Aim(manipulation: "{m}"), Execute(manipulation: "{m}"), Observe(rgb: "{rgb}")])"#,
+    );
+    assert_eq!(status, RunStatus::Success, "{report}");
+    assert_eq!(report["actions"], 1);
+    let log = std::fs::read_to_string(
+        std::path::Path::new(report["log"].as_str().unwrap()).join("events.jsonl"),
+    )
+    .unwrap();
+    for key in [
+        "\"key\":\"rgb\"",
+        "\"key\":\"depth\"",
+        "\"key\":\"camera\"",
+        "\"key\":\"ws\"",
+        "\"key\":\"truth\"",
+    ] {
+        assert!(log.contains(key), "{key} written");
+    }
+}
+
+#[test]
+fn a_failed_grasp_fails_execute_and_nothing_to_execute_is_a_fault() {
+    let (status, _) = run(
+        "failed_grasp",
+        r#"Sequence([Aim(g: [0.0, 0.0], manipulation: "{m}"), Execute(manipulation: "{m}")])"#,
+    );
+    assert_eq!(
+        status,
+        RunStatus::Failure,
+        "the empty head-end corner has no quilt to grasp"
+    );
+    let (status, report) = run("nothing", r#"Execute(manipulation: "{m}")"#);
+    assert_eq!(status, RunStatus::Failure);
+    assert_eq!(report["faults"], 1);
+}
