@@ -12,8 +12,10 @@
 //! 4. [`simcc`]: argmax per axis / 2, score = the smaller maximum, back through the crop.
 
 pub mod affine;
+mod detect_pose;
 pub mod letterbox;
 pub mod nms;
+pub mod sim;
 pub mod simcc;
 pub mod topdown;
 pub mod yolox;
@@ -24,6 +26,7 @@ use tuck_api::{Keypoint, Keypoints, RgbImage, WHOLEBODY_KEYPOINTS};
 use tuck_onnx::ndarray::{Array2, ArrayD, Axis, Ix2};
 use tuck_onnx::{Model, OnnxError, Signature, TensorSpec};
 
+pub use detect_pose::DetectPose;
 pub use nms::PersonBox;
 pub use topdown::Crop;
 
@@ -247,6 +250,11 @@ fn batch_item(
         .index_axis_move(Axis(0), 0)
         .into_dimensionality::<Ix2>()
         .map_err(|e| unexpected(format!("output `{name}`: {e}")))
+}
+
+/// Registers the `DetectPose` node (models `pose.sim`, `pose.dwpose`).
+pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
+    r.node::<DetectPose>()
 }
 
 #[cfg(test)]

@@ -14,6 +14,7 @@ pub const PLUGINS: &[(&str, RegisterFn)] = &[
     ("built-in tuck-runtime core", register_core),
     ("built-in tuck-sim", tuck_sim::register),
     ("built-in tuck-resolve", tuck_resolve::register),
+    ("built-in tuck-pose", tuck_pose::register),
 ];
 
 /// The runtime's own general-purpose nodes.
