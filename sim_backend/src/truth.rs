@@ -10,9 +10,8 @@ use tuck_api::{
     Camera, Grid, Keypoint, Keypoints, Workspace, GRID_LEVELS, GRID_SIZE, WHOLEBODY_KEYPOINTS,
 };
 
-/// Height of one grid level, metres: one quilt thickness, so a single flat layer on the mattress is level 1
-/// and every layer folded on top adds one. Level 31 is 15.5 cm, above an infant's chest.
-pub const LEVEL_HEIGHT_M: f32 = 0.005;
+/// Height of one grid level, metres (tuck-api's [`tuck_api::GRID_LEVEL_M`]).
+pub const LEVEL_HEIGHT_M: f32 = tuck_api::GRID_LEVEL_M as f32;
 
 /// The highest quilt surface over each cell of a `res`×`res` raster of the workspace (sampled at cell
 /// centres, top-down); `f32::NEG_INFINITY` where there is no quilt.

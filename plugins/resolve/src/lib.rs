@@ -1,7 +1,8 @@
 //! tuck-resolve: the nodes that touch the world through the backend — `Observe` and `Execute` — and the
-//! interference-resolution primitives built on them.
+//! interference-resolution primitives built on them; [`geometry`] maps pixels, world and grid.
 
 mod execute;
+pub mod geometry;
 mod observe;
 
 pub use execute::Execute;

@@ -9,6 +9,9 @@ use std::fmt;
 pub const GRID_SIZE: usize = 64;
 /// Elevation levels per grid cell (0 = no quilt), as in the paper's S^depth.
 pub const GRID_LEVELS: u8 = 32;
+/// Height of one grid level, metres: one quilt thickness, so a flat layer on the mattress is level 1 and each
+/// layer folded on top adds one; level 31 is 15.5 cm, above an infant's chest.
+pub const GRID_LEVEL_M: f64 = 0.005;
 /// Number of COCO-WholeBody keypoints (body 17, feet 6, face 68, hands 42).
 pub const WHOLEBODY_KEYPOINTS: usize = 133;
 
