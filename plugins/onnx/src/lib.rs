@@ -538,6 +538,22 @@ impl Model {
     }
 }
 
+/// For model plugins' tests: `Ok(true)` when ONNX Runtime is usable; `Ok(false)` when the library is simply
+/// absent, after printing why the calling test is skipped (so `cargo test` passes on a machine that never
+/// fetched it; CI proves presence separately); `Err` when a library is there but fails to load.
+pub fn runtime_or_skip(test: &str) -> Result<bool, OnnxError> {
+    use std::io::Write;
+    match environment() {
+        Ok(_) => Ok(true),
+        Err(e @ OnnxError::RuntimeMissing { .. }) => {
+            // Straight to stderr, bypassing the test harness's capture, so the note shows in a normal run.
+            let _ = writeln!(std::io::stderr(), "note: skipping {test}: {e}");
+            Ok(false)
+        }
+        Err(e) => Err(e),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
