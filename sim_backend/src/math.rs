@@ -51,3 +51,9 @@ pub fn normalize_or(a: V3, fallback: V3) -> V3 {
 pub fn lerp(a: V3, b: V3, t: f32) -> V3 {
     add(a, scale(sub(b, a), t))
 }
+
+/// w₀·p₀ + w₁·p₁ + w₂·p₂: a point (or motion) of a triangle at barycentric weights `w`.
+#[inline(always)]
+pub fn blend(p: [V3; 3], w: [f32; 3]) -> V3 {
+    add(add(scale(p[0], w[0]), scale(p[1], w[1])), scale(p[2], w[2]))
+}

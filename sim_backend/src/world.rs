@@ -205,11 +205,23 @@ impl World {
 
     /// One substep of the world (the cloth under gravity, the body's contacts and the resting limbs' weight).
     pub fn substep(&mut self, held: Option<(usize, V3)>) {
+        self.count_substep();
+        self.cloth.substep(&self.step, &self.colliders, held);
+    }
+
+    /// Bookkeeping before every substep, however it is driven: the resting limbs' pressure is refreshed
+    /// every PRESS_INTERVAL substeps.
+    fn count_substep(&mut self) {
         if self.substeps.is_multiple_of(PRESS_INTERVAL) {
             self.update_press();
         }
-        self.cloth.substep(&self.step, &self.colliders, held);
         self.substeps += 1;
+    }
+
+    /// One substep of a motion; `true` once it has finished.
+    fn motion_substep(&mut self, motion: &mut Motion) -> bool {
+        self.count_substep();
+        motion.substep(&mut self.cloth, &self.step, &self.colliders)
     }
 
     /// Lets the cloth settle for at most `max_s` seconds (less once it is at rest).
@@ -226,30 +238,13 @@ impl World {
     /// Runs one pick-and-place to the end.
     pub fn run(&mut self, plan: PickPlace) {
         let mut motion = Motion::start(&mut self.cloth, plan);
-        loop {
-            if self.substeps.is_multiple_of(PRESS_INTERVAL) {
-                self.update_press();
-            }
-            self.substeps += 1;
-            if motion.substep(&mut self.cloth, &self.step, &self.colliders) {
-                break;
-            }
-        }
+        while !self.motion_substep(&mut motion) {}
     }
 
     /// Advances a motion by at most `seconds` of simulated time; `true` once it has finished.
     pub fn advance(&mut self, motion: &mut Motion, seconds: f32) -> bool {
         let steps = (seconds / self.step.dt).ceil() as usize;
-        for _ in 0..steps {
-            if self.substeps.is_multiple_of(PRESS_INTERVAL) {
-                self.update_press();
-            }
-            self.substeps += 1;
-            if motion.substep(&mut self.cloth, &self.step, &self.colliders) {
-                return true;
-            }
-        }
-        false
+        (0..steps).any(|_| self.motion_substep(motion))
     }
 
     /// The particle nearest to world (x, y) horizontally, however far.

@@ -166,7 +166,7 @@ fn point_triangle_distance(p: V3, a: V3, b: V3, c: V3) -> (f32, [f32; 3]) {
             [1.0 - v - w, v, w]
         }
     };
-    let q = add(add(scale(a, bary[0]), scale(b, bary[1])), scale(c, bary[2]));
+    let q = blend([a, b, c], bary);
     (norm(sub(p, q)), bary)
 }
 
@@ -252,10 +252,7 @@ pub(super) fn resolve(
         }
         // The side the vertex was on at the start of the substep decides where it belongs.
         let prev_tri = tri.map(|k| prev[k]);
-        let prev_q = add(
-            add(scale(prev_tri[0], bary[0]), scale(prev_tri[1], bary[1])),
-            scale(prev_tri[2], bary[2]),
-        );
+        let prev_q = blend(prev_tri, bary);
         let prev_normal = normalize_or(
             cross(sub(prev_tri[1], prev_tri[0]), sub(prev_tri[2], prev_tri[0])),
             normal,
@@ -263,7 +260,7 @@ pub(super) fn resolve(
         let prev_gap = dot(sub(prev[v], prev_q), prev_normal);
         let side = if prev_gap >= 0.0 { 1.0 } else { -1.0 };
         let n = scale(normal, side);
-        let q = add(add(scale(a, bary[0]), scale(b, bary[1])), scale(c, bary[2]));
+        let q = blend([a, b, c], bary);
         let gap = dot(sub(pos[v], q), n);
         if gap >= thickness {
             continue;
@@ -320,13 +317,7 @@ pub(super) fn resolve(
         }
         // Friction on the vertex relative to the triangle's motion: relative slip beyond the budget is kept.
         if friction > 0.0 && wv > 0.0 {
-            let tri_motion = add(
-                add(
-                    scale(sub(pos[tri[0]], prev[tri[0]]), bary[0]),
-                    scale(sub(pos[tri[1]], prev[tri[1]]), bary[1]),
-                ),
-                scale(sub(pos[tri[2]], prev[tri[2]]), bary[2]),
-            );
+            let tri_motion = blend(tri.map(|k| sub(pos[k], prev[k])), bary);
             let relative_prev = add(prev[v], tri_motion);
             pos[v] = with_friction(pos[v], relative_prev, n, friction * push * wv / wsum);
         }
