@@ -71,6 +71,8 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// One observation through the perception pipeline, scored against ground truth (or a sweep).
+    Perceive(perceive_cli::PerceiveArgs),
     /// The simulator: scenarios, pictures, the physics check.
     Sim {
         #[command(subcommand)]
@@ -78,6 +80,8 @@ enum Command {
     },
 }
 
+mod overlay;
+mod perceive_cli;
 mod sim_cli;
 
 fn main() -> ExitCode {
@@ -110,6 +114,13 @@ fn main() -> ExitCode {
             };
             run(&config, json)
         }
+        Command::Perceive(args) => match perceive_cli::run(args) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
         Command::Sim { command } => match sim_cli::run(command) {
             Ok(()) => 0,
             Err(e) => {

@@ -1,10 +1,23 @@
-//! The paper's envelopment module (section II.A): a limb lying outside the quilt mask still interferes when
-//! the quilt's hull encloses enough of the limb's hull. Plain geometry, no runtime: convex hulls of point sets
-//! or masks, the intersection of two convex polygons, areas, and the envelopment ratio; and the recognition
-//! steps built on them (quilt prompt points, the interference check per limb).
+//! The paper's envelopment module and state recognition (section II.A): a limb lying outside the quilt mask
+//! still interferes when the quilt's hull encloses enough of the limb's hull. [`hull`]: convex hulls of point
+//! sets or masks, the intersection of two convex polygons, areas, the envelopment ratio. [`recognition`]:
+//! the quilt prompt points and the interference check per limb. [`recognize`]: the whole recognition on a
+//! frame with any segmentation model; the `RecognizeState` and `HasInterferences` nodes wrap it.
 
 mod hull;
+mod node;
 mod recognition;
+pub mod recognize;
 
 pub use hull::{area, convex_hull, envelopment, intersect_convex, mask_hull, Point};
-pub use recognition::{check_limbs, limb_points, quilt_prompt_points, LimbCheck, FACE, LIMBS};
+pub use node::{HasInterferences, RecognizeState};
+pub use recognition::{
+    body_axis, check_limbs, limb_points, quilt_prompt_points, LimbCheck, FACE, LIMBS,
+};
+pub use recognize::{recognize, Recognition, RecognizeError, RecognizeParams};
+
+/// Registers `RecognizeState` and `HasInterferences`.
+pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
+    r.node::<RecognizeState>()?;
+    r.node::<HasInterferences>()
+}

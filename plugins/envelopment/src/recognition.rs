@@ -23,14 +23,14 @@ pub fn limb_points(limb: Limb) -> &'static [usize] {
 
 pub const LIMBS: [Limb; 4] = [Limb::LeftArm, Limb::RightArm, Limb::LeftLeg, Limb::RightLeg];
 
-fn visible(kp: &Keypoints, k: usize, min_score: f32) -> Option<Point> {
+pub(crate) fn visible(kp: &Keypoints, k: usize, min_score: f32) -> Option<Point> {
     kp.points
         .get(k)
         .filter(|p| p.score >= min_score && p.x.is_finite() && p.y.is_finite())
         .map(|p| [f64::from(p.x), f64::from(p.y)])
 }
 
-fn inside(mask: &Mask, p: Point) -> bool {
+pub(crate) fn inside(mask: &Mask, p: Point) -> bool {
     let (x, y) = (p[0].floor(), p[1].floor());
     if x < 0.0 || y < 0.0 || x >= f64::from(mask.width) || y >= f64::from(mask.height) {
         return false;
@@ -38,6 +38,33 @@ fn inside(mask: &Mask, p: Point) -> bool {
     mask.data
         .get(y as usize * mask.width as usize + x as usize)
         .is_some_and(|&v| v != 0)
+}
+
+/// The nose and the unit image direction from it toward the feet: perpendicular to the shoulder line,
+/// on the side of the shoulders' midpoint. When the nose or a shoulder is not seen (an arm or the quilt
+/// over a shoulder), the model's low-scored guesses for them are used: the axis only has to point the
+/// right way. `None` when the model has no guess at all.
+pub fn body_axis(kp: &Keypoints, min_score: f32) -> Option<(Point, Point)> {
+    axis_from(kp, min_score).or_else(|| axis_from(kp, f32::MIN_POSITIVE))
+}
+
+fn axis_from(kp: &Keypoints, min_score: f32) -> Option<(Point, Point)> {
+    let nose = visible(kp, NOSE, min_score)?;
+    let (l, r) = (
+        visible(kp, LEFT_SHOULDER, min_score)?,
+        visible(kp, RIGHT_SHOULDER, min_score)?,
+    );
+    let shoulder = [r[0] - l[0], r[1] - l[1]];
+    let len = (shoulder[0].powi(2) + shoulder[1].powi(2)).sqrt();
+    if len < 1e-6 {
+        return None;
+    }
+    let mut dir = [-shoulder[1] / len, shoulder[0] / len];
+    let mid = [(l[0] + r[0]) / 2.0, (l[1] + r[1]) / 2.0];
+    if dir[0] * (mid[0] - nose[0]) + dir[1] * (mid[1] - nose[1]) < 0.0 {
+        dir = [-dir[0], -dir[1]];
+    }
+    Some((nose, dir))
 }
 
 /// The paper's prompt points for the quilt: from the nose toward the feet, along the perpendicular to the
@@ -49,21 +76,9 @@ pub fn quilt_prompt_points(
     interval: f64,
     min_score: f32,
 ) -> Option<(Vec<Point>, Vec<Point>)> {
-    let nose = visible(kp, NOSE, min_score)?;
-    let (l, r) = (
-        visible(kp, LEFT_SHOULDER, min_score)?,
-        visible(kp, RIGHT_SHOULDER, min_score)?,
-    );
-    let shoulder = [r[0] - l[0], r[1] - l[1]];
-    let len = (shoulder[0].powi(2) + shoulder[1].powi(2)).sqrt();
-    if len < 1e-6 || !interval.is_finite() || interval <= 0.0 {
+    let (nose, dir) = body_axis(kp, min_score)?;
+    if !interval.is_finite() || interval <= 0.0 {
         return None;
-    }
-    // Perpendicular to the shoulder line, pointing from the nose toward the shoulders' midpoint (the feet).
-    let mut dir = [-shoulder[1] / len, shoulder[0] / len];
-    let mid = [(l[0] + r[0]) / 2.0, (l[1] + r[1]) / 2.0];
-    if dir[0] * (mid[0] - nose[0]) + dir[1] * (mid[1] - nose[1]) < 0.0 {
-        dir = [-dir[0], -dir[1]];
     }
     let (w, h) = (f64::from(infant.width), f64::from(infant.height));
     let (mut p_in, mut p_out) = (Vec::new(), Vec::new());
@@ -132,7 +147,7 @@ pub fn check_limbs(
 }
 
 /// Each point replaced by an octagon of the given radius, so one or two keypoints still make an area.
-fn widened(points: &[Point], radius: f64) -> Vec<Point> {
+pub(crate) fn widened(points: &[Point], radius: f64) -> Vec<Point> {
     let mut out = Vec::with_capacity(points.len() * 8);
     for p in points {
         for k in 0..8 {

@@ -15,12 +15,23 @@ mod claim;
 mod gmm;
 mod grid;
 mod maxflow;
+mod node;
 mod parts;
 mod pipeline;
 mod plane;
 mod raster;
+pub mod sam;
+pub mod segmenter;
+pub mod truth;
 
+pub use node::Segment;
 pub use plane::SupportPlane;
+pub use segmenter::{Frame, Segmenter};
+
+/// Registers the `Segment` node.
+pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
+    r.node::<Segment>()
+}
 use tuck_api::{DepthImage, Mask, RgbImage};
 
 /// Prompt points in image pixels (x = column u, y = row v; pixel centres at +0.5). Points outside the
@@ -113,6 +124,8 @@ pub enum SegmentError {
     },
     #[error("no positive prompt point lies inside the {width}×{height} image")]
     NoPositivePoint { width: u32, height: u32 },
+    #[error(transparent)]
+    Truth(#[from] truth::TruthError),
     #[error("parameter {name} {requirement}, got {value}")]
     BadParam {
         name: &'static str,

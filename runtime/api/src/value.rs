@@ -111,6 +111,9 @@ pub struct Interference {
     pub points: Vec<[f32; 2]>,
     /// The interference mask, when a segmenter produced one.
     pub mask: Option<Mask>,
+    /// The limb's visible point farthest toward the feet, image pixels: the upper-limb primitive drags the
+    /// quilt past it.
+    pub lowest: [f32; 2],
 }
 
 /// A pinhole camera: intrinsics in pixels and the camera-to-world pose (row-major 4×4, metres).

@@ -15,6 +15,8 @@ pub const PLUGINS: &[(&str, RegisterFn)] = &[
     ("built-in tuck-sim", tuck_sim::register),
     ("built-in tuck-resolve", tuck_resolve::register),
     ("built-in tuck-pose", tuck_pose::register),
+    ("built-in tuck-segment", tuck_segment::register),
+    ("built-in tuck-envelopment", tuck_envelopment::register),
 ];
 
 /// The runtime's own general-purpose nodes.

@@ -1,0 +1,196 @@
+//! Nodes: `RecognizeState` (the paper's recognition on one frame) and `HasInterferences` (a condition on
+//! its result, so a tree can loop until none are left).
+
+use crate::recognize::{recognize, RecognizeError, RecognizeParams};
+use std::collections::BTreeMap;
+use tuck_api::{
+    Context, DepthImage, Interference, Keypoint, Keypoints, Manifest, Node, NodeError, NodeResult,
+    NodeType, Params, RgbImage, Status, Ty, Value,
+};
+use tuck_segment::{Frame, Segmenter};
+
+pub struct RecognizeState {
+    segmenter: Segmenter,
+    params: RecognizeParams,
+}
+
+impl RecognizeState {
+    pub const RGB: &'static str = "rgb";
+    pub const DEPTH: &'static str = "depth";
+    pub const TRUTH: &'static str = "truth";
+    pub const KEYPOINTS: &'static str = "keypoints";
+    pub const INFANT_MASK: &'static str = "infant_mask";
+    pub const QUILT_MASK: &'static str = "quilt_mask";
+    pub const QUILT_POINTS: &'static str = "quilt_points";
+    pub const INTERFERENCES: &'static str = "interferences";
+}
+
+fn as_keypoints(points: &[[f64; 2]]) -> Keypoints {
+    Keypoints {
+        points: points
+            .iter()
+            .map(|p| Keypoint {
+                x: p[0] as f32,
+                y: p[1] as f32,
+                score: 1.0,
+            })
+            .collect(),
+    }
+}
+
+impl NodeType for RecognizeState {
+    fn manifest() -> Manifest {
+        let d = RecognizeParams::default();
+        Segmenter::declare(
+            Manifest::action(
+                "RecognizeState",
+                "the paper's recognition: infant and quilt masks, and the limbs lying on the quilt",
+            )
+            .input(Self::RGB, Ty::Rgb, "camera image")
+            .optional_input(Self::DEPTH, Ty::Depth, "depth image (a segmentation cue)")
+            .optional_input(Self::TRUTH, Ty::Map, "Observe's ground truth (segment.sim only)")
+            .input(Self::KEYPOINTS, Ty::Keypoints, "the infant's keypoints")
+            .output(Self::INFANT_MASK, Ty::Mask, "the infant")
+            .output(Self::QUILT_MASK, Ty::Mask, "the quilt")
+            .output(
+                Self::QUILT_POINTS,
+                Ty::Keypoints,
+                "the quilt prompt points off the infant (P_out)",
+            )
+            .output(
+                Self::INTERFERENCES,
+                Ty::Interferences,
+                "limbs on the quilt, with masks, envelopment and lowest point",
+            ),
+        )
+        .param(
+            "interval_px",
+            d.interval_px,
+            "spacing of the quilt prompt points down the body axis, pixels",
+        )
+        .range(1.0, 200.0)
+        .param(
+            "envelopment_threshold",
+            d.envelopment_threshold,
+            "without depth: a limb interferes when the quilt's hull encloses this share of it",
+        )
+        .range(0.0, 1.0)
+        .param(
+            "limb_radius_px",
+            d.limb_radius_px,
+            "keypoints widened into a limb outline by this radius, pixels",
+        )
+        .range(1.0, 100.0)
+        .param(
+            "min_score",
+            f64::from(d.min_score),
+            "keypoints scored lower are not seen",
+        )
+        .range(0.0, 1.0)
+        .param(
+            "min_support",
+            d.min_support,
+            "without depth: share of quilt around a limb (not counting the infant) for it to lie on the quilt; 0: off",
+        )
+        .range(0.0, 1.0)
+        .param(
+            "depth_envelopment_threshold",
+            d.depth_envelopment_threshold,
+            "with depth: the hull share that makes a limb a candidate (depth then decides)",
+        )
+        .range(0.0, 1.0)
+        .param(
+            "min_lift_m",
+            d.min_lift_m,
+            "with depth: a limb lies on the quilt when it stands this high above the quilt around it",
+        )
+        .range(0.0, 0.5)
+    }
+
+    fn create(p: &Params) -> Result<Self, NodeError> {
+        Ok(RecognizeState {
+            segmenter: Segmenter::from_params(p)?,
+            params: RecognizeParams {
+                interval_px: p.get("interval_px")?,
+                envelopment_threshold: p.get("envelopment_threshold")?,
+                limb_radius_px: p.get("limb_radius_px")?,
+                min_score: p.get::<f64>("min_score")? as f32,
+                min_support: p.get("min_support")?,
+                depth_envelopment_threshold: p.get("depth_envelopment_threshold")?,
+                min_lift_m: p.get("min_lift_m")?,
+            },
+        })
+    }
+}
+
+impl Node for RecognizeState {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        let rgb: RgbImage = ctx.input(Self::RGB)?;
+        let depth: Option<DepthImage> = ctx.optional_input(Self::DEPTH)?;
+        let truth: Option<BTreeMap<String, Value>> = ctx.optional_input(Self::TRUTH)?;
+        let kp: Keypoints = ctx.input(Self::KEYPOINTS)?;
+        let frame = Frame {
+            rgb: &rgb,
+            depth: depth.as_ref(),
+            truth: truth.as_ref(),
+        };
+        let r = match recognize(&frame, &kp, &mut self.segmenter, &self.params) {
+            Ok(r) => r,
+            // What the camera shows does not allow a recognition: the tree decides (observe again, stop).
+            Err(e @ (RecognizeError::NoFace | RecognizeError::NoBodyAxis)) => {
+                ctx.log(&e.to_string());
+                return Ok(Status::Failure);
+            }
+            Err(e) => return Err(NodeError::Data(e.to_string())),
+        };
+        let names: Vec<String> = r
+            .interferences
+            .iter()
+            .map(|i| format!("{:?}", i.limb))
+            .collect();
+        ctx.log(&format!("interferences: {names:?}"));
+        ctx.output(Self::INFANT_MASK, Value::Mask(r.infant))?;
+        ctx.output(Self::QUILT_MASK, Value::Mask(r.quilt))?;
+        ctx.output(Self::QUILT_POINTS, Value::Keypoints(as_keypoints(&r.p_out)))?;
+        ctx.output(Self::INTERFERENCES, Value::Interferences(r.interferences))?;
+        Ok(Status::Success)
+    }
+}
+
+/// Success while at least `min_count` interferences are listed.
+pub struct HasInterferences {
+    min_count: usize,
+}
+
+impl NodeType for HasInterferences {
+    fn manifest() -> Manifest {
+        Manifest::condition(
+            "HasInterferences",
+            "Success when the list holds at least `min_count` interferences",
+        )
+        .input(
+            "interferences",
+            Ty::Interferences,
+            "RecognizeState's interferences",
+        )
+        .param("min_count", 1, "how many count as yes")
+        .range(1.0, 4.0)
+    }
+
+    fn create(p: &Params) -> Result<Self, NodeError> {
+        Ok(HasInterferences {
+            min_count: p.get::<i64>("min_count")? as usize,
+        })
+    }
+}
+
+impl Node for HasInterferences {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        let list: Vec<Interference> = ctx.input("interferences")?;
+        Ok(if list.len() >= self.min_count {
+            Status::Success
+        } else {
+            Status::Failure
+        })
+    }
+}

@@ -1,0 +1,356 @@
+//! The paper's state recognition end to end (section II.A), on whichever segmentation model is plugged in:
+//! infant mask from the head points, quilt mask from the points sampled down the body axis, the
+//! interference check per limb, and each interfering limb's own mask.
+
+use crate::hull::Point;
+use crate::recognition::{body_axis, check_limbs, inside, quilt_prompt_points, LimbCheck, FACE};
+use tuck_api::{DepthImage, Interference, Keypoints, Mask};
+use tuck_segment::{Frame, Prompt, SegmentError, Segmenter, SupportPlane};
+
+/// Tuning of [`recognize`]; the node exposes each as a tree parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecognizeParams {
+    /// Spacing of the quilt prompt points along the body axis, pixels (paper: a fixed interval).
+    pub interval_px: f64,
+    /// Case 2: a limb interferes when the quilt's hull encloses at least this share of the limb's hull.
+    pub envelopment_threshold: f64,
+    /// Keypoints are widened by this radius into a limb outline, pixels.
+    pub limb_radius_px: f64,
+    /// Keypoints scored below this are not seen.
+    pub min_score: f32,
+    /// Without depth, a candidate must also lie on the quilt locally: of the pixels around its points (a
+    /// ring at twice the limb radius) that are not the infant, at least this share must be quilt. The hull
+    /// test alone cannot tell a limb on the quilt from one beside it inside a concavity of the quilt's
+    /// outline. 0 turns it off.
+    pub min_support: f64,
+    /// With depth, the hull test is only a gate (this share, lower than `envelopment_threshold`, so a
+    /// forearm whose elbow is off the quilt still counts) and depth decides:
+    pub depth_envelopment_threshold: f64,
+    /// … a limb lies on the quilt when one of its points stands at least this high above the quilt around
+    /// it, metres. In the simulator limbs on the quilt stand 3–8 cm above it; a foot or hand under the
+    /// quilt, the quilt draped over it, at most 2.2 cm (a toe through the cloth, an elbow at its edge).
+    pub min_lift_m: f64,
+}
+
+impl Default for RecognizeParams {
+    fn default() -> Self {
+        RecognizeParams {
+            interval_px: 15.0,
+            envelopment_threshold: 0.5,
+            limb_radius_px: 12.0,
+            min_score: 0.5,
+            min_support: 0.5,
+            depth_envelopment_threshold: 0.15,
+            min_lift_m: 0.027,
+        }
+    }
+}
+
+/// Everything the recognition found, kept for overlays and logs.
+#[derive(Clone, Debug)]
+pub struct Recognition {
+    pub infant: Mask,
+    pub quilt: Mask,
+    /// Quilt prompt points on the infant (negatives) and off it (positives).
+    pub p_in: Vec<Point>,
+    pub p_out: Vec<Point>,
+    pub checks: Vec<LimbCheck>,
+    /// Per check, the quilt support around the limb (see [`RecognizeParams::min_support`]).
+    pub support: Vec<f64>,
+    /// Per check, how far the limb stands above the quilt around it, metres (`None` without depth).
+    pub lift: Vec<Option<f64>>,
+    pub interferences: Vec<Interference>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecognizeError {
+    #[error("no face keypoint (nose, eyes, ears) is visible: cannot prompt for the infant")]
+    NoFace,
+    #[error("no nose and shoulders visible: cannot find the body axis to prompt for the quilt")]
+    NoBodyAxis,
+    #[error("segmentation failed: {0}")]
+    Segment(#[from] SegmentError),
+}
+
+fn to_f32(points: &[Point]) -> Vec<[f32; 2]> {
+    points.iter().map(|p| [p[0] as f32, p[1] as f32]).collect()
+}
+
+/// Runs the recognition on one frame.
+pub fn recognize(
+    frame: &Frame,
+    kp: &Keypoints,
+    segmenter: &mut Segmenter,
+    params: &RecognizeParams,
+) -> Result<Recognition, RecognizeError> {
+    let face: Vec<[f32; 2]> = FACE
+        .iter()
+        .filter_map(|&k| crate::recognition::visible(kp, k, params.min_score))
+        .map(|p| [p[0] as f32, p[1] as f32])
+        .collect();
+    if face.is_empty() {
+        return Err(RecognizeError::NoFace);
+    }
+    let infant = segmenter.segment(
+        frame,
+        &Prompt {
+            positive: face,
+            negative: Vec::new(),
+        },
+    )?;
+    let (p_in, p_out) = quilt_prompt_points(kp, &infant, params.interval_px, params.min_score)
+        .ok_or(RecognizeError::NoBodyAxis)?;
+    let quilt = if p_out.is_empty() {
+        // Every point down the body axis is on the infant: no quilt in sight along it.
+        empty_like(&infant)
+    } else {
+        segmenter.for_thin_layer().segment(
+            frame,
+            &Prompt {
+                positive: to_f32(&p_out),
+                negative: to_f32(&p_in),
+            },
+        )?
+    };
+    let checks = check_limbs(
+        kp,
+        &quilt,
+        params.limb_radius_px,
+        params.envelopment_threshold,
+        params.min_score,
+    );
+    let support: Vec<f64> = checks
+        .iter()
+        .map(|c| {
+            c.points
+                .iter()
+                .map(|p| quilt_support(&[*p], &infant, &quilt, 2.0 * params.limb_radius_px))
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let plane = frame
+        .depth
+        .and_then(|d| tuck_segment::support_plane(d, 0.003).map(|p| (d, p)));
+    let lift: Vec<Option<f64>> = checks
+        .iter()
+        .map(|c| {
+            let (depth, plane) = plane.as_ref()?;
+            c.points
+                .iter()
+                .filter_map(|p| {
+                    lift_above_quilt(
+                        *p,
+                        depth,
+                        plane,
+                        &infant,
+                        &quilt,
+                        2.0 * params.limb_radius_px,
+                    )
+                })
+                .reduce(f64::max)
+        })
+        .collect();
+    let (_, feet) = body_axis(kp, params.min_score).ok_or(RecognizeError::NoBodyAxis)?;
+    let negatives: Vec<[f32; 2]> = to_f32(&p_out).into_iter().chain(to_f32(&p_in)).collect();
+    let mut interferences = Vec::new();
+    for (i, (check, &s)) in checks.iter().zip(&support).enumerate() {
+        if !interferes(check, s, lift[i], plane.is_some(), params) {
+            continue;
+        }
+        let mask = segmenter.segment(
+            frame,
+            &Prompt {
+                positive: to_f32(&check.points),
+                negative: negatives.clone(),
+            },
+        )?;
+        let lowest = lowest_point(&check.points, &mask, feet, 2.0 * params.limb_radius_px);
+        interferences.push(Interference {
+            limb: check.limb,
+            envelopment: check.envelopment as f32,
+            points: to_f32(&check.points),
+            mask: Some(mask),
+            lowest: [lowest[0] as f32, lowest[1] as f32],
+        });
+    }
+    Ok(Recognition {
+        infant,
+        quilt,
+        p_in,
+        p_out,
+        checks,
+        support,
+        lift,
+        interferences,
+    })
+}
+
+/// The decision per limb: case 1 excludes; then the hull test and the local cue (depth when the frame has
+/// it, else the quilt around the limb).
+fn interferes(
+    check: &LimbCheck,
+    support: f64,
+    lift: Option<f64>,
+    has_depth: bool,
+    params: &RecognizeParams,
+) -> bool {
+    if check.inside_quilt {
+        return false;
+    }
+    if has_depth {
+        check.envelopment >= params.depth_envelopment_threshold
+            && lift.is_some_and(|l| l >= params.min_lift_m)
+    } else {
+        check.envelopment >= params.envelopment_threshold && support >= params.min_support
+    }
+}
+
+fn height_at(depth: &DepthImage, plane: &SupportPlane, p: Point) -> Option<f64> {
+    let (x, y) = (p[0].floor(), p[1].floor());
+    if x < 0.0 || y < 0.0 || x >= f64::from(depth.width) || y >= f64::from(depth.height) {
+        return None;
+    }
+    let d = *depth
+        .data
+        .get(y as usize * depth.width as usize + x as usize)?;
+    if !(d.is_finite() && d > 0.0) {
+        return None;
+    }
+    plane
+        .height(p[0] as f32, p[1] as f32, d)
+        .map(f64::from)
+        .filter(|h| h.is_finite())
+}
+
+/// How far the surface at `p` stands above the median quilt height on a ring of `radius` around it:
+/// a limb lying on the quilt stands out by its thickness, one under it (the quilt draped over) hardly.
+/// `None` when the ring sees no quilt or the depth there is missing.
+pub fn lift_above_quilt(
+    p: Point,
+    depth: &DepthImage,
+    plane: &SupportPlane,
+    infant: &Mask,
+    quilt: &Mask,
+    radius: f64,
+) -> Option<f64> {
+    let here = height_at(depth, plane, p)?;
+    let mut ring: Vec<f64> = (0..24)
+        .filter_map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / 24.0;
+            let q = [p[0] + radius * a.cos(), p[1] + radius * a.sin()];
+            (inside(quilt, q) && !inside(infant, q))
+                .then(|| height_at(depth, plane, q))
+                .flatten()
+        })
+        .collect();
+    if ring.is_empty() {
+        return None;
+    }
+    ring.sort_by(f64::total_cmp);
+    Some(here - ring[ring.len() / 2])
+}
+
+fn empty_like(m: &Mask) -> Mask {
+    Mask {
+        width: m.width,
+        height: m.height,
+        data: vec![0; m.data.len()],
+    }
+}
+
+/// Share of quilt among the non-infant pixels on rings of `radius` around `points`; 1 when the rings see
+/// nothing but infant (no evidence either way).
+pub fn quilt_support(points: &[Point], infant: &Mask, quilt: &Mask, radius: f64) -> f64 {
+    let (mut quilt_hits, mut seen) = (0usize, 0usize);
+    for p in points {
+        for k in 0..24 {
+            let a = std::f64::consts::TAU * k as f64 / 24.0;
+            let q = [p[0] + radius * a.cos(), p[1] + radius * a.sin()];
+            let in_image = q[0] >= 0.0
+                && q[1] >= 0.0
+                && q[0] < f64::from(quilt.width)
+                && q[1] < f64::from(quilt.height);
+            if !in_image || inside(infant, q) {
+                continue;
+            }
+            seen += 1;
+            quilt_hits += usize::from(inside(quilt, q));
+        }
+    }
+    if seen == 0 {
+        1.0
+    } else {
+        quilt_hits as f64 / seen as f64
+    }
+}
+
+/// The limb's point farthest toward the feet: among its keypoints and the pixels of its mask within
+/// `reach` of them (a mask that leaked onto the body does not count).
+pub fn lowest_point(points: &[Point], mask: &Mask, feet: Point, reach: f64) -> Point {
+    let along = |p: &Point| p[0] * feet[0] + p[1] * feet[1];
+    let mut best = points
+        .iter()
+        .copied()
+        .max_by(|a, b| along(a).total_cmp(&along(b)))
+        .unwrap_or([0.0, 0.0]);
+    let w = mask.width as usize;
+    for (i, _) in mask.data.iter().enumerate().filter(|(_, &v)| v != 0) {
+        let q = [(i % w) as f64 + 0.5, (i / w) as f64 + 0.5];
+        let near = points
+            .iter()
+            .any(|p| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) <= reach * reach);
+        if near && along(&q) > along(&best) {
+            best = q;
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mask(w: u32, h: u32, f: impl Fn(u32, u32) -> bool) -> Mask {
+        let mut data = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                data.push(u8::from(f(x, y)));
+            }
+        }
+        Mask {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    #[test]
+    fn support_is_the_quilt_share_of_what_surrounds_a_limb() {
+        let infant = mask(100, 100, |_, _| false);
+        let left_half = mask(100, 100, |x, _| x < 50);
+        let all = mask(100, 100, |_, _| true);
+        assert_eq!(quilt_support(&[[50.0, 50.0]], &infant, &all, 10.0), 1.0);
+        let half = quilt_support(&[[50.0, 50.0]], &infant, &left_half, 10.0);
+        assert!((0.4..0.6).contains(&half), "{half}");
+        let everywhere_infant = mask(100, 100, |_, _| true);
+        assert_eq!(
+            quilt_support(&[[50.0, 50.0]], &everywhere_infant, &left_half, 10.0),
+            1.0
+        );
+    }
+
+    #[test]
+    fn the_lowest_point_follows_the_mask_near_the_limb_only() {
+        // Feet toward +y; the mask runs from the wrist at y = 40 down to y = 55 and, far away, to y = 90.
+        let m = mask(100, 100, |x, y| {
+            (x == 20 && (40..56).contains(&y)) || (x == 80 && y == 90)
+        });
+        let low = lowest_point(&[[20.5, 30.0], [20.5, 40.0]], &m, [0.0, 1.0], 20.0);
+        assert_eq!(low, [20.5, 55.5]);
+        let empty = mask(100, 100, |_, _| false);
+        assert_eq!(
+            lowest_point(&[[20.5, 30.0], [20.5, 40.0]], &empty, [0.0, 1.0], 20.0),
+            [20.5, 40.0]
+        );
+    }
+}

@@ -1,0 +1,45 @@
+//! RecognizeState and HasInterferences in a tree on the simulator, with pose.sim and segment.sim.
+
+use std::sync::atomic::AtomicBool;
+use tuck_runtime::run::{run_episode, RunConfig, RunStatus};
+use tuck_runtime::Registry;
+
+fn run(name: &str, scenario: &str, tree: &str) -> tuck_runtime::run::RunReport {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    let path = dir.join(format!("recognize_{name}.ron"));
+    std::fs::write(&path, format!("(main: \"t\", trees: {{ \"t\": {tree} }})")).unwrap();
+    let mut c = RunConfig::new(&path);
+    c.backend = Some("sim".into());
+    c.scenario = Some(scenario.into());
+    c.seed = 1;
+    c.tick_period = std::time::Duration::ZERO;
+    c.log_dir = Some(dir.join("runs").join(format!("recognize_{name}")));
+    run_episode(&c, Registry::with_builtins(), &AtomicBool::new(false))
+}
+
+const PERCEIVE: &str = r#"Observe(rgb: "{rgb}", depth: "{depth}", truth: "{truth}"),
+    DetectPose(model: "pose.sim", rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+    RecognizeState(segment: "segment.sim", rgb: "{rgb}", depth: "{depth}", truth: "{truth}", keypoints: "{kp}",
+                   infant_mask: "{infant}", quilt_mask: "{quilt}", interferences: "{interferences}")"#;
+
+#[test]
+fn a_foot_on_the_quilt_is_an_interference_and_a_quilt_kicked_down_has_none() {
+    let tree =
+        format!(r#"Sequence([{PERCEIVE}, HasInterferences(interferences: "{{interferences}}")])"#);
+    let report = run("foot", "right_foot", &tree);
+    assert_eq!(report.status, RunStatus::Success, "{:?}", report.error);
+    let log = std::fs::read_to_string(report.log.unwrap().join("events.jsonl")).unwrap();
+    assert!(log.contains("interferences: [\\\"RightLeg\\\"]"), "{log}");
+
+    let report = run("none", "none", &tree);
+    assert_eq!(report.status, RunStatus::Failure, "{:?}", report.error);
+}
+
+#[test]
+fn the_segment_node_answers_a_prompt() {
+    let tree = r#"Sequence([Observe(rgb: "{rgb}", depth: "{depth}", truth: "{truth}"),
+        DetectPose(model: "pose.sim", rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+        Segment(segment: "segment.sim", rgb: "{rgb}", truth: "{truth}", positive: "{kp}", mask: "{m}")])"#;
+    let report = run("segment", "none", tree);
+    assert_eq!(report.status, RunStatus::Success, "{:?}", report.error);
+}

@@ -1,0 +1,149 @@
+//! The whole recognition on simulator frames with the ground-truth segmenter (`segment.sim`) and
+//! ground-truth keypoints, so what is measured is the recognition logic itself; and its handling of bad
+//! input. The classical segmenter's numbers come from `tuck perceive --scenario all` (see the README).
+
+use std::collections::BTreeMap;
+use tuck_api::{Backend, BackendOptions, Keypoints, Observation, Value};
+use tuck_envelopment::{recognize, RecognizeError, RecognizeParams};
+use tuck_segment::{Frame, Segmenter};
+use tuck_sim::SimBackend;
+
+fn observe(scenario: &str, seed: u64) -> Observation {
+    SimBackend::new(&BackendOptions {
+        scenario: Some(scenario.into()),
+        seed,
+        settings: BTreeMap::new(),
+    })
+    .unwrap()
+    .observe()
+    .unwrap()
+}
+
+fn keypoints(o: &Observation) -> Keypoints {
+    match o.ground_truth.get("keypoints") {
+        Some(Value::Keypoints(k)) => k.clone(),
+        other => panic!("{other:?}"),
+    }
+}
+
+fn truth_limbs(o: &Observation) -> Vec<String> {
+    match o.ground_truth.get("limbs_on_quilt") {
+        Some(Value::List(l)) => l
+            .iter()
+            .map(|v| match v {
+                Value::Text(t) => t.clone(),
+                other => panic!("{other:?}"),
+            })
+            .collect(),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Measured: 9 scenarios × seeds 0..8 give precision 0.95, recall 0.91 with depth (5 false alarms, 10
+/// misses of 112); seeds 0..3 here. The misses are hands resting at the quilt's edge, the false alarms
+/// arms lying along its top edge — cases where the simulator's contact test and the picture disagree.
+#[test]
+fn with_depth_the_recognition_finds_the_limbs_on_the_quilt_with_few_false_alarms() {
+    let (mut tp, mut fp, mut fneg) = (0, 0, 0);
+    for name in tuck_sim::scenario::names() {
+        for seed in 0..3 {
+            let o = observe(name, seed);
+            let frame = Frame {
+                rgb: &o.rgb,
+                depth: Some(&o.depth),
+                truth: Some(&o.ground_truth),
+            };
+            let r = recognize(
+                &frame,
+                &keypoints(&o),
+                &mut Segmenter::Sim,
+                &RecognizeParams::default(),
+            )
+            .unwrap();
+            let found: Vec<String> = r
+                .interferences
+                .iter()
+                .map(|i| format!("{:?}", i.limb))
+                .collect();
+            let want = truth_limbs(&o);
+            tp += found.iter().filter(|f| want.contains(f)).count();
+            fp += found.iter().filter(|f| !want.contains(f)).count();
+            fneg += want.iter().filter(|w| !found.contains(w)).count();
+            for i in &r.interferences {
+                let mask = i.mask.as_ref().expect("an interference mask");
+                assert!(
+                    mask.data.iter().any(|&v| v != 0),
+                    "{name} {seed}: empty limb mask"
+                );
+                assert!(i.lowest.iter().all(|v| v.is_finite()));
+            }
+        }
+    }
+    let precision = tp as f64 / (tp + fp) as f64;
+    let recall = tp as f64 / (tp + fneg) as f64;
+    eprintln!(
+        "precision {precision:.2}, recall {recall:.2} ({tp} found, {fp} false, {fneg} missed)"
+    );
+    assert!(
+        precision >= 0.9 && recall >= 0.85,
+        "precision {precision:.2}, recall {recall:.2}"
+    );
+}
+
+#[test]
+fn without_a_face_or_with_broken_depth_the_recognition_says_so_or_copes() {
+    let o = observe("right_foot", 1);
+    let mut kp = keypoints(&o);
+    let frame = Frame {
+        rgb: &o.rgb,
+        depth: Some(&o.depth),
+        truth: Some(&o.ground_truth),
+    };
+    let mut no_face = kp.clone();
+    for k in &mut no_face.points[..5] {
+        k.score = 0.0;
+    }
+    assert!(matches!(
+        recognize(
+            &frame,
+            &no_face,
+            &mut Segmenter::Sim,
+            &RecognizeParams::default()
+        ),
+        Err(RecognizeError::NoFace)
+    ));
+    // Depth with holes (NaN and zero readings, as a real sensor gives) still yields a recognition.
+    let mut depth = o.depth.clone();
+    for (i, d) in depth.data.iter_mut().enumerate() {
+        match i % 7 {
+            0 => *d = f32::NAN,
+            1 => *d = 0.0,
+            _ => {}
+        }
+    }
+    let holed = Frame {
+        depth: Some(&depth),
+        ..frame
+    };
+    let r = recognize(
+        &holed,
+        &kp,
+        &mut Segmenter::Sim,
+        &RecognizeParams::default(),
+    )
+    .unwrap();
+    assert!(r
+        .interferences
+        .iter()
+        .any(|i| i.limb == tuck_api::Limb::RightLeg));
+    // Non-finite keypoints are ignored, not a panic.
+    kp.points[15].x = f32::NAN;
+    kp.points[16].y = f32::INFINITY;
+    recognize(
+        &frame,
+        &kp,
+        &mut Segmenter::Sim,
+        &RecognizeParams::default(),
+    )
+    .unwrap();
+}
