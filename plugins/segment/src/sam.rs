@@ -286,6 +286,9 @@ impl Sam {
 }
 
 /// Loads a four-mask decoder, or failing that a single-mask one; K with it.
+///
+/// Two tries because a [`Signature`] cannot say "4 or 1": a dynamic K would reject the usual export,
+/// whose K is fixed. A second load only happens for a decoder that is not a four-mask one.
 fn load_decoder(path: &Path) -> Result<(Model, usize), SamError> {
     match Model::load(path, &decoder_signature(MULTIMASK_COUNT)) {
         Ok(model) => Ok((model, MULTIMASK_COUNT)),
