@@ -26,9 +26,15 @@ pub struct PerceiveArgs {
     /// Only `sim` has scenarios and ground truth.
     #[arg(long, default_value = "sim")]
     backend: String,
-    /// segment.classical or segment.sim.
+    /// segment.classical, segment.sim or segment.sam.
     #[arg(long, default_value = "segment.classical")]
     segment: String,
+    /// segment.sam: the exported image encoder.
+    #[arg(long)]
+    sam_encoder: Option<PathBuf>,
+    /// segment.sam: the exported prompt decoder.
+    #[arg(long)]
+    sam_decoder: Option<PathBuf>,
     /// pose.sim (ground truth with noise).
     #[arg(long, default_value = "pose.sim")]
     pose: String,
@@ -92,12 +98,20 @@ fn truth_mask<'a>(obs: &'a Observation, key: &str) -> Option<&'a Mask> {
     }
 }
 
-fn segmenter(name: &str) -> Result<Segmenter, String> {
-    match name {
+fn segmenter(args: &PerceiveArgs) -> Result<Segmenter, String> {
+    match args.segment.as_str() {
+        tuck_segment::segmenter::SAM => {
+            let (Some(encoder), Some(decoder)) = (&args.sam_encoder, &args.sam_decoder) else {
+                return Err("segment.sam needs --sam-encoder and --sam-decoder (SAM weights cannot be downloaded here)".into());
+            };
+            tuck_segment::sam::Sam::load(encoder, decoder)
+                .map(|s| Segmenter::Sam(Box::new(s)))
+                .map_err(|e| e.to_string())
+        }
         tuck_segment::segmenter::CLASSICAL => Ok(Segmenter::Classical(SegmentParams::default())),
         tuck_segment::segmenter::SIM => Ok(Segmenter::Sim),
         other => Err(format!(
-            "unknown --segment {other:?}: segment.classical or segment.sim"
+            "unknown --segment {other:?}: segment.classical, segment.sim or segment.sam"
         )),
     }
 }
@@ -128,7 +142,7 @@ fn episode(args: &PerceiveArgs, scenario: &str, seed: u64) -> Result<Outcome, St
     let obs = backend.observe().map_err(|e| e.to_string())?;
     let start = Instant::now();
     let kp = keypoints(args, &obs, seed)?;
-    let mut seg = segmenter(&args.segment)?;
+    let mut seg = segmenter(args)?;
     let frame = Frame {
         rgb: &obs.rgb,
         depth: (!args.no_depth).then_some(&obs.depth),

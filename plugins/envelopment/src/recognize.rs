@@ -104,7 +104,7 @@ pub fn recognize(
         // Every point down the body axis is on the infant: no quilt in sight along it.
         empty_like(&infant)
     } else {
-        segmenter.for_thin_layer().segment(
+        segmenter.segment_thin_layer(
             frame,
             &Prompt {
                 positive: to_f32(&p_out),

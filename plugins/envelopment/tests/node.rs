@@ -43,3 +43,12 @@ fn the_segment_node_answers_a_prompt() {
     let report = run("segment", "none", tree);
     assert_eq!(report.status, RunStatus::Success, "{:?}", report.error);
 }
+
+#[test]
+fn segment_sam_with_missing_weights_fails_the_load_naming_the_file() {
+    let tree = r#"Segment(segment: "segment.sam", sam_encoder: "/nowhere/sam_encoder.onnx", sam_decoder: "/nowhere/sam_decoder.onnx", rgb: "{rgb}", positive: "{kp}", mask: "{m}")"#;
+    let report = run("sam_missing", "none", tree);
+    assert_eq!(report.status, RunStatus::Error);
+    let error = report.error.unwrap();
+    assert!(error.contains("/nowhere/sam_encoder.onnx"), "{error}");
+}

@@ -126,6 +126,8 @@ pub enum SegmentError {
     NoPositivePoint { width: u32, height: u32 },
     #[error(transparent)]
     Truth(#[from] truth::TruthError),
+    #[error("segmentation model: {0}")]
+    Model(String),
     #[error("parameter {name} {requirement}, got {value}")]
     BadParam {
         name: &'static str,

@@ -9,6 +9,14 @@ use tuck_api::{DepthImage, Manifest, Mask, NodeError, Params, RgbImage, Value};
 pub const CLASSICAL: &str = "segment.classical";
 /// Ground truth from the simulator's instance buffer.
 pub const SIM: &str = "segment.sim";
+/// Segment Anything, from the user's exported encoder and decoder.
+pub const SAM: &str = "segment.sam";
+
+/// [`SegmentParams::seed_height_fraction`] for a thin layer: 0 (everything above the support) lets the
+/// region run over the infant too and the colour cut alone cannot take it back; 0.08 of the points' 5 cm
+/// stops at about 4 mm. Measured over 9 scenarios × 5 seeds: quilt IoU 0.934 with the default 0.2, 0.714
+/// with 0, 0.998 with 0.08.
+const THIN_LAYER_SEED_FRACTION: f32 = 0.08;
 
 /// What a segmenter looks at: the image, depth when the camera has it, and (simulator only) ground truth.
 #[derive(Clone, Copy, Debug)]
@@ -19,10 +27,10 @@ pub struct Frame<'a> {
 }
 
 /// A prompted segmentation model.
-#[derive(Clone, Debug)]
 pub enum Segmenter {
     Classical(SegmentParams),
     Sim,
+    Sam(Box<crate::sam::Sam>),
 }
 
 impl Segmenter {
@@ -30,7 +38,17 @@ impl Segmenter {
     pub fn declare(manifest: Manifest) -> Manifest {
         manifest
             .param("segment", CLASSICAL, "segmentation model")
-            .choices(&[CLASSICAL, SIM])
+            .choices(&[CLASSICAL, SIM, SAM])
+            .param(
+                "sam_encoder",
+                "",
+                "segment.sam: path of the exported image encoder (input_image → image_embeddings)",
+            )
+            .param(
+                "sam_decoder",
+                "",
+                "segment.sam: path of the decoder from segment-anything's export_onnx_model.py",
+            )
             .param(
                 "min_height_m",
                 f64::from(SegmentParams::default().min_height_m),
@@ -43,6 +61,13 @@ impl Segmenter {
     pub fn from_params(p: &Params) -> Result<Segmenter, NodeError> {
         match p.get::<String>("segment")?.as_str() {
             SIM => Ok(Segmenter::Sim),
+            SAM => {
+                let (encoder, decoder): (String, String) =
+                    (p.get("sam_encoder")?, p.get("sam_decoder")?);
+                crate::sam::Sam::load(&encoder, &decoder)
+                    .map(|sam| Segmenter::Sam(Box::new(sam)))
+                    .map_err(|e| NodeError::Data(e.to_string()))
+            }
             _ => {
                 let params = SegmentParams {
                     min_height_m: p.get::<f64>("min_height_m")? as f32,
@@ -61,20 +86,28 @@ impl Segmenter {
         match self {
             Segmenter::Classical(_) => CLASSICAL,
             Segmenter::Sim => SIM,
+            Segmenter::Sam(_) => SAM,
         }
     }
 
-    /// The same model told that the object is a thin layer on the support (a quilt): the classical
-    /// segmenter then grows the object's region over everything above the support instead of over what
-    /// stands as high as the prompt points — points on a quilt draped over the legs stand 5 cm up, the
-    /// rest of the quilt 5 mm. Learned models need no hint.
-    pub fn for_thin_layer(&self) -> Segmenter {
+    /// The mask of a thin layer lying on the support (a quilt): the classical segmenter then grows the
+    /// object's region over everything a little above the support instead of over what stands about as
+    /// high as the prompt points — points on a quilt draped over the legs stand 5 cm up, the rest of the
+    /// quilt 5 mm. Learned models need no hint.
+    pub fn segment_thin_layer(
+        &mut self,
+        frame: &Frame,
+        prompt: &Prompt,
+    ) -> Result<Mask, SegmentError> {
         match self {
-            Segmenter::Classical(params) => Segmenter::Classical(SegmentParams {
-                seed_height_fraction: 0.08,
-                ..params.clone()
-            }),
-            other => other.clone(),
+            Segmenter::Classical(params) => {
+                let thin = SegmentParams {
+                    seed_height_fraction: THIN_LAYER_SEED_FRACTION,
+                    ..params.clone()
+                };
+                segment(frame.rgb, frame.depth, prompt, &thin)
+            }
+            other => other.segment(frame, prompt),
         }
     }
 
@@ -88,6 +121,12 @@ impl Segmenter {
                 frame.rgb.height,
                 prompt,
             ),
+            Segmenter::Sam(sam) => sam.segment(frame.rgb, prompt).map_err(|e| match e {
+                crate::sam::SamError::NoPositivePoint { width, height } => {
+                    SegmentError::NoPositivePoint { width, height }
+                }
+                other => SegmentError::Model(other.to_string()),
+            }),
         }
     }
 }
