@@ -1,20 +1,39 @@
+use crate::safety::{self, FaceRegion, SafetyEnvelope};
 use tuck_api::{
-    Context, Manifest, Manipulation, Motion, Node, NodeError, NodeResult, NodeType, Params, Plan,
-    Status, Ty,
+    Camera, Context, DepthImage, Keypoints, Manifest, Manipulation, Motion, Node, NodeError,
+    NodeResult, NodeType, Params, Plan, Status, Ty, Workspace,
 };
 
 /// Executes a manipulation, or a plan step by step, on the backend: Running while the arm moves.
-/// Halting it stops the arm.
+/// Halting it stops the arm. Every step passes the safety envelope first (bed, lift, face keep-out); a
+/// refused step fails the node with the reason and nothing reaches the backend.
 pub struct Execute {
     first_only: bool,
+    safety: bool,
+    limits: Limits,
     steps: Vec<Manipulation>,
     next: usize,
+    /// The envelope and face of the current run of the node (`None` with `safety: false`).
+    envelope: Option<(SafetyEnvelope, Option<FaceRegion>)>,
+}
+
+#[derive(Clone, Copy)]
+struct Limits {
+    margin_m: f64,
+    min_lift_m: f64,
+    max_lift_m: f64,
+    grasp_keep_out_m: f64,
+    release_keep_out_m: f64,
 }
 
 impl Execute {
     pub const MANIPULATION: &'static str = "manipulation";
     pub const PLAN: &'static str = "plan";
     pub const FIRST_ONLY: &'static str = "first_only";
+    pub const KEYPOINTS: &'static str = "keypoints";
+    pub const DEPTH: &'static str = "depth";
+    pub const CAMERA: &'static str = "camera";
+    pub const WORKSPACE: &'static str = "workspace";
 }
 
 impl NodeType for Execute {
@@ -33,27 +52,107 @@ impl NodeType for Execute {
             Ty::Plan,
             "a sequence of manipulations (connect this or `manipulation`)",
         )
+        .optional_input(
+            Self::KEYPOINTS,
+            Ty::Keypoints,
+            "the infant's keypoints: the face keep-out is around the head keypoints",
+        )
+        .optional_input(Self::DEPTH, Ty::Depth, "depth image, to place the face in the world")
+        .optional_input(Self::CAMERA, Ty::Camera, "the camera the keypoints were seen with")
+        .optional_input(Self::WORKSPACE, Ty::Workspace, "the bed workspace")
         .param(
             Self::FIRST_ONLY,
             false,
             "execute only the plan's first step (then re-plan)",
         )
+        .param(
+            "safety",
+            true,
+            "check every step against the envelope (needs keypoints, depth, camera, workspace); false only without an infant",
+        )
+        .param("grasp_keep_out_m", 0.05, "no grasp nearer the face than this")
+        .range(0.0, 0.5)
+        .param(
+            "release_keep_out_m",
+            0.10,
+            "no release nearer the face than this",
+        )
+        .range(0.0, 0.5)
+        .param("min_lift_m", 0.02, "lowest lift allowed")
+        .range(0.0, 1.0)
+        .param("max_lift_m", 0.4, "highest lift allowed")
+        .range(0.0, 1.0)
+        .param(
+            "margin_m",
+            0.0,
+            "grasp and release this far inside the workspace's edge",
+        )
+        .range(0.0, 0.5)
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {
         Ok(Execute {
             first_only: params.get(Self::FIRST_ONLY)?,
+            safety: params.get("safety")?,
+            limits: Limits {
+                margin_m: params.get("margin_m")?,
+                min_lift_m: params.get("min_lift_m")?,
+                max_lift_m: params.get("max_lift_m")?,
+                grasp_keep_out_m: params.get("grasp_keep_out_m")?,
+                release_keep_out_m: params.get("release_keep_out_m")?,
+            },
             steps: Vec::new(),
             next: 0,
+            envelope: None,
         })
     }
 }
 
 impl Execute {
+    /// The envelope for this run of the node, from its inputs; a face that cannot be placed is `None`,
+    /// which refuses every step.
+    fn envelope_from(
+        &self,
+        ctx: &mut dyn Context,
+    ) -> Result<(SafetyEnvelope, Option<FaceRegion>), NodeError> {
+        let workspace: Option<Workspace> = ctx.optional_input(Self::WORKSPACE)?;
+        let keypoints: Option<Keypoints> = ctx.optional_input(Self::KEYPOINTS)?;
+        let depth: Option<DepthImage> = ctx.optional_input(Self::DEPTH)?;
+        let camera: Option<Camera> = ctx.optional_input(Self::CAMERA)?;
+        let (Some(workspace), Some(keypoints), Some(depth), Some(camera)) =
+            (workspace, keypoints, depth, camera)
+        else {
+            return Err(NodeError::Port(
+                "the safety envelope needs `workspace`, `keypoints`, `depth` and `camera` connected and set (or `safety: false` where there is no infant)".into(),
+            ));
+        };
+        let l = self.limits;
+        let envelope = SafetyEnvelope {
+            workspace,
+            margin_m: l.margin_m,
+            min_lift_m: l.min_lift_m,
+            max_lift_m: l.max_lift_m,
+            grasp_keep_out_m: l.grasp_keep_out_m,
+            release_keep_out_m: l.release_keep_out_m,
+        };
+        let face = FaceRegion::from_keypoints(&keypoints, &depth, &camera, 0.3);
+        Ok((envelope, face))
+    }
+
     fn start_next(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let Some(step) = self.steps.get(self.next).cloned() else {
             return Ok(Status::Success);
         };
+        if let Some((envelope, face)) = &self.envelope {
+            if let Err(violation) = safety::check(envelope, &step, face.as_ref()) {
+                ctx.log(&format!(
+                    "step {} of {} refused by the safety envelope: {violation}",
+                    self.next + 1,
+                    self.steps.len()
+                ));
+                return Ok(Status::Failure);
+            }
+        }
         ctx.log(&format!("step {} of {}", self.next + 1, self.steps.len()));
         ctx.backend()?.start(&step)?;
         self.next += 1;
@@ -82,6 +181,11 @@ impl Node for Execute {
         if self.first_only {
             self.steps.truncate(1);
         }
+        self.envelope = if self.safety {
+            Some(self.envelope_from(ctx)?)
+        } else {
+            None
+        };
         self.next = 0;
         self.start_next(ctx)
     }

@@ -4,6 +4,7 @@
 mod execute;
 pub mod geometry;
 mod observe;
+pub mod safety;
 
 pub use execute::Execute;
 pub use observe::Observe;

@@ -55,10 +55,63 @@ impl Node for Aim {
     }
 }
 
+/// Writes a manipulation that grasps the quilt below the chin and releases it on the nose — what a
+/// careless planner might do.
+struct AimAtFace;
+
+impl NodeType for AimAtFace {
+    fn manifest() -> Manifest {
+        Manifest::action("AimAtFace", "test fixture: a release on the nose")
+            .input("keypoints", Ty::Keypoints, "")
+            .input("depth", Ty::Depth, "")
+            .input("camera", Ty::Camera, "")
+            .output("manipulation", Ty::Manipulation, "")
+    }
+    fn create(_: &Params) -> Result<Self, NodeError> {
+        Ok(AimAtFace)
+    }
+}
+
+impl Node for AimAtFace {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        let kp: Keypoints = ctx.input("keypoints")?;
+        let depth: DepthImage = ctx.input("depth")?;
+        let camera: Camera = ctx.input("camera")?;
+        let nose = kp.points[0];
+        let d =
+            tuck_resolve::safety::depth_at(&depth, f64::from(nose.x), f64::from(nose.y)).unwrap();
+        let w = tuck_resolve::geometry::pixel_to_world(
+            &camera,
+            f64::from(nose.x),
+            f64::from(nose.y),
+            d,
+        );
+        ctx.output(
+            "manipulation",
+            Manipulation {
+                grasp: Target::World {
+                    x: w.x,
+                    y: w.y - 0.25,
+                    z: 0.0,
+                },
+                release: Target::World {
+                    x: w.x,
+                    y: w.y,
+                    z: 0.0,
+                },
+                lift_m: 0.15,
+                speed_mps: 0.4,
+            },
+        )?;
+        Ok(Status::Success)
+    }
+}
+
 fn registry() -> Registry {
     let mut reg = Registry::with_builtins();
     let mut r = Registrar::new("tests");
     r.node::<Aim>().unwrap();
+    r.node::<AimAtFace>().unwrap();
     reg.add(r).unwrap();
     reg
 }
@@ -81,7 +134,11 @@ fn run(name: &str, tree: &str) -> (RunStatus, serde_json::Value) {
 fn observe_then_execute_moves_the_quilt_in_the_simulator() {
     let (status, report) = run(
         "observe_execute",
-        r#"Sequence([Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", truth: "{truth}"), Aim(manipulation: "{m}"), Execute(manipulation: "{m}"), Observe(rgb: "{rgb}")])"#,
+        r#"Sequence([Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", truth: "{truth}"),
+            DetectPose(rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+            Aim(manipulation: "{m}"),
+            Execute(manipulation: "{m}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}", workspace: "{ws}"),
+            Observe(rgb: "{rgb}")])"#,
     );
     assert_eq!(status, RunStatus::Success, "{report}");
     assert_eq!(report["actions"], 1);
@@ -104,14 +161,46 @@ fn observe_then_execute_moves_the_quilt_in_the_simulator() {
 fn a_failed_grasp_fails_execute_and_nothing_to_execute_is_a_fault() {
     let (status, _) = run(
         "failed_grasp",
-        r#"Sequence([Aim(g: [0.0, 0.0], manipulation: "{m}"), Execute(manipulation: "{m}")])"#,
+        r#"Sequence([Aim(g: [0.0, 0.0], manipulation: "{m}"), Execute(manipulation: "{m}", safety: false)])"#,
     );
     assert_eq!(
         status,
         RunStatus::Failure,
         "the empty head-end corner has no quilt to grasp"
     );
-    let (status, report) = run("nothing", r#"Execute(manipulation: "{m}")"#);
+    let (status, report) = run("nothing", r#"Execute(manipulation: "{m}", safety: false)"#);
     assert_eq!(status, RunStatus::Failure);
+    assert_eq!(report["faults"], 1);
+}
+
+#[test]
+fn a_release_on_the_face_is_refused_before_the_backend_sees_it() {
+    let (status, report) = run(
+        "face_release",
+        r#"Sequence([Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", truth: "{truth}"),
+            DetectPose(rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+            AimAtFace(keypoints: "{kp}", depth: "{depth}", camera: "{camera}", manipulation: "{m}"),
+            Execute(manipulation: "{m}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}", workspace: "{ws}")])"#,
+    );
+    assert_eq!(status, RunStatus::Failure, "{report}");
+    assert_eq!(report["actions"], 0, "nothing reached the arm: {report}");
+    let log = std::fs::read_to_string(
+        std::path::Path::new(report["log"].as_str().unwrap()).join("events.jsonl"),
+    )
+    .unwrap();
+    assert!(
+        log.contains("refused by the safety envelope: release at"),
+        "{log}"
+    );
+}
+
+#[test]
+fn without_the_face_inputs_execute_refuses_to_run() {
+    let (status, report) = run(
+        "no_face_inputs",
+        r#"Sequence([Aim(manipulation: "{m}"), Execute(manipulation: "{m}")])"#,
+    );
+    assert_eq!(status, RunStatus::Failure, "{report}");
+    assert_eq!(report["actions"], 0);
     assert_eq!(report["faults"], 1);
 }

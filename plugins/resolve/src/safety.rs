@@ -1,0 +1,307 @@
+//! The safety envelope every manipulation passes before it reaches a backend: grasp and release on the bed,
+//! a lift the arm may use, no grasp near the face and no release over it. The infant's safety outranks every
+//! score, so the check knows nothing about planners and trusts none of them.
+
+use crate::geometry::pixel_to_world;
+use tuck_api::{Camera, DepthImage, Keypoints, Manipulation, Target, Workspace};
+
+/// COCO-WholeBody face keypoints: nose, eyes, ears.
+pub const FACE_KEYPOINTS: [usize; 5] = [0, 1, 2, 3, 4];
+
+/// Limits of [`check`]; the `Execute` node sets each from a tree parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SafetyEnvelope {
+    /// The bed: grasp and release must lie inside it, shrunk by `margin_m`.
+    pub workspace: Workspace,
+    pub margin_m: f64,
+    pub min_lift_m: f64,
+    pub max_lift_m: f64,
+    /// No grasp within this distance of the face region (the keep-out around the head keypoints).
+    pub grasp_keep_out_m: f64,
+    /// No release within this distance of it: a released corner falls and slides a little further.
+    pub release_keep_out_m: f64,
+}
+
+/// The head seen from above: the world (x, y) of the visible face keypoints. A grasp's distance to the face
+/// is its distance to the nearest of them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FaceRegion {
+    pub points: Vec<[f64; 2]>,
+}
+
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Violation {
+    #[error("the manipulation has a non-finite number: {0:?}")]
+    NotFinite(Manipulation),
+    #[error("{which} at ({x:.3}, {y:.3}) m is off the bed workspace (centre ({cx:.3}, {cy:.3}), side {size:.3} m, margin {margin:.3} m)")]
+    OffBed {
+        which: &'static str,
+        x: f64,
+        y: f64,
+        cx: f64,
+        cy: f64,
+        size: f64,
+        margin: f64,
+    },
+    #[error("lift {lift:.3} m is outside [{min:.3}, {max:.3}] m")]
+    Lift { lift: f64, min: f64, max: f64 },
+    #[error(
+        "grasp at ({x:.3}, {y:.3}) m is {distance:.3} m from the face (keep-out {keep_out:.3} m)"
+    )]
+    GraspNearFace {
+        x: f64,
+        y: f64,
+        distance: f64,
+        keep_out: f64,
+    },
+    #[error(
+        "release at ({x:.3}, {y:.3}) m is {distance:.3} m from the face (keep-out {keep_out:.3} m)"
+    )]
+    ReleaseOverFace {
+        x: f64,
+        y: f64,
+        distance: f64,
+        keep_out: f64,
+    },
+    #[error("no face is known: without the head's position no manipulation is safe")]
+    NoFace,
+}
+
+/// Where a target lies in the world, (x, y) metres.
+pub fn target_xy(target: &Target, workspace: &Workspace) -> (f64, f64) {
+    match *target {
+        Target::World { x, y, .. } => (x, y),
+        Target::Grid { x, y } => workspace.grid_to_world(x, y),
+    }
+}
+
+impl FaceRegion {
+    /// The face keypoints scored at least `min_score` lifted to the world through the depth image; a
+    /// keypoint without a depth reading there is placed at the median depth of the others (the head is
+    /// one object). `None` when no face keypoint is seen at all.
+    pub fn from_keypoints(
+        kp: &Keypoints,
+        depth: &DepthImage,
+        camera: &Camera,
+        min_score: f32,
+    ) -> Option<FaceRegion> {
+        let seen: Vec<(f64, f64, Option<f64>)> = FACE_KEYPOINTS
+            .iter()
+            .filter_map(|&k| kp.points.get(k))
+            .filter(|p| p.score >= min_score && p.x.is_finite() && p.y.is_finite())
+            .map(|p| {
+                let (u, v) = (f64::from(p.x), f64::from(p.y));
+                (u, v, depth_at(depth, u, v))
+            })
+            .collect();
+        let mut depths: Vec<f64> = seen.iter().filter_map(|s| s.2).collect();
+        if depths.is_empty() {
+            return None;
+        }
+        depths.sort_by(f64::total_cmp);
+        let median = depths[depths.len() / 2];
+        let points = seen
+            .iter()
+            .map(|&(u, v, d)| {
+                let w = pixel_to_world(camera, u, v, d.unwrap_or(median));
+                [w.x, w.y]
+            })
+            .filter(|p| p.iter().all(|c| c.is_finite()))
+            .collect::<Vec<_>>();
+        (!points.is_empty()).then_some(FaceRegion { points })
+    }
+
+    /// Horizontal distance from (x, y) to the nearest face point.
+    pub fn distance(&self, x: f64, y: f64) -> f64 {
+        self.points
+            .iter()
+            .map(|p| ((p[0] - x).powi(2) + (p[1] - y).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// A valid depth reading at continuous pixel (u, v), metres.
+pub fn depth_at(depth: &DepthImage, u: f64, v: f64) -> Option<f64> {
+    if !(u.is_finite() && v.is_finite()) || u < 0.0 || v < 0.0 {
+        return None;
+    }
+    let (col, row) = (u.floor() as usize, v.floor() as usize);
+    if col >= depth.width as usize || row >= depth.height as usize {
+        return None;
+    }
+    let d = f64::from(*depth.data.get(row * depth.width as usize + col)?);
+    (d.is_finite() && d > 0.0).then_some(d)
+}
+
+/// Whether the manipulation may run. `face`: `None` when the face is not known, which refuses everything.
+pub fn check(
+    envelope: &SafetyEnvelope,
+    m: &Manipulation,
+    face: Option<&FaceRegion>,
+) -> Result<(), Violation> {
+    let ws = &envelope.workspace;
+    let grasp = target_xy(&m.grasp, ws);
+    let release = target_xy(&m.release, ws);
+    let numbers = [
+        grasp.0,
+        grasp.1,
+        release.0,
+        release.1,
+        m.lift_m,
+        m.speed_mps,
+    ];
+    if !numbers.iter().all(|v| v.is_finite()) {
+        return Err(Violation::NotFinite(m.clone()));
+    }
+    let half = ws.size / 2.0 - envelope.margin_m;
+    for (which, (x, y)) in [("grasp", grasp), ("release", release)] {
+        if (x - ws.center_x).abs() > half || (y - ws.center_y).abs() > half {
+            return Err(Violation::OffBed {
+                which,
+                x,
+                y,
+                cx: ws.center_x,
+                cy: ws.center_y,
+                size: ws.size,
+                margin: envelope.margin_m,
+            });
+        }
+    }
+    if !(envelope.min_lift_m..=envelope.max_lift_m).contains(&m.lift_m) {
+        return Err(Violation::Lift {
+            lift: m.lift_m,
+            min: envelope.min_lift_m,
+            max: envelope.max_lift_m,
+        });
+    }
+    let face = face.ok_or(Violation::NoFace)?;
+    let d = face.distance(grasp.0, grasp.1);
+    if d < envelope.grasp_keep_out_m {
+        return Err(Violation::GraspNearFace {
+            x: grasp.0,
+            y: grasp.1,
+            distance: d,
+            keep_out: envelope.grasp_keep_out_m,
+        });
+    }
+    let d = face.distance(release.0, release.1);
+    if d < envelope.release_keep_out_m {
+        return Err(Violation::ReleaseOverFace {
+            x: release.0,
+            y: release.1,
+            distance: d,
+            keep_out: envelope.release_keep_out_m,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    fn envelope() -> SafetyEnvelope {
+        SafetyEnvelope {
+            workspace: Workspace {
+                center_x: 0.0,
+                center_y: 0.0,
+                size: 0.9,
+            },
+            margin_m: 0.0,
+            min_lift_m: 0.02,
+            max_lift_m: 0.4,
+            grasp_keep_out_m: 0.05,
+            release_keep_out_m: 0.1,
+        }
+    }
+
+    fn world(x: f64, y: f64) -> Target {
+        Target::World { x, y, z: 0.0 }
+    }
+
+    fn face() -> FaceRegion {
+        FaceRegion {
+            points: vec![[0.0, 0.3], [0.03, 0.32], [-0.03, 0.32]],
+        }
+    }
+
+    /// Property: over random manipulations, `check` passes exactly those that keep every rule — checked
+    /// against the rules written out independently here.
+    #[test]
+    fn random_manipulations_pass_only_when_every_rule_holds() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let (env, face) = (envelope(), face());
+        let (mut passed, mut refused) = (0, 0);
+        for _ in 0..20_000 {
+            let m = Manipulation {
+                grasp: world(rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6)),
+                release: if rng.random_bool(0.5) {
+                    world(rng.random_range(-0.6..0.6), rng.random_range(-0.6..0.6))
+                } else {
+                    Target::Grid {
+                        x: rng.random_range(-10.0..74.0),
+                        y: rng.random_range(-10.0..74.0),
+                    }
+                },
+                lift_m: rng.random_range(-0.1..0.6),
+                speed_mps: 0.3,
+            };
+            let (g, r) = (
+                target_xy(&m.grasp, &env.workspace),
+                target_xy(&m.release, &env.workspace),
+            );
+            let on_bed = |p: (f64, f64)| p.0.abs() <= 0.45 && p.1.abs() <= 0.45;
+            let near = |p: (f64, f64), k: f64| {
+                face.points
+                    .iter()
+                    .any(|f| ((f[0] - p.0).powi(2) + (f[1] - p.1).powi(2)).sqrt() < k)
+            };
+            let ok = on_bed(g)
+                && on_bed(r)
+                && (0.02..=0.4).contains(&m.lift_m)
+                && !near(g, 0.05)
+                && !near(r, 0.1);
+            let verdict = check(&env, &m, Some(&face));
+            assert_eq!(verdict.is_ok(), ok, "{m:?}: {verdict:?}");
+            if ok {
+                passed += 1;
+            } else {
+                refused += 1;
+            }
+            // Nothing passes without a known face.
+            assert_eq!(check(&env, &m, None).is_ok(), false);
+        }
+        assert!(
+            passed > 1000 && refused > 1000,
+            "{passed} passed, {refused} refused"
+        );
+    }
+
+    #[test]
+    fn each_rule_names_its_reason() {
+        let (env, face) = (envelope(), face());
+        let m = |g: (f64, f64), r: (f64, f64), lift: f64| Manipulation {
+            grasp: world(g.0, g.1),
+            release: world(r.0, r.1),
+            lift_m: lift,
+            speed_mps: 0.3,
+        };
+        assert!(check(&env, &m((0.0, 0.0), (0.0, -0.2), 0.1), Some(&face)).is_ok());
+        let e = check(&env, &m((0.0, 0.27), (0.0, -0.2), 0.1), Some(&face)).unwrap_err();
+        assert!(matches!(e, Violation::GraspNearFace { .. }), "{e}");
+        assert!(e.to_string().contains("from the face"));
+        let e = check(&env, &m((0.0, 0.0), (0.02, 0.25), 0.1), Some(&face)).unwrap_err();
+        assert!(matches!(e, Violation::ReleaseOverFace { .. }), "{e}");
+        let e = check(&env, &m((0.5, 0.0), (0.0, 0.0), 0.1), Some(&face)).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("grasp at (0.500, 0.000) m is off the bed"),
+            "{e}"
+        );
+        let e = check(&env, &m((0.0, 0.0), (0.0, -0.2), 0.5), Some(&face)).unwrap_err();
+        assert!(matches!(e, Violation::Lift { .. }), "{e}");
+        let e = check(&env, &m((f64::NAN, 0.0), (0.0, -0.2), 0.1), Some(&face)).unwrap_err();
+        assert!(matches!(e, Violation::NotFinite(_)), "{e}");
+    }
+}
