@@ -1,5 +1,5 @@
-use crate::{sim, DwPose};
-use std::path::Path;
+use crate::{sim, BlazePose, DwPose};
+use std::path::{Path, PathBuf};
 use tuck_api::{
     Context, Keypoints, Manifest, Node, NodeError, NodeResult, NodeType, Params, RgbImage, Status,
     Ty, Value,
@@ -19,12 +19,24 @@ enum Model {
         seed: u64,
     },
     DwPose(Box<DwPose>),
+    BlazePose(Box<BlazePose>),
 }
 
 impl DetectPose {
     pub const RGB: &'static str = "rgb";
     pub const TRUTH: &'static str = "truth";
     pub const KEYPOINTS: &'static str = "keypoints";
+    pub const BLAZEPOSE_DETECTOR: &'static str = "blazepose_detector";
+    pub const BLAZEPOSE_LANDMARK: &'static str = "blazepose_landmark";
+}
+
+/// A path parameter, or `default` when the tree leaves it empty.
+fn path_or(param: String, default: PathBuf) -> PathBuf {
+    if param.is_empty() {
+        default
+    } else {
+        PathBuf::from(param)
+    }
 }
 
 impl NodeType for DetectPose {
@@ -45,9 +57,19 @@ impl NodeType for DetectPose {
             "133 scored keypoints, image pixels",
         )
         .param("model", "pose.sim", "pose model")
-        .choices(&["pose.sim", "pose.dwpose"])
+        .choices(&["pose.sim", "pose.dwpose", "pose.blazepose"])
         .param("detector", "", "pose.dwpose: path of yolox_l.onnx")
         .param("pose", "", "pose.dwpose: path of dw-ll_ucoco_384.onnx")
+        .param(
+            Self::BLAZEPOSE_DETECTOR,
+            "",
+            "pose.blazepose: path of pose_detection.onnx; empty for the committed model",
+        )
+        .param(
+            Self::BLAZEPOSE_LANDMARK,
+            "",
+            "pose.blazepose: path of pose_landmark_full.onnx; empty for the committed model",
+        )
         .param(
             "noise_px",
             0.0,
@@ -70,6 +92,19 @@ impl NodeType for DetectPose {
                 let dw = DwPose::load(Path::new(&det), Path::new(&pose))
                     .map_err(|e| NodeError::Data(e.to_string()))?;
                 Model::DwPose(Box::new(dw))
+            }
+            "pose.blazepose" => {
+                let detector = path_or(
+                    p.get(Self::BLAZEPOSE_DETECTOR)?,
+                    crate::blazepose::default_detector_path(),
+                );
+                let landmark = path_or(
+                    p.get(Self::BLAZEPOSE_LANDMARK)?,
+                    crate::blazepose::default_landmark_path(),
+                );
+                let bp = BlazePose::load(&detector, &landmark)
+                    .map_err(|e| NodeError::Data(e.to_string()))?;
+                Model::BlazePose(Box::new(bp))
             }
             _ => Model::Sim {
                 noise_px: p.get::<f64>("noise_px")? as f32,
@@ -105,6 +140,19 @@ impl Node for DetectPose {
             Model::DwPose(dw) => {
                 let rgb: RgbImage = ctx.input(Self::RGB)?;
                 match dw
+                    .detect(&rgb)
+                    .map_err(|e| NodeError::Data(e.to_string()))?
+                {
+                    Some(k) => k,
+                    None => {
+                        ctx.log("no person found");
+                        return Ok(Status::Failure);
+                    }
+                }
+            }
+            Model::BlazePose(bp) => {
+                let rgb: RgbImage = ctx.input(Self::RGB)?;
+                match bp
                     .detect(&rgb)
                     .map_err(|e| NodeError::Data(e.to_string()))?
                 {

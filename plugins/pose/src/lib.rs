@@ -10,8 +10,13 @@
 //! 3. [`topdown`] + [`affine`]: the best box, padded ×1.25 and fixed to 3:4, warped to
 //!    288×384, as normalised RGB.
 //! 4. [`simcc`]: argmax per axis / 2, score = the smaller maximum, back through the crop.
+//!
+//! [`blazepose`] is the second model: MediaPipe's BlazePose (single person, 33 landmarks, of
+//! which 23 keypoints map onto COCO-WholeBody), with its weights committed in
+//! `models/blazepose/`.
 
 pub mod affine;
+pub mod blazepose;
 mod detect_pose;
 pub mod letterbox;
 pub mod nms;
@@ -26,6 +31,7 @@ use tuck_api::{Keypoint, Keypoints, RgbImage, WHOLEBODY_KEYPOINTS};
 use tuck_onnx::ndarray::{Array2, ArrayD, Axis, Ix2};
 use tuck_onnx::{Model, OnnxError, Signature, TensorSpec};
 
+pub use blazepose::BlazePose;
 pub use detect_pose::DetectPose;
 pub use nms::PersonBox;
 pub use topdown::Crop;
@@ -89,7 +95,7 @@ pub fn pose_signature() -> Signature {
         ))
 }
 
-/// What can go wrong loading or running DWPose. No person in view is not an error.
+/// What can go wrong loading or running DWPose or BlazePose. No person in view is not an error.
 #[derive(Debug, thiserror::Error)]
 pub enum PoseError {
     /// Loading or running a model failed; the message names the file.
@@ -106,6 +112,9 @@ pub enum PoseError {
     /// A person box too small or not finite to crop.
     #[error("cannot crop the pose model's input from person box {0:?}")]
     DegenerateBox(PersonBox),
+    /// A BlazePose region of interest that is empty or not finite.
+    #[error("cannot crop the pose model's input from region {0:?}")]
+    DegenerateRoi(blazepose::roi::Roi),
     /// A model returned something its signature promised it would not.
     #[error("{}: {detail}", .path.display())]
     UnexpectedOutput { path: PathBuf, detail: String },
@@ -215,7 +224,7 @@ impl DwPose {
     }
 }
 
-fn check_image(rgb: &RgbImage) -> Result<(), PoseError> {
+pub(crate) fn check_image(rgb: &RgbImage) -> Result<(), PoseError> {
     let expected = rgb.width as usize * rgb.height as usize * 3;
     if rgb.data.len() == expected {
         Ok(())
@@ -252,7 +261,7 @@ fn batch_item(
         .map_err(|e| unexpected(format!("output `{name}`: {e}")))
 }
 
-/// Registers the `DetectPose` node (models `pose.sim`, `pose.dwpose`).
+/// Registers the `DetectPose` node (models `pose.sim`, `pose.dwpose`, `pose.blazepose`).
 pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
     r.node::<DetectPose>()
 }

@@ -1,0 +1,433 @@
+//! BlazePose (MediaPipe Pose, "full" landmark model) for tuck: a single-person detector finds
+//! the body and its alignment points, a landmark model puts 33 landmarks on a rotated crop
+//! around it, and they are mapped onto COCO-WholeBody.
+//!
+//! The weights are committed (`plugins/pose/models/blazepose/`, converted from the mediapipe
+//! 0.10.21 wheel by `plugins/pose/scripts/convert_blazepose.py`), so unlike DWPose this model
+//! works out of the box. Pre- and post-processing follow MediaPipe's CPU graphs of that release
+//! (`pose_detection_cpu`, `pose_detection_to_roi`, `pose_landmark_by_roi_cpu`,
+//! `tensors_to_pose_landmarks_and_segmentation`), step by step:
+//!
+//! 1. [`roi::Roi::letterbox`] + [`roi::tensor`]: the image centred in a square, black
+//!    around it, to 224×224 RGB in [−1, 1].
+//! 2. [`anchors`] + [`detection`]: 2254 SSD anchors, boxes and 4 keypoints decoded at
+//!    scale 224, `sigmoid(clamp(logit, ±100)) ≥ 0.5`, weighted NMS at IoU 0.3; the best
+//!    detection, back in image pixels.
+//! 3. [`roi::Roi::from_alignment_points`]: a square on the mid-hip keypoint, side 2.5 × the
+//!    body-circle radius, rotated so the body points up; cut to 256×256 RGB in [0, 1] with the
+//!    edge pixels replicated outside the image.
+//! 4. [`landmarks`]: 33 landmarks (x, y, z, sigmoid visibility and presence), refined on the
+//!    heatmap (7×7 window), projected back through the crop. The pose-presence output (already
+//!    a probability) under 0.5 means no person.
+//! 5. [`wholebody`]: onto the COCO-WholeBody indices; score = visibility.
+//!
+//! Not reproduced from MediaPipe: the temporal parts (landmark smoothing, tracking the next
+//! frame's region from the auxiliary landmarks: every call is a still image), and the
+//! segmentation mask (computed by the model, not decoded).
+
+pub mod anchors;
+pub mod detection;
+pub mod landmarks;
+pub mod roi;
+pub mod wholebody;
+
+use std::path::{Path, PathBuf};
+
+use tuck_api::{Keypoints, RgbImage};
+use tuck_onnx::ndarray::{ArrayD, ArrayView, Axis, Dimension, Ix1, Ix2, Ix3};
+use tuck_onnx::{Model, OnnxError, Signature, TensorSpec};
+
+use crate::{check_image, PersonBox, PoseError};
+use anchors::{Anchor, ANCHOR_COUNT, DETECTOR_INPUT_SIZE};
+use detection::{Detection, DETECTION_KEYPOINTS, VALUES_PER_ANCHOR};
+use landmarks::{
+    Landmark, HEATMAP_KERNEL, HEATMAP_SIZE, LANDMARK_INPUT_SIZE, MIN_CONFIDENCE_TO_REFINE,
+    MODEL_LANDMARKS, POSE_LANDMARKS, VALUES_PER_LANDMARK,
+};
+use roi::{Border, Roi};
+
+/// Shown when a model file is missing.
+pub const BLAZEPOSE_HINT: &str =
+    "the BlazePose models are committed in plugins/pose/models/blazepose/ \
+     (rebuild them with `python3 plugins/pose/scripts/convert_blazepose.py`)";
+
+/// Both models' input name.
+pub const IMAGE_INPUT: &str = "image";
+/// The detector's outputs.
+pub const REGRESSORS: &str = "regressors";
+pub const CLASSIFICATORS: &str = "classificators";
+/// The landmark model's outputs, in signature order.
+pub const LANDMARKS: &str = "landmarks";
+pub const POSE_FLAG: &str = "pose_flag";
+pub const SEGMENTATION: &str = "segmentation";
+pub const HEATMAP: &str = "heatmap";
+pub const WORLD_LANDMARKS: &str = "world_landmarks";
+
+/// How much larger than the body circle's diameter the landmark crop is (`scale_x/y: 1.25`).
+pub const ROI_SCALE: f32 = 1.25;
+/// The detector's input range.
+pub const DETECTOR_RANGE: (f32, f32) = (-1.0, 1.0);
+/// The landmark model's input range.
+pub const LANDMARK_RANGE: (f32, f32) = (0.0, 1.0);
+
+/// `pose_detection.onnx`: `image` f32[1, 224, 224, 3] → `regressors` f32[1, 2254, 12],
+/// `classificators` f32[1, 2254, 1].
+pub fn detector_signature() -> Signature {
+    let side = Some(DETECTOR_INPUT_SIZE);
+    let anchors = Some(ANCHOR_COUNT);
+    Signature::new(BLAZEPOSE_HINT)
+        .input(TensorSpec::f32(
+            IMAGE_INPUT,
+            &[Some(1), side, side, Some(3)],
+        ))
+        .output(TensorSpec::f32(
+            REGRESSORS,
+            &[Some(1), anchors, Some(VALUES_PER_ANCHOR)],
+        ))
+        .output(TensorSpec::f32(
+            CLASSIFICATORS,
+            &[Some(1), anchors, Some(1)],
+        ))
+}
+
+/// `pose_landmark_full.onnx`: `image` f32[1, 256, 256, 3] → `landmarks` f32[1, 195],
+/// `pose_flag` f32[1, 1], `segmentation` f32[1, 256, 256, 1], `heatmap` f32[1, 64, 64, 39],
+/// `world_landmarks` f32[1, 117].
+pub fn landmark_signature() -> Signature {
+    let side = Some(LANDMARK_INPUT_SIZE);
+    let heat = Some(HEATMAP_SIZE);
+    Signature::new(BLAZEPOSE_HINT)
+        .input(TensorSpec::f32(
+            IMAGE_INPUT,
+            &[Some(1), side, side, Some(3)],
+        ))
+        .output(TensorSpec::f32(
+            LANDMARKS,
+            &[Some(1), Some(MODEL_LANDMARKS * VALUES_PER_LANDMARK)],
+        ))
+        .output(TensorSpec::f32(POSE_FLAG, &[Some(1), Some(1)]))
+        .output(TensorSpec::f32(
+            SEGMENTATION,
+            &[Some(1), side, side, Some(1)],
+        ))
+        .output(TensorSpec::f32(
+            HEATMAP,
+            &[Some(1), heat, heat, Some(MODEL_LANDMARKS)],
+        ))
+        .output(TensorSpec::f32(
+            WORLD_LANDMARKS,
+            &[Some(1), Some(MODEL_LANDMARKS * 3)],
+        ))
+}
+
+/// The committed models' folder (resolved at compile time: a plugin library has no other way
+/// to find the checkout it was built from).
+pub fn default_model_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("models")
+        .join("blazepose")
+}
+
+/// The committed `pose_detection.onnx`.
+pub fn default_detector_path() -> PathBuf {
+    default_model_dir().join("pose_detection.onnx")
+}
+
+/// The committed `pose_landmark_full.onnx`.
+pub fn default_landmark_path() -> PathBuf {
+    default_model_dir().join("pose_landmark_full.onnx")
+}
+
+/// Thresholds; the defaults are MediaPipe's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlazePoseThresholds {
+    /// A detection is kept when its score is at least this (`min_score_thresh`).
+    pub detection_score: f32,
+    /// Detections overlapping by more than this IoU are merged (`min_suppression_threshold`).
+    pub nms_iou: f32,
+    /// The landmark model's pose-presence probability must be at least this for a person
+    /// to count as found (`ThresholdingCalculator`).
+    pub pose_presence: f32,
+}
+
+impl Default for BlazePoseThresholds {
+    fn default() -> Self {
+        BlazePoseThresholds {
+            detection_score: detection::MIN_SCORE,
+            nms_iou: detection::NMS_IOU,
+            pose_presence: 0.5,
+        }
+    }
+}
+
+/// A person the detector found, in image pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseDetection {
+    /// The detector's box (for a cut-off body it covers only the visible part), with its score.
+    pub person: PersonBox,
+    /// The alignment keypoints: mid-hip, a point on the whole-body circle, mid-shoulder, a
+    /// point on the upper-body circle.
+    pub keypoints: [[f32; 2]; DETECTION_KEYPOINTS],
+}
+
+impl PoseDetection {
+    /// The landmark model's crop for this detection; `None` when its keypoints are degenerate.
+    pub fn roi(&self) -> Option<Roi> {
+        Roi::from_alignment_points(self.keypoints[0], self.keypoints[1], ROI_SCALE)
+    }
+}
+
+/// What the landmark model found in one region.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseLandmarks {
+    /// The region the landmark model saw.
+    pub roi: Roi,
+    /// The model's probability that a person is in it.
+    pub pose_presence: f32,
+    /// BlazePose's 33 landmarks, x and y in image pixels, z on the x scale.
+    pub landmarks: Vec<Landmark>,
+}
+
+/// The two BlazePose models, loaded and checked against their signatures.
+#[derive(Debug)]
+pub struct BlazePose {
+    detector: Model,
+    landmark: Model,
+    anchors: Vec<Anchor>,
+    pub thresholds: BlazePoseThresholds,
+}
+
+impl BlazePose {
+    /// Loads `pose_detection.onnx` and `pose_landmark_full.onnx` (or models with the same
+    /// signatures). A missing file, a file that is not a model, or a model with other inputs
+    /// or outputs is an error naming the file and the expected signature.
+    pub fn load(
+        detector_path: impl AsRef<Path>,
+        landmark_path: impl AsRef<Path>,
+    ) -> Result<BlazePose, OnnxError> {
+        Ok(BlazePose {
+            detector: Model::load(detector_path.as_ref(), &detector_signature())?,
+            landmark: Model::load(landmark_path.as_ref(), &landmark_signature())?,
+            anchors: anchors::anchors(),
+            thresholds: BlazePoseThresholds::default(),
+        })
+    }
+
+    /// Loads the committed models.
+    pub fn load_default() -> Result<BlazePose, OnnxError> {
+        BlazePose::load(default_detector_path(), default_landmark_path())
+    }
+
+    /// The COCO-WholeBody keypoints of the best-scoring person in `rgb` (see [`wholebody`]
+    /// for which of the 133 are filled), `None` when there is no person.
+    pub fn detect(&mut self, rgb: &RgbImage) -> Result<Option<Keypoints>, PoseError> {
+        Ok(self
+            .detect_landmarks(rgb)?
+            .map(|found| wholebody::to_wholebody(&found.landmarks)))
+    }
+
+    /// BlazePose's own 33 landmarks for the best-scoring person, `None` when the detector finds
+    /// nobody, its best detection gives no usable region, or the landmark model says there is
+    /// no person in that region.
+    pub fn detect_landmarks(&mut self, rgb: &RgbImage) -> Result<Option<PoseLandmarks>, PoseError> {
+        let Some(best) = self.people(rgb)?.into_iter().next() else {
+            return Ok(None);
+        };
+        // Degenerate alignment points can only come from the model, not the caller: nobody.
+        let Some(roi) = best.roi() else {
+            return Ok(None);
+        };
+        self.landmarks(rgb, &roi)
+    }
+
+    /// Every detection after the score threshold and weighted NMS, best first, in image pixels.
+    pub fn people(&mut self, rgb: &RgbImage) -> Result<Vec<PoseDetection>, PoseError> {
+        check_image(rgb)?;
+        let Some(letterbox) = Roi::letterbox(rgb.width, rgb.height) else {
+            return Ok(Vec::new());
+        };
+        let input = roi::tensor(
+            rgb,
+            &letterbox,
+            DETECTOR_INPUT_SIZE,
+            DETECTOR_RANGE,
+            Border::Zero,
+        )
+        .ok_or(PoseError::DegenerateRoi(letterbox))?;
+        let outputs = self
+            .detector
+            .run_f32(&[(IMAGE_INPUT, input.view().into_dyn())])?;
+        let regressors = batch_item::<Ix2>(&self.detector, &outputs, 0)?;
+        let classificators = batch_item::<Ix2>(&self.detector, &outputs, 1)?;
+        let found = detection::decode(
+            regressors,
+            classificators,
+            &self.anchors,
+            self.thresholds.detection_score,
+        );
+        Ok(detection::weighted_nms(found, self.thresholds.nms_iou)
+            .iter()
+            .map(|d| to_image(d, &letterbox))
+            .collect())
+    }
+
+    /// The landmark model on `roi` of `rgb`: `None` when its pose presence is under the
+    /// threshold. A degenerate region is an error.
+    pub fn landmarks(
+        &mut self,
+        rgb: &RgbImage,
+        roi: &Roi,
+    ) -> Result<Option<PoseLandmarks>, PoseError> {
+        check_image(rgb)?;
+        let input = roi::tensor(
+            rgb,
+            roi,
+            LANDMARK_INPUT_SIZE,
+            LANDMARK_RANGE,
+            Border::Replicate,
+        )
+        .ok_or(PoseError::DegenerateRoi(*roi))?;
+        let outputs = self
+            .landmark
+            .run_f32(&[(IMAGE_INPUT, input.view().into_dyn())])?;
+        let raw = batch_item::<Ix1>(&self.landmark, &outputs, 0)?;
+        let flag = batch_item::<Ix1>(&self.landmark, &outputs, 1)?;
+        let heatmap = batch_item::<Ix3>(&self.landmark, &outputs, 3)?;
+        let pose_presence = flag.iter().next().copied().unwrap_or(0.0);
+        if pose_presence.is_nan() || pose_presence < self.thresholds.pose_presence {
+            return Ok(None);
+        }
+        let raw: Vec<f32> = raw.iter().copied().collect();
+        let mut all = landmarks::decode(&raw).ok_or_else(|| PoseError::UnexpectedOutput {
+            path: self.landmark.path().to_path_buf(),
+            detail: format!("`{LANDMARKS}` has {} values", raw.len()),
+        })?;
+        landmarks::refine_from_heatmap(&mut all, heatmap, HEATMAP_KERNEL, MIN_CONFIDENCE_TO_REFINE);
+        all.truncate(POSE_LANDMARKS);
+        Ok(Some(PoseLandmarks {
+            roi: *roi,
+            pose_presence,
+            landmarks: landmarks::project(&all, roi),
+        }))
+    }
+}
+
+/// A detection from detector-tensor coordinates to image pixels (the letterbox undone).
+fn to_image(d: &Detection, letterbox: &Roi) -> PoseDetection {
+    let (x0, y0) = letterbox.tensor_to_image(d.x_min, d.y_min);
+    let (x1, y1) = letterbox.tensor_to_image(d.x_max, d.y_max);
+    let keypoints = d.keypoints.map(|[u, v]| {
+        let (x, y) = letterbox.tensor_to_image(u, v);
+        [x, y]
+    });
+    PoseDetection {
+        person: PersonBox {
+            x0,
+            y0,
+            x1,
+            y1,
+            score: d.score,
+        },
+        keypoints,
+    }
+}
+
+/// Output `index` with its batch axis dropped, as a `D` view. `run_f32` has already checked the
+/// shapes against the signature; this turns a broken promise into an error, not a panic.
+fn batch_item<'a, D: Dimension>(
+    model: &Model,
+    outputs: &'a [(String, ArrayD<f32>)],
+    index: usize,
+) -> Result<ArrayView<'a, f32, D>, PoseError> {
+    let unexpected = |detail: String| PoseError::UnexpectedOutput {
+        path: model.path().to_path_buf(),
+        detail,
+    };
+    let (name, array) = outputs
+        .get(index)
+        .ok_or_else(|| unexpected(format!("output {index} is missing")))?;
+    if array.ndim() == 0 || array.shape()[0] != 1 {
+        return Err(unexpected(format!(
+            "output `{name}` has shape {:?}, expected a batch of 1",
+            array.shape()
+        )));
+    }
+    array
+        .index_axis(Axis(0), 0)
+        .into_dimensionality::<D>()
+        .map_err(|e| unexpected(format!("output `{name}`: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn signatures_are_the_converted_models() {
+        assert_eq!(
+            detector_signature().to_string(),
+            "(image: f32[1, 224, 224, 3]) -> (regressors: f32[1, 2254, 12], classificators: f32[1, 2254, 1])"
+        );
+        assert_eq!(
+            landmark_signature().to_string(),
+            "(image: f32[1, 256, 256, 3]) -> (landmarks: f32[1, 195], pose_flag: f32[1, 1], \
+             segmentation: f32[1, 256, 256, 1], heatmap: f32[1, 64, 64, 39], world_landmarks: f32[1, 117])"
+        );
+    }
+
+    #[test]
+    fn the_default_models_are_the_committed_files() {
+        assert!(
+            default_detector_path().is_file(),
+            "{}",
+            default_detector_path().display()
+        );
+        assert!(
+            default_landmark_path().is_file(),
+            "{}",
+            default_landmark_path().display()
+        );
+    }
+
+    #[test]
+    fn detections_come_back_through_the_letterbox() {
+        // 400×200: the square is 400 wide, centred, so the tensor's top is 100 px above.
+        let letterbox = Roi::letterbox(400, 200).unwrap();
+        let d = Detection {
+            score: 0.8,
+            x_min: 0.25,
+            y_min: 0.25,
+            x_max: 0.75,
+            y_max: 0.5,
+            keypoints: [[0.5, 0.5], [0.5, 0.25], [0.0, 0.0], [1.0, 1.0]],
+        };
+        let p = to_image(&d, &letterbox);
+        assert_eq!(
+            (
+                p.person.x0,
+                p.person.y0,
+                p.person.x1,
+                p.person.y1,
+                p.person.score
+            ),
+            (100.0, 0.0, 300.0, 100.0, 0.8)
+        );
+        assert_eq!(
+            p.keypoints,
+            [[200.0, 100.0], [200.0, 0.0], [0.0, -100.0], [400.0, 300.0]]
+        );
+        // Its crop: centred on the hips, 2 × 100 px radius × 1.25, upright.
+        let roi = p.roi().unwrap();
+        assert_eq!(
+            (roi.center, roi.width, roi.height),
+            ([200.0, 100.0], 250.0, 250.0)
+        );
+        assert!(roi.rotation.abs() < 1e-6);
+    }
+
+    #[test]
+    fn blazepose_can_move_between_threads() {
+        fn assert_send_sync<T: Send + Sync>() {}
+        assert_send_sync::<BlazePose>();
+    }
+}
