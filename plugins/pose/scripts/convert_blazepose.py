@@ -31,9 +31,10 @@ What it does:
                -> landmarks f32[1,195], pose_flag f32[1,1], segmentation f32[1,256,256,1],
                   heatmap f32[1,64,64,39], world_landmarks f32[1,117]
 5. Verifies each ONNX file under ONNX Runtime against the .tflite under the TFLite interpreter
-   (reference kernels, no XNNPACK delegate) on the committed test photograph (letterboxed as the
-   Rust pipeline does) and on seeded random inputs, prints the largest absolute difference per
-   output, and fails above TOLERANCE.
+   (reference kernels, no XNNPACK delegate) on the committed test photograph (resized into the
+   input square with tf.image.resize_with_pad: a real image, not the Rust pipeline's exact
+   tensor) and on three seeded random inputs, prints the largest absolute difference per output,
+   and fails where it exceeds TOLERANCE of that output's scale.
 6. Writes the files to plugins/pose/models/blazepose/ and prints their SHA-256 (also recorded in
    that folder's LICENSE).
 """
@@ -297,8 +298,8 @@ def convert(tflite: Path, onnx_path: Path, input_name: str, output_names: list[s
 
 
 def photo_input(size: int, lo: float, hi: float):
-    """The test photograph as the Rust pipeline feeds it: letterboxed (centred, black border)
-    into a `size` square, values scaled to [lo, hi], NHWC."""
+    """The test photograph letterboxed (centred, black border) into a `size` square, values
+    scaled to [lo, hi], NHWC: like the Rust pipeline's detector input, resampled differently."""
     import numpy as np
     import tensorflow as tf
 
