@@ -28,6 +28,27 @@ pub struct SimBackend {
     failed: Option<String>,
     stamp_s: f64,
     pub actions: u32,
+    /// The limbs on the quilt when the episode began (ground truth, for the episode report).
+    initial_limbs: Vec<Limb>,
+}
+
+/// A limb as reports name it: `right_leg`.
+pub fn limb_name(limb: Limb) -> &'static str {
+    match limb {
+        Limb::LeftArm => "left_arm",
+        Limb::RightArm => "right_arm",
+        Limb::LeftLeg => "left_leg",
+        Limb::RightLeg => "right_leg",
+    }
+}
+
+fn limb_list(limbs: &[Limb]) -> Value {
+    Value::List(
+        limbs
+            .iter()
+            .map(|&l| Value::Text(limb_name(l).into()))
+            .collect(),
+    )
 }
 
 impl SimBackend {
@@ -37,6 +58,7 @@ impl SimBackend {
         let world = World::from_scenario(&s, options.seed, ClothParams::default())
             .map_err(BackendError::Rejected)?;
         Ok(SimBackend {
+            initial_limbs: world.limbs_on_quilt(),
             world,
             motion: None,
             failed: None,
@@ -218,6 +240,14 @@ impl Backend for SimBackend {
             ("face_covered".to_string(), Value::Bool(cov.face_covered)),
             ("coverage".to_string(), Value::Map(parts)),
             ("actions".to_string(), Value::Int(i64::from(self.actions))),
+            (
+                "interferences_initial".to_string(),
+                limb_list(&self.initial_limbs),
+            ),
+            (
+                "interferences_final".to_string(),
+                limb_list(&self.world.limbs_on_quilt()),
+            ),
         ])
     }
 }

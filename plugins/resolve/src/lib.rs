@@ -4,15 +4,19 @@
 mod execute;
 pub mod geometry;
 mod observe;
+mod plan_resolution;
+pub mod primitives;
 pub mod safety;
 
 pub use execute::Execute;
 pub use observe::Observe;
+pub use plan_resolution::PlanResolution;
 
 use tuck_api::{RegisterError, Registrar};
 
 pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
     r.node::<Observe>()?;
     r.node::<Execute>()?;
+    r.node::<PlanResolution>()?;
     Ok(())
 }

@@ -1,0 +1,124 @@
+//! The `PlanResolution` node: the primitive for one detected interference, as a plan for `Execute`.
+
+use crate::primitives::{resolve, LegPull, PrimitiveParams, View};
+use tuck_api::{
+    Camera, Context, DepthImage, Interference, Keypoints, Manifest, Mask, Node, NodeError,
+    NodeResult, NodeType, Params, Plan, Status, Ty, Value, Workspace,
+};
+
+pub struct PlanResolution {
+    params: PrimitiveParams,
+    arms_first: bool,
+}
+
+impl NodeType for PlanResolution {
+    fn manifest() -> Manifest {
+        let d = PrimitiveParams::default();
+        Manifest::action(
+            "PlanResolution",
+            "the paper's primitive for one interference (upper limb: drag both sides of the arm downwards past its lowest point; lower limb: pull both sides of the leg along it)",
+        )
+        .input("interferences", Ty::Interferences, "RecognizeState's list")
+        .input("keypoints", Ty::Keypoints, "the infant's keypoints")
+        .input("depth", Ty::Depth, "depth image")
+        .input("camera", Ty::Camera, "the camera")
+        .input("quilt_mask", Ty::Mask, "the quilt")
+        .input("infant_mask", Ty::Mask, "the infant")
+        .input("workspace", Ty::Workspace, "the bed (releases stay on it)")
+        .output("plan", Ty::Plan, "the manipulations, world coordinates")
+        .output("limb", Ty::Text, "the limb the plan frees")
+        .param(
+            "side_offset_m",
+            d.side_offset_m,
+            "grasps this far to each side of the limb",
+        )
+        .range(0.01, 0.3)
+        .param(
+            "overshoot_m",
+            d.overshoot_m,
+            "arms: release this far past the arm's lowest point",
+        )
+        .range(0.0, 0.5)
+        .param(
+            "grasp_back_m",
+            d.grasp_back_m,
+            "arms: grasps this far up the arm from its lowest point",
+        )
+        .range(0.0, 0.3)
+        .param("pull_m", d.pull_m, "legs: pull the quilt this far along the leg")
+        .range(0.02, 0.6)
+        .param("pull", "toes", "legs: pull along the leg past the toes, toward the head, or outward")
+        .choices(&["toes", "head", "outward"])
+        .param("lift_m", d.lift_m, "gripper altitude while moving")
+        .range(0.02, 0.4)
+        .param("speed_mps", d.speed_mps, "gripper speed")
+        .range(0.05, 1.0)
+        .param(
+            "arms_first",
+            true,
+            "resolve arms before legs (an arm over the quilt's top edge blocks the spreading most)",
+        )
+    }
+
+    fn create(p: &Params) -> Result<Self, NodeError> {
+        Ok(PlanResolution {
+            params: PrimitiveParams {
+                side_offset_m: p.get("side_offset_m")?,
+                overshoot_m: p.get("overshoot_m")?,
+                grasp_back_m: p.get("grasp_back_m")?,
+                pull_m: p.get("pull_m")?,
+                pull: match p.get::<String>("pull")?.as_str() {
+                    "head" => LegPull::Head,
+                    "outward" => LegPull::Outward,
+                    _ => LegPull::Toes,
+                },
+                lift_m: p.get("lift_m")?,
+                speed_mps: p.get("speed_mps")?,
+                ..PrimitiveParams::default()
+            },
+            arms_first: p.get("arms_first")?,
+        })
+    }
+}
+
+impl Node for PlanResolution {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        let mut list: Vec<Interference> = ctx.input("interferences")?;
+        if list.is_empty() {
+            ctx.log("no interference to resolve");
+            return Ok(Status::Failure);
+        }
+        if self.arms_first {
+            list.sort_by_key(|i| !i.limb.is_upper());
+        }
+        let (keypoints, depth, camera, quilt, infant): (Keypoints, DepthImage, Camera, Mask, Mask) = (
+            ctx.input("keypoints")?,
+            ctx.input("depth")?,
+            ctx.input("camera")?,
+            ctx.input("quilt_mask")?,
+            ctx.input("infant_mask")?,
+        );
+        let workspace: Workspace = ctx.input("workspace")?;
+        let view = View {
+            camera: &camera,
+            depth: &depth,
+            keypoints: &keypoints,
+            quilt: &quilt,
+            infant: &infant,
+            workspace: &workspace,
+        };
+        let target = &list[0];
+        match resolve(&view, target, &self.params) {
+            Ok(steps) => {
+                ctx.log(&format!("{:?}: {} manipulations", target.limb, steps.len()));
+                ctx.output("plan", Value::Plan(Plan { steps }))?;
+                ctx.output("limb", Value::Text(format!("{:?}", target.limb)))?;
+                Ok(Status::Success)
+            }
+            Err(e) => {
+                ctx.log(&format!("{:?}: {e}", target.limb));
+                Ok(Status::Failure)
+            }
+        }
+    }
+}
