@@ -270,7 +270,7 @@ mod tests {
                 refused += 1;
             }
             // Nothing passes without a known face.
-            assert_eq!(check(&env, &m, None).is_ok(), false);
+            assert!(check(&env, &m, None).is_err());
         }
         assert!(
             passed > 1000 && refused > 1000,
