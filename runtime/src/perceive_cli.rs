@@ -35,7 +35,8 @@ pub struct PerceiveArgs {
     /// segment.sam: the exported prompt decoder.
     #[arg(long)]
     sam_decoder: Option<PathBuf>,
-    /// pose.sim (ground truth with noise).
+    /// pose.sim (ground truth with noise) or pose.blazepose (the committed MediaPipe weights; it rarely
+    /// finds the simulator's faceless mannequin).
     #[arg(long, default_value = "pose.sim")]
     pose: String,
     /// pose.sim: keypoint noise, pixels (standard deviation).
@@ -122,7 +123,17 @@ fn keypoints(args: &PerceiveArgs, obs: &Observation, seed: u64) -> Result<Keypoi
             Some(Value::Keypoints(k)) => Ok(tuck_pose::sim::perturb(k, args.noise_px, 0.0, seed)),
             _ => Err("pose.sim needs a backend with ground truth (sim)".into()),
         },
-        other => Err(format!("unknown --pose {other:?}: pose.sim")),
+        "pose.blazepose" => {
+            let mut model =
+                tuck_pose::blazepose::BlazePose::load_default().map_err(|e| e.to_string())?;
+            model
+                .detect(&obs.rgb)
+                .map_err(|e| e.to_string())?
+                .ok_or_else(|| "pose.blazepose found no person".to_string())
+        }
+        other => Err(format!(
+            "unknown --pose {other:?}: pose.sim or pose.blazepose"
+        )),
     }
 }
 
@@ -291,10 +302,15 @@ pub fn run(args: PerceiveArgs) -> Result<(), String> {
     let mut results = results.into_inner().expect("results");
     results.sort_by_key(|(i, _)| *i);
     let mut outcomes = Vec::new();
+    let mut errors = 0;
     for (i, r) in results {
         match r {
             Ok(o) => outcomes.push(o),
-            Err(e) => return Err(format!("{} seed {}: {e}", jobs[i].0, jobs[i].1)),
+            // One frame the pipeline cannot read (no person found) does not void the sweep.
+            Err(e) => {
+                errors += 1;
+                eprintln!("  {} seed {}: {e}", jobs[i].0, jobs[i].1);
+            }
         }
     }
     println!(
@@ -337,6 +353,7 @@ pub fn run(args: PerceiveArgs) -> Result<(), String> {
     let ratio = |a: usize, b: usize| if b == 0 { 1.0 } else { a as f64 / b as f64 };
     let summary = json!({
         "episodes": outcomes.len(),
+        "errors": errors,
         "pose": args.pose, "segment": args.segment,
         "infant_iou": mean(outcomes.iter().filter_map(|o| o.infant_iou)),
         "quilt_iou": mean(outcomes.iter().filter_map(|o| o.quilt_iou)),

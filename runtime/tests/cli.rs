@@ -404,3 +404,38 @@ fn sim_scenarios_lists_the_papers_cases_and_render_writes_pngs() {
         assert!(info.width >= 64 && info.height >= 64, "{file}");
     }
 }
+
+#[test]
+fn perceive_json_reports_the_interferences_and_mask_ious_and_writes_the_overlay() {
+    let out_dir = log_dir("perceive_overlay");
+    let out = tuck(&[
+        "perceive",
+        "--scenario",
+        "right_foot",
+        "--seed",
+        "1",
+        "--json",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j = last_json_line(&out);
+    assert_eq!(j["interferences"], serde_json::json!(["right_leg"]), "{j}");
+    assert_eq!(
+        j["truth_interferences"],
+        serde_json::json!(["right_leg"]),
+        "{j}"
+    );
+    assert!(j["infant_iou"].as_f64().unwrap() > 0.95, "{j}");
+    assert!(j["quilt_iou"].as_f64().unwrap() > 0.95, "{j}");
+    let png = out_dir.join("right_foot_seed1_perception.png");
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000, "{png:?}");
+
+    let bad = tuck(&["perceive", "--scenario", "no_such_scenario"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no_such_scenario"));
+}
