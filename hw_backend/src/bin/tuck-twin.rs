@@ -1,0 +1,106 @@
+//! `tuck-twin`: the simulator served over the robot's zenoh protocol (see hw_backend/PROTOCOL.md).
+//!
+//! Prints one JSON line when it is ready — `{"ready":true,"robot":…,"locators":[…]}` — then serves until
+//! Ctrl-C. `--listen tcp/127.0.0.1:0` picks a free port; the ready line says which.
+
+use clap::Parser;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::mpsc;
+use tuck_hw::link::{endpoint_list, LinkOptions};
+use tuck_hw::twin::{Twin, TwinOptions};
+
+#[derive(Parser)]
+#[command(
+    name = "tuck-twin",
+    version,
+    about = "tuck's simulator served over the robot's zenoh protocol"
+)]
+struct Args {
+    /// Scenario name (`tuck sim scenarios` lists them).
+    #[arg(long)]
+    scenario: String,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Endpoints to listen on, comma-separated (nothing else is listened on).
+    #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+    listen: String,
+    /// Endpoints to connect to, comma-separated (e.g. a router).
+    #[arg(long, default_value = "")]
+    connect: String,
+    /// Robot id: keys live under tuck/<robot>/.
+    #[arg(long, default_value = "robot")]
+    robot: String,
+    /// A zenoh JSON5 config file, read first.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// `user:password` lines: only peers presenting one of these may connect (zenoh usrpwd auth).
+    #[arg(long, value_name = "FILE")]
+    users: Option<PathBuf>,
+    /// One `user:password` line this twin presents when it connects out.
+    #[arg(long, value_name = "FILE")]
+    credentials: Option<PathBuf>,
+    /// Camera frames per second.
+    #[arg(long, default_value_t = 10.0)]
+    fps: f64,
+    /// Wall seconds per simulated second while the arm moves (1: real time; 0: as fast as it computes).
+    #[arg(long, default_value_t = 0.0)]
+    pace: f64,
+    /// Serve no arm (a camera-only robot).
+    #[arg(long)]
+    no_arm: bool,
+    /// Serve no ground truth.
+    #[arg(long)]
+    no_truth: bool,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    if !(args.pace >= 0.0 && args.pace.is_finite()) {
+        eprintln!("error: --pace must be ≥ 0");
+        return ExitCode::from(2);
+    }
+    let options = TwinOptions {
+        robot: args.robot.clone(),
+        link: LinkOptions {
+            config: args.config,
+            connect: endpoint_list(&args.connect),
+            listen: endpoint_list(&args.listen),
+            mode: None,
+            multicast: false,
+            credentials: args.credentials,
+            users: args.users,
+        },
+        fps: args.fps,
+        pace: args.pace,
+        arm: !args.no_arm,
+        truth: !args.no_truth,
+        ..TwinOptions::new(&args.scenario, args.seed)
+    };
+    let twin = match Twin::serve(options) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let ready = serde_json::json!({
+        "ready": true,
+        "robot": args.robot,
+        "scenario": args.scenario,
+        "seed": args.seed,
+        "locators": twin.locators(),
+    });
+    println!("{ready}");
+    let _ = std::io::stdout().flush();
+    let (tx, rx) = mpsc::channel();
+    if let Err(e) = ctrlc::set_handler(move || {
+        let _ = tx.send(());
+    }) {
+        eprintln!("warning: no Ctrl-C handler: {e}");
+    }
+    let _ = rx.recv();
+    drop(twin);
+    ExitCode::SUCCESS
+}

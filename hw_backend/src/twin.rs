@@ -1,0 +1,579 @@
+//! The digital twin: tuck's simulator (`SimBackend`) served over exactly the robot's protocol, so the hardware
+//! path is tested end to end. One zenoh session carries two nodes, each with its liveliness token: the camera
+//! (frames at a set rate) and the arm (the execute queryable, the e-stop subscriber, the state publisher).
+//! Two twin-only queryables add what a simulator has and a robot has not: ground truth and the episode score.
+//!
+//! Frames. The twin renders a frame when the world has changed and the arm is at rest, and republishes it at the
+//! set rate with a fresh `seq` and stamp (the world is static between manipulations, so the image is still
+//! true). While the arm moves the camera sends nothing: rendering mid-motion at wall-clock times would make the
+//! simulated sensor noise, and with it perception, depend on timing; this way a run over the twin is as
+//! deterministic as one on the simulator.
+
+use crate::link::LinkOptions;
+use crate::protocol::{
+    self, ArmMode, ArmState, CameraInfo, Encoding, ExecuteReply, ExecuteRequest, ExecuteStatus,
+    FrameHeader, Keys, Report, Truth, TruthRequest,
+};
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+use tuck_api::{Backend, BackendOptions, Manipulation, Motion, Target, Value};
+use tuck_sim::SimBackend;
+use zenoh::bytes::ZBytes;
+use zenoh::qos::CongestionControl;
+use zenoh::query::Query;
+use zenoh::{Session, Wait};
+
+/// Simulated seconds per `SimBackend::poll` (its slice), for pacing.
+const SLICE_S: f64 = 0.25;
+
+#[derive(Clone, Debug)]
+pub struct TwinOptions {
+    pub scenario: String,
+    pub seed: u64,
+    pub robot: String,
+    pub link: LinkOptions,
+    /// Camera frames per second.
+    pub fps: f64,
+    /// Wall seconds per simulated second while the arm moves (1 = real time, 0 = as fast as it computes).
+    pub pace: f64,
+    /// Serve the arm (false: a camera-only robot, for the 'unavailable' path).
+    pub arm: bool,
+    /// Serve ground truth on `twin/truth`.
+    pub truth: bool,
+}
+
+impl TwinOptions {
+    pub fn new(scenario: &str, seed: u64) -> TwinOptions {
+        TwinOptions {
+            scenario: scenario.into(),
+            seed,
+            robot: "robot".into(),
+            link: LinkOptions::default(),
+            fps: 10.0,
+            pace: 0.0,
+            arm: true,
+            truth: true,
+        }
+    }
+}
+
+/// The latest render and the first frame `seq` published from it.
+struct Render {
+    rgb: ZBytes,
+    depth: ZBytes,
+    info: CameraInfo,
+    width: u32,
+    height: u32,
+    truth: BTreeMap<String, Value>,
+    first_seq: Option<u64>,
+}
+
+struct WorldState {
+    sim: SimBackend,
+    /// The world changed since `render`.
+    dirty: bool,
+    moving: Option<(u64, f32)>,
+    render: Option<Render>,
+    seq: u64,
+}
+
+struct Shared {
+    world: Mutex<WorldState>,
+    epoch: Instant,
+    estop: AtomicBool,
+    quit: AtomicBool,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, WorldState> {
+        self.world.lock().unwrap_or_else(|p| p.into_inner())
+    }
+    fn now_ns(&self) -> u64 {
+        self.epoch.elapsed().as_nanos() as u64
+    }
+}
+
+/// A running twin; dropping it stops its threads and closes the session.
+pub struct Twin {
+    session: Session,
+    shared: Arc<Shared>,
+    threads: Vec<JoinHandle<()>>,
+    _keep: Vec<Box<dyn std::any::Any + Send + Sync>>,
+}
+
+fn render(sim: &mut SimBackend) -> Result<Render, String> {
+    let obs = sim.observe().map_err(|e| e.to_string())?;
+    Ok(Render {
+        width: obs.rgb.width,
+        height: obs.rgb.height,
+        rgb: ZBytes::from(obs.rgb.data),
+        depth: ZBytes::from(protocol::depth_to_bytes(&obs.depth.data)),
+        info: CameraInfo {
+            seq: 0,
+            stamp_ns: 0,
+            camera: obs.camera,
+            workspace: obs.workspace,
+        },
+        truth: obs.ground_truth,
+        first_seq: None,
+    })
+}
+
+/// Renders the world as it is now into the frame the camera republishes.
+fn rerender(w: &mut WorldState) {
+    match render(&mut w.sim) {
+        Ok(r) => w.render = Some(r),
+        Err(e) => eprintln!("tuck-twin: render failed: {e}"),
+    }
+    w.dirty = false;
+}
+
+impl Twin {
+    pub fn serve(options: TwinOptions) -> Result<Twin, String> {
+        let keys = Keys::new(&options.robot)?;
+        if !(options.fps > 0.0 && options.fps <= 100.0) {
+            return Err(format!("fps {} must be in (0, 100]", options.fps));
+        }
+        let sim = SimBackend::new(&BackendOptions {
+            scenario: Some(options.scenario.clone()),
+            seed: options.seed,
+            settings: BTreeMap::new(),
+        })
+        .map_err(|e| format!("scenario `{}`: {e}", options.scenario))?;
+        let config = options.link.to_config()?;
+        let session = zenoh::open(config)
+            .wait()
+            .map_err(|e| format!("cannot open the zenoh session: {e}"))?;
+        let mut world = WorldState {
+            sim,
+            dirty: true,
+            moving: None,
+            render: None,
+            seq: 0,
+        };
+        rerender(&mut world);
+        let shared = Arc::new(Shared {
+            world: Mutex::new(world),
+            epoch: Instant::now(),
+            estop: AtomicBool::new(false),
+            quit: AtomicBool::new(false),
+        });
+        let zerr = |what: &str| {
+            let what = what.to_string();
+            move |e: zenoh::Error| format!("{what}: {e}")
+        };
+        let mut keep: Vec<Box<dyn std::any::Any + Send + Sync>> = Vec::new();
+        let mut threads = Vec::new();
+
+        // The camera node.
+        keep.push(Box::new(
+            session
+                .liveliness()
+                .declare_token(keys.camera_alive())
+                .wait()
+                .map_err(zerr("camera token"))?,
+        ));
+        let publisher = |key: String| {
+            session
+                .declare_publisher(key.clone())
+                .congestion_control(CongestionControl::Block)
+                .wait()
+                .map_err(zerr(&key))
+        };
+        let (rgb_pub, depth_pub, info_pub) = (
+            publisher(keys.rgb())?,
+            publisher(keys.depth())?,
+            publisher(keys.info())?,
+        );
+        {
+            let shared = shared.clone();
+            let period = Duration::from_secs_f64(1.0 / options.fps);
+            threads.push(std::thread::spawn(move || {
+                let mut next = Instant::now();
+                while !shared.quit.load(Ordering::SeqCst) {
+                    let frame = {
+                        let mut w = shared.lock();
+                        if w.moving.is_none() && w.dirty {
+                            rerender(&mut w);
+                        }
+                        if w.moving.is_some() {
+                            None
+                        } else {
+                            w.seq += 1;
+                            let seq = w.seq;
+                            let stamp_ns = shared.now_ns();
+                            w.render.as_mut().map(|r| {
+                                r.first_seq.get_or_insert(seq);
+                                let mut info = r.info.clone();
+                                info.seq = seq;
+                                info.stamp_ns = stamp_ns;
+                                let header = |encoding| FrameHeader {
+                                    seq,
+                                    stamp_ns,
+                                    width: r.width,
+                                    height: r.height,
+                                    encoding,
+                                };
+                                (
+                                    r.rgb.clone(),
+                                    header(Encoding::Rgb8),
+                                    r.depth.clone(),
+                                    header(Encoding::DepthF32Le),
+                                    info,
+                                )
+                            })
+                        }
+                    };
+                    if let Some((rgb, rgb_header, depth, depth_header, info)) = frame {
+                        let _ = info_pub.put(protocol::encode(&info)).wait();
+                        let _ = depth_pub
+                            .put(depth)
+                            .attachment(protocol::encode(&depth_header))
+                            .wait();
+                        let _ = rgb_pub
+                            .put(rgb)
+                            .attachment(protocol::encode(&rgb_header))
+                            .wait();
+                    }
+                    next += period;
+                    let now = Instant::now();
+                    if next > now {
+                        std::thread::sleep(next - now);
+                    } else {
+                        next = now;
+                    }
+                }
+            }));
+        }
+
+        // The arm node.
+        if options.arm {
+            keep.push(Box::new(
+                session
+                    .liveliness()
+                    .declare_token(keys.arm_alive())
+                    .wait()
+                    .map_err(zerr("arm token"))?,
+            ));
+            let state_pub = Arc::new(
+                session
+                    .declare_publisher(keys.arm_state())
+                    .wait()
+                    .map_err(zerr("arm state"))?,
+            );
+            {
+                let shared = shared.clone();
+                keep.push(Box::new(
+                    session
+                        .declare_subscriber(keys.estop())
+                        .callback(move |sample| {
+                            if protocol::decode::<protocol::EStop>(
+                                &sample.payload().to_bytes(),
+                                "e-stop",
+                            )
+                            .is_ok()
+                            {
+                                shared.estop.store(true, Ordering::SeqCst);
+                            }
+                        })
+                        .wait()
+                        .map_err(zerr("e-stop"))?,
+                ));
+            }
+            let busy = Arc::new(AtomicBool::new(false));
+            let (tx, rx) = mpsc::channel::<(Query, ExecuteRequest)>();
+            {
+                let busy = busy.clone();
+                let shared = shared.clone();
+                keep.push(Box::new(
+                    session
+                        .declare_queryable(keys.execute())
+                        .callback(move |query| {
+                            let decoded = query
+                                .payload()
+                                .ok_or_else(|| "execute request without a payload".to_string())
+                                .and_then(|p| {
+                                    protocol::decode::<ExecuteRequest>(
+                                        &p.to_bytes(),
+                                        "execute request",
+                                    )
+                                    .map_err(|e| e.to_string())
+                                });
+                            let reject = |id, reason: String| {
+                                reply(&query, id, shared.now_ns(), ExecuteStatus::Rejected(reason))
+                            };
+                            match decoded {
+                                Err(e) => reject(0, e),
+                                Ok(req) if busy.swap(true, Ordering::SeqCst) => reject(
+                                    req.id,
+                                    "the arm is busy with another manipulation".into(),
+                                ),
+                                Ok(req) => {
+                                    let _ = tx.send((query, req));
+                                }
+                            }
+                        })
+                        .wait()
+                        .map_err(zerr("execute"))?,
+                ));
+            }
+            {
+                let shared = shared.clone();
+                let state_pub = state_pub.clone();
+                let pace = options.pace;
+                threads.push(std::thread::spawn(move || {
+                    while let Ok((query, req)) = rx.recv() {
+                        execute(&shared, &query, &req, pace, &|mode| {
+                            let _ = state_pub
+                                .put(protocol::encode(&ArmState {
+                                    stamp_ns: shared.now_ns(),
+                                    mode,
+                                }))
+                                .wait();
+                        });
+                        drop(query);
+                        busy.store(false, Ordering::SeqCst);
+                    }
+                }));
+            }
+            {
+                // The state heartbeat.
+                let shared = shared.clone();
+                threads.push(std::thread::spawn(move || {
+                    while !shared.quit.load(Ordering::SeqCst) {
+                        let mode = match shared.lock().moving {
+                            Some((id, progress)) => ArmMode::Moving { id, progress },
+                            None => ArmMode::Idle,
+                        };
+                        let _ = state_pub
+                            .put(protocol::encode(&ArmState {
+                                stamp_ns: shared.now_ns(),
+                                mode,
+                            }))
+                            .wait();
+                        for _ in 0..10 {
+                            if shared.quit.load(Ordering::SeqCst) {
+                                break;
+                            }
+                            std::thread::sleep(Duration::from_millis(50));
+                        }
+                    }
+                }));
+            }
+        }
+
+        // Twin-only queryables.
+        {
+            let shared = shared.clone();
+            keep.push(Box::new(
+                session
+                    .declare_queryable(keys.twin_report())
+                    .callback(move |query| {
+                        let shared = shared.clone();
+                        std::thread::spawn(move || {
+                            let figures = shared.lock().sim.episode_report();
+                            let _ = query
+                                .reply(
+                                    query.key_expr().clone(),
+                                    protocol::encode(&Report { figures }),
+                                )
+                                .wait();
+                        });
+                    })
+                    .wait()
+                    .map_err(zerr("report"))?,
+            ));
+        }
+        if options.truth {
+            let shared = shared.clone();
+            keep.push(Box::new(
+                session
+                    .declare_queryable(keys.twin_truth())
+                    .callback(move |query| {
+                        let shared = shared.clone();
+                        std::thread::spawn(move || {
+                            let Some(Ok(req)) = query.payload().map(|p| {
+                                protocol::decode::<TruthRequest>(&p.to_bytes(), "truth request")
+                            }) else {
+                                let _ = query.reply_err("malformed truth request").wait();
+                                return;
+                            };
+                            let w = shared.lock();
+                            let truth = w.render.as_ref().and_then(|r| {
+                                (w.moving.is_none()
+                                    && !w.dirty
+                                    && r.first_seq.is_some_and(|f| f <= req.seq)
+                                    && req.seq <= w.seq)
+                                    .then(|| r.truth.clone())
+                            });
+                            drop(w);
+                            let _ = query
+                                .reply(
+                                    query.key_expr().clone(),
+                                    protocol::encode(&Truth {
+                                        seq: req.seq,
+                                        truth,
+                                    }),
+                                )
+                                .wait();
+                        });
+                    })
+                    .wait()
+                    .map_err(zerr("truth"))?,
+            ));
+        }
+        Ok(Twin {
+            session,
+            shared,
+            threads,
+            _keep: keep,
+        })
+    }
+
+    /// Where the twin listens (`tcp/127.0.0.1:PORT`), as peers should connect.
+    pub fn locators(&self) -> Vec<String> {
+        self.session
+            .info()
+            .locators()
+            .wait()
+            .iter()
+            .map(|l| l.to_string())
+            .collect()
+    }
+
+    /// The twin's clock (the one its frame stamps and `settled_ns` are on), nanoseconds.
+    pub fn now_ns(&self) -> u64 {
+        self.shared.now_ns()
+    }
+
+    /// The simulator's episode figures now.
+    pub fn report(&self) -> BTreeMap<String, Value> {
+        self.shared.lock().sim.episode_report()
+    }
+}
+
+impl Drop for Twin {
+    fn drop(&mut self) {
+        self.shared.quit.store(true, Ordering::SeqCst);
+        self._keep.clear();
+        for t in self.threads.drain(..) {
+            // The arm worker ends when the queryable (and with it the channel's sender) is gone.
+            let _ = t.join();
+        }
+        let _ = self.session.close().wait();
+    }
+}
+
+fn reply(query: &Query, id: u64, stamp_ns: u64, status: ExecuteStatus) {
+    let _ = query
+        .reply(
+            query.key_expr().clone(),
+            protocol::encode(&ExecuteReply {
+                id,
+                stamp_ns,
+                status,
+            }),
+        )
+        .wait();
+}
+
+/// Runs one request in the simulator, replying as it goes.
+fn execute(
+    shared: &Shared,
+    query: &Query,
+    req: &ExecuteRequest,
+    pace: f64,
+    state: &dyn Fn(ArmMode),
+) {
+    let world = |p: [f64; 3]| Target::World {
+        x: p[0],
+        y: p[1],
+        z: p[2],
+    };
+    let m = Manipulation {
+        grasp: world(req.grasp),
+        release: world(req.release),
+        lift_m: req.lift_m,
+        speed_mps: req.speed_mps,
+    };
+    {
+        let mut w = shared.lock();
+        shared.estop.store(false, Ordering::SeqCst);
+        if let Err(e) = w.sim.start(&m) {
+            drop(w);
+            reply(
+                query,
+                req.id,
+                shared.now_ns(),
+                ExecuteStatus::Rejected(e.to_string()),
+            );
+            return;
+        }
+        w.moving = Some((req.id, 0.0));
+    }
+    reply(query, req.id, shared.now_ns(), ExecuteStatus::Accepted);
+    state(ArmMode::Moving {
+        id: req.id,
+        progress: 0.0,
+    });
+    loop {
+        let slice_started = Instant::now();
+        let stopped = shared.estop.swap(false, Ordering::SeqCst);
+        let (status, settled_ns) = {
+            let mut w = shared.lock();
+            let status = if stopped {
+                let _ = w.sim.stop();
+                None
+            } else {
+                match w.sim.poll() {
+                    Ok(s) => Some(s),
+                    Err(e) => Some(Motion::Failed(e.to_string())),
+                }
+            };
+            let moving = matches!(status, Some(Motion::Moving { .. }));
+            if let Some(Motion::Moving { progress }) = status {
+                w.moving = Some((req.id, progress));
+            } else {
+                w.moving = None;
+            }
+            w.dirty = true;
+            let settled = (!moving).then(|| shared.now_ns());
+            if !moving {
+                // The frame of the settled world, rendered here rather than on the camera's clock so that the
+                // number of renders (which seeds the simulated sensor noise) does not depend on timing.
+                rerender(&mut w);
+            }
+            (status, settled)
+        };
+        let now = shared.now_ns();
+        match status {
+            Some(Motion::Moving { progress }) => {
+                reply(query, req.id, now, ExecuteStatus::Progress(progress));
+                state(ArmMode::Moving {
+                    id: req.id,
+                    progress,
+                });
+            }
+            end => {
+                let settled_ns = settled_ns.unwrap_or(now);
+                let status = match end {
+                    None => ExecuteStatus::Stopped { settled_ns },
+                    Some(Motion::Failed(reason)) => ExecuteStatus::Failed { reason, settled_ns },
+                    _ => ExecuteStatus::Done { settled_ns },
+                };
+                reply(query, req.id, now, status);
+                state(ArmMode::Idle);
+                return;
+            }
+        }
+        // Pacing: a slice takes at least `pace × SLICE_S` of wall time; an e-stop cuts the wait short.
+        let target = Duration::from_secs_f64(pace * SLICE_S);
+        while slice_started.elapsed() < target && !shared.estop.load(Ordering::SeqCst) {
+            std::thread::sleep(Duration::from_millis(5).min(target));
+        }
+    }
+}

@@ -1,0 +1,146 @@
+//! The backend against an in-process twin (same protocol, one process): observations after an action show the
+//! settled world, a stale camera is an error with its reason, settings are checked.
+
+use std::collections::BTreeMap;
+use std::time::Duration;
+use tuck_api::{Backend, BackendOptions, Manipulation, Motion, Target, Value};
+use tuck_hw::link::LinkOptions;
+use tuck_hw::twin::{Twin, TwinOptions};
+use tuck_hw::ZenohBackend;
+use tuck_sim::SimBackend;
+
+fn twin(robot: &str, fps: f64) -> Twin {
+    let mut o = TwinOptions::new("right_arm", 1);
+    o.robot = robot.into();
+    o.fps = fps;
+    o.link = LinkOptions {
+        listen: vec!["tcp/127.0.0.1:0".into()],
+        ..Default::default()
+    };
+    Twin::serve(o).unwrap()
+}
+
+fn backend(twin: &Twin, robot: &str, extra: &[(&str, &str)]) -> ZenohBackend {
+    let mut settings = BTreeMap::from([
+        ("connect".to_string(), twin.locators()[0].clone()),
+        ("robot".to_string(), robot.to_string()),
+    ]);
+    for (k, v) in extra {
+        settings.insert(k.to_string(), v.to_string());
+    }
+    ZenohBackend::new(&BackendOptions {
+        settings,
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+/// Drags the quilt's lower edge further down: a manipulation that moves it.
+fn pull() -> Manipulation {
+    Manipulation {
+        grasp: Target::Grid { x: 32.0, y: 50.0 },
+        release: Target::Grid { x: 32.0, y: 60.0 },
+        lift_m: 0.1,
+        speed_mps: 0.5,
+    }
+}
+
+fn run_to_end(b: &mut dyn Backend) -> Motion {
+    loop {
+        match b.poll().unwrap() {
+            Motion::Moving { .. } => {}
+            end => return end,
+        }
+    }
+}
+
+#[test]
+fn an_observation_after_a_manipulation_shows_the_settled_world() {
+    let t = twin("post", 5.0);
+    let mut b = backend(&t, "post", &[]);
+    let before = b.observe().unwrap();
+    assert_eq!(before.rgb.data.len(), 640 * 480 * 3);
+    assert_eq!(before.depth.data.len(), 640 * 480);
+    b.start(&pull()).unwrap();
+    assert!(
+        b.start(&pull()).is_err(),
+        "a second start while moving is refused"
+    );
+    assert_eq!(run_to_end(&mut b), Motion::Done);
+    let after = b.observe().unwrap();
+    assert!(after.stamp_s > before.stamp_s);
+
+    // The same manipulation on the simulator in process: the twin's post-action truth is its world.
+    let mut sim = SimBackend::new(&BackendOptions {
+        scenario: Some("right_arm".into()),
+        seed: 1,
+        settings: BTreeMap::new(),
+    })
+    .unwrap();
+    let sim_before = sim.observe().unwrap();
+    sim.start(&pull()).unwrap();
+    assert_eq!(run_to_end(&mut sim), Motion::Done);
+    let sim_after = sim.observe().unwrap();
+    let grid = |o: &tuck_api::Observation| o.ground_truth.get("grid").cloned();
+    assert_eq!(grid(&before), grid(&sim_before));
+    assert_ne!(grid(&before), grid(&after), "the quilt moved");
+    assert_eq!(
+        grid(&after),
+        grid(&sim_after),
+        "the frame shows the settled world"
+    );
+    assert!(matches!(grid(&after), Some(Value::Grid(_))));
+    assert_eq!(b.poll().unwrap(), Motion::Idle);
+    b.stop().unwrap();
+    b.stop().unwrap();
+}
+
+#[test]
+fn a_stale_camera_is_an_error_that_says_so() {
+    // One frame every 4 s: fresh right after it arrives, stale 300 ms later.
+    let t = twin("stale", 0.25);
+    let mut b = backend(
+        &t,
+        "stale",
+        &[
+            ("stale_ms", "200"),
+            ("frame_timeout_ms", "300"),
+            ("connect_timeout_ms", "6000"),
+        ],
+    );
+    b.observe().expect("the first frame is fresh");
+    std::thread::sleep(Duration::from_millis(300));
+    let e = b.observe().unwrap_err().to_string();
+    assert!(
+        e.starts_with("timed out: camera stale: the newest frame set (seq ")
+            && e.contains("limit 200 ms"),
+        "{e}"
+    );
+}
+
+#[test]
+fn settings_are_checked_by_name() {
+    let bad = |k: &str, v: &str| {
+        ZenohBackend::new(&BackendOptions {
+            settings: BTreeMap::from([(k.to_string(), v.to_string())]),
+            ..Default::default()
+        })
+        .err()
+        .unwrap()
+        .to_string()
+    };
+    assert!(bad("conect", "tcp/127.0.0.1:1").contains("unknown zenoh setting `conect`"));
+    assert!(bad("stale_ms", "soon").contains("stale_ms = `soon`: expected milliseconds"));
+    assert!(bad("robot", "a/b").contains("one key chunk"));
+    assert!(bad("mode", "router").contains("expected `peer` or `client`"));
+    assert!(bad("credentials", "/nowhere/creds").contains("cannot read credentials /nowhere/creds"));
+}
+
+#[test]
+fn register_adds_the_zenoh_backend() {
+    let mut r = tuck_api::Registrar::new("test");
+    tuck_hw::register(&mut r).unwrap();
+    let mut registry = tuck_runtime::Registry::empty();
+    registry.add(r).unwrap();
+    assert!(registry.backends.contains_key("zenoh"));
+}

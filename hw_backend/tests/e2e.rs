@@ -1,0 +1,236 @@
+//! End to end, across processes, on loopback: `tuck-twin` children driven by trees through `run_episode` with the
+//! `zenoh` backend.
+
+mod common;
+
+use common::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use tuck_hw::protocol::{self, ArmMode, ArmState, Keys};
+use tuck_runtime::run::RunStatus;
+use tuck_runtime::Registry;
+use zenoh::Wait;
+
+const SCENARIO: &str = "right_arm";
+const SEED: u64 = 1;
+
+/// A plain zenoh session (no credentials) connected to `locator`, listening nowhere.
+fn watcher_session(locator: &str) -> zenoh::Session {
+    let link = tuck_hw::link::LinkOptions {
+        connect: vec![locator.to_string()],
+        ..Default::default()
+    };
+    zenoh::open(link.to_config().unwrap()).wait().unwrap()
+}
+
+/// Calls `act` once, the first time the twin's arm reports it is moving.
+fn on_first_motion(
+    session: &zenoh::Session,
+    robot: &str,
+    act: impl Fn() + Send + Sync + 'static,
+) -> zenoh::pubsub::Subscriber<()> {
+    let fired = AtomicBool::new(false);
+    session
+        .declare_subscriber(Keys::new(robot).unwrap().arm_state())
+        .callback(move |sample| {
+            let Ok(state) = protocol::decode::<ArmState>(&sample.payload().to_bytes(), "state")
+            else {
+                return;
+            };
+            if matches!(state.mode, ArmMode::Moving { .. }) && !fired.swap(true, Ordering::SeqCst) {
+                act();
+            }
+        })
+        .wait()
+        .unwrap()
+}
+
+fn faults(summary: &serde_json::Value) -> String {
+    summary["fault_list"].to_string()
+}
+
+#[test]
+fn the_resolve_tree_over_zenoh_scores_as_on_the_simulator() {
+    let dir = tmp("same_score");
+    let tree = repo_tree("resolve.ron");
+    let sim = run(
+        &config(&tree, "sim", SCENARIO, SEED, &dir.join("sim")),
+        Registry::with_builtins(),
+        &AtomicBool::new(false),
+    );
+    assert_eq!(sim.status, RunStatus::Success, "{:?}", sim.error);
+
+    let twin = TwinProcess::spawn("same", SCENARIO, SEED, &[]);
+    let started = Instant::now();
+    let over = run(
+        &config(&tree, "zenoh", SCENARIO, SEED, &dir.join("zenoh")),
+        registry_with_zenoh(twin.settings()),
+        &AtomicBool::new(false),
+    );
+    eprintln!(
+        "sim {:.2} s, over zenoh {:.2} s",
+        sim.wall_s,
+        started.elapsed().as_secs_f64()
+    );
+    assert_eq!(over.status, RunStatus::Success, "{:?}", over.error);
+    assert_eq!(over.faults, 0);
+    for key in [
+        "score",
+        "actions",
+        "face_covered",
+        "coverage",
+        "interferences_final",
+    ] {
+        assert_eq!(
+            over.backend_report.get(key),
+            sim.backend_report.get(key),
+            "{key}: zenoh {:?} vs sim {:?}",
+            over.backend_report,
+            sim.backend_report
+        );
+    }
+    assert!(
+        sim.backend_report["actions"].as_i64().unwrap() >= 1,
+        "the tree acted"
+    );
+    assert_eq!(over.ticks, sim.ticks, "the same decisions, tick for tick");
+}
+
+#[test]
+fn killing_the_twin_mid_action_stops_the_run_with_link_down_and_a_whole_log() {
+    let dir = tmp("killed");
+    let twin = TwinProcess::spawn("killed", SCENARIO, SEED, &["--pace", "1"]);
+    let pid = twin.pid();
+    let watcher = watcher_session(&twin.locator);
+    let _sub = on_first_motion(&watcher, "killed", move || {
+        // SAFETY: kill(2) on the twin child's pid.
+        unsafe { libc::kill(pid, libc::SIGKILL) };
+    });
+    let started = Instant::now();
+    let report = run(
+        &config(&repo_tree("resolve.ron"), "zenoh", SCENARIO, SEED, &dir),
+        registry_with_zenoh(twin.settings()),
+        &AtomicBool::new(false),
+    );
+    assert_eq!(report.status, RunStatus::Error, "{report:?}");
+    assert_eq!(report.status.exit_code(), 2);
+    let error = report.error.clone().unwrap();
+    assert!(
+        error.contains("Execute") && error.contains("link down"),
+        "{error}"
+    );
+    assert!(started.elapsed() < Duration::from_secs(30));
+    let summary = assert_log_intact(&dir, "error");
+    assert!(
+        summary["error"].as_str().unwrap().contains("link down"),
+        "{summary}"
+    );
+}
+
+#[test]
+fn a_frozen_twin_is_a_timeout_not_a_hang() {
+    let dir = tmp("frozen");
+    let twin = Arc::new(TwinProcess::spawn(
+        "frozen",
+        SCENARIO,
+        SEED,
+        &["--pace", "1"],
+    ));
+    let watcher = watcher_session(&twin.locator);
+    let t = twin.clone();
+    let _sub = on_first_motion(&watcher, "frozen", move || t.signal(libc::SIGSTOP));
+    let mut settings = twin.settings();
+    settings.insert("progress_timeout_ms".into(), "1000".into());
+    settings.insert("frame_timeout_ms".into(), "1000".into());
+    let started = Instant::now();
+    let report = run(
+        &config(&repo_tree("resolve.ron"), "zenoh", SCENARIO, SEED, &dir),
+        registry_with_zenoh(settings),
+        &AtomicBool::new(false),
+    );
+    let wall = started.elapsed();
+    twin.signal(libc::SIGKILL);
+    // The Execute node fails with the timeout (a fault, not a dead link: the tree may retry or give up).
+    assert_eq!(report.status, RunStatus::Failure, "{report:?}");
+    let summary = assert_log_intact(&dir, "failure");
+    let f = faults(&summary);
+    assert!(
+        f.contains("timed out: no word from the arm for") && f.contains("Execute"),
+        "{f}"
+    );
+    assert!(wall < Duration::from_secs(30), "{wall:?}");
+}
+
+#[test]
+fn a_robot_without_an_arm_node_is_unavailable() {
+    let dir = tmp("no_arm");
+    let twin = TwinProcess::spawn("noarm", SCENARIO, SEED, &["--no-arm"]);
+    let report = run(
+        &config(&repo_tree("resolve.ron"), "zenoh", SCENARIO, SEED, &dir),
+        registry_with_zenoh(twin.settings()),
+        &AtomicBool::new(false),
+    );
+    assert_eq!(report.status, RunStatus::Failure, "{report:?}");
+    let f = faults(&assert_log_intact(&dir, "failure"));
+    assert!(
+        f.contains("unavailable: no arm answers on tuck/noarm/arm/execute"),
+        "{f}"
+    );
+}
+
+#[test]
+fn no_twin_at_all_is_an_error_within_seconds() {
+    let dir = tmp("no_twin");
+    // A loopback port nobody listens on.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let settings = std::collections::BTreeMap::from([(
+        "connect".to_string(),
+        format!("tcp/127.0.0.1:{port}"),
+    )]);
+    let started = Instant::now();
+    let report = run(
+        &config(&repo_tree("resolve.ron"), "zenoh", SCENARIO, SEED, &dir),
+        registry_with_zenoh(settings),
+        &AtomicBool::new(false),
+    );
+    let wall = started.elapsed();
+    assert_eq!(report.status, RunStatus::Error);
+    assert_eq!(report.status.exit_code(), 2);
+    let error = report.error.unwrap();
+    assert!(
+        error.contains("backend `zenoh`: link down: no zenoh peer reachable within 3000 ms")
+            && error.contains(&format!("tcp/127.0.0.1:{port}")),
+        "{error}"
+    );
+    assert!(wall < Duration::from_secs(6), "{wall:?}");
+}
+
+#[test]
+fn ctrl_c_mid_action_e_stops_the_arm_and_it_confirms() {
+    let dir = tmp("ctrl_c");
+    let twin = TwinProcess::spawn("ctrlc", SCENARIO, SEED, &["--pace", "1"]);
+    let watcher = watcher_session(&twin.locator);
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let _sub = on_first_motion(&watcher, "ctrlc", move || s.store(true, Ordering::SeqCst));
+    let started = Instant::now();
+    let report = run(
+        &config(&repo_tree("resolve.ron"), "zenoh", SCENARIO, SEED, &dir),
+        registry_with_zenoh(twin.settings()),
+        &stop,
+    );
+    assert!(report.interrupted, "{report:?}");
+    assert_eq!(report.status, RunStatus::Error);
+    // The stop was confirmed (a failed or unconfirmed stop is recorded as a fault).
+    assert_eq!(report.faults, 0, "{report:?}");
+    // Interrupted at the first motion, well before a paced manipulation could finish.
+    assert!(started.elapsed() < Duration::from_secs(20));
+    // The twin counted the one manipulation it started, and is idle again.
+    assert_eq!(report.backend_report["actions"], 1, "{report:?}");
+    assert_log_intact(&dir, "error");
+}
