@@ -16,7 +16,7 @@ impl NodeType for PlanResolution {
         let d = PrimitiveParams::default();
         Manifest::action(
             "PlanResolution",
-            "the paper's primitive for one interference (upper limb: drag both sides of the arm downwards past its lowest point; lower limb: pull both sides of the leg along it)",
+            "the paper's primitive for one interference (upper limb: drag both sides of the arm downwards past its lowest point; lower limb: pull the quilt out from under the leg the way with the least quilt behind it)",
         )
         .input("interferences", Ty::Interferences, "RecognizeState's list")
         .input("keypoints", Ty::Keypoints, "the infant's keypoints")
@@ -47,8 +47,32 @@ impl NodeType for PlanResolution {
         .range(0.0, 0.3)
         .param("pull_m", d.pull_m, "legs: pull the quilt this far along the leg")
         .range(0.02, 0.6)
-        .param("pull", "toes", "legs: pull along the leg past the toes, toward the head, or outward")
-        .choices(&["toes", "head", "outward"])
+        .param(
+            "pull",
+            "auto",
+            "legs: auto (the way with the least quilt behind the leg), along the leg past the toes, toward the head, or outward",
+        )
+        .choices(&["auto", "toes", "head", "outward"])
+        .param("margin_m", d.margin_m, "legs, auto: pull this far past the quilt behind the leg")
+        .range(0.0, 0.4)
+        .param(
+            "head_penalty_m",
+            d.head_penalty_m,
+            "legs, auto: a headward pull counts this much longer (negative: shorter) per unit of its headward component",
+        )
+        .range(-1.0, 1.0)
+        .param(
+            "face_clear_m",
+            d.face_clear_m,
+            "legs, auto: a direction whose release comes this close to the face is not taken",
+        )
+        .range(0.0, 0.5)
+        .param("tube_m", d.tube_m, "the limb: its mask within this distance of its keypoints")
+        .range(0.01, 0.2)
+        .param("grasps", d.grasps as i64, "legs, auto: one grasp in front of the leg, or two")
+        .range(1.0, 2.0)
+        .param("inset_px", d.inset_px, "grasps this far inside the quilt mask's edge, pixels")
+        .range(0.0, 20.0)
         .param("lift_m", d.lift_m, "gripper altitude while moving")
         .range(0.02, 0.4)
         .param("speed_mps", d.speed_mps, "gripper speed")
@@ -70,9 +94,16 @@ impl NodeType for PlanResolution {
                 pull: match p.get::<String>("pull")?.as_str() {
                     "head" => LegPull::Head,
                     "outward" => LegPull::Outward,
+                    "auto" => LegPull::Auto,
                     _ => LegPull::Toes,
                 },
                 lift_m: p.get("lift_m")?,
+                margin_m: p.get("margin_m")?,
+                head_penalty_m: p.get("head_penalty_m")?,
+                face_clear_m: p.get("face_clear_m")?,
+                tube_m: p.get("tube_m")?,
+                inset_px: p.get("inset_px")?,
+                grasps: p.get::<i64>("grasps")?.clamp(1, 2) as usize,
                 speed_mps: p.get("speed_mps")?,
                 ..PrimitiveParams::default()
             },

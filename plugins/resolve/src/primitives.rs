@@ -4,12 +4,19 @@
 //!
 //! - Upper limb (arm): grasp the quilt on both sides of the arm and drag it downwards — along the body
 //!   axis toward the feet — past the arm's lowest visible point, as the paper does.
-//! - Lower limb (leg, foot): grasp the quilt on both sides of the leg where it lies on the quilt and pull
-//!   it along the leg, past the toes. The paper says "vertically" (in its image, along the bed); in the
-//!   simulator a pull along the leg frees a resting shin where a drag away from it does not: the quilt
-//!   slides out from under the leg the way the leg points, instead of being dragged sideways against the
-//!   friction the leg's weight holds it with (`sim_backend/tests/interference.rs` measures both). For a
-//!   leg lying along the bed the two directions are nearly the same.
+//! - Lower limb (leg, foot), `pull: auto` (the default): grasp the quilt right in front of the leg and
+//!   pull it the way in which the least quilt lies behind the leg, by that much plus a margin. The paper
+//!   says "vertically"; what decides it in the simulator is that the leg does not move and holds the
+//!   cloth under it by friction, so the interference is gone only once the quilt's trailing edge has slid
+//!   out from under the whole shin and foot. The quilt behind the leg is measured in the image for 16
+//!   directions (ray-marching from the leg's pixels back across the quilt mask to its edge) and the
+//!   shortest wins; headward pulls are penalised (`head_penalty_m`) because the cloth dragged toward the
+//!   head ends on the face — measured: with headward pulls favoured, 6 of 15 feet episodes covered the
+//!   face. Measured on left_foot/right_foot × 5 seeds: the first `auto` primitive (two grasps) frees the
+//!   leg in 9 of 10 episodes; a pull along the leg toward the toes freed 0–2 of 12 (the quilt bunches at
+//!   the bed's foot edge before its top edge clears the foot), toward the head 4 of 12. For a leg near
+//!   the quilt's side edge `auto` pulls across the leg; for a leg lying along the bed with the quilt's
+//!   lower edge close, along it. `toes`, `head` and `outward` keep the fixed directions for comparison.
 
 use crate::geometry::pixel_to_world;
 use crate::safety::depth_at;
@@ -65,19 +72,40 @@ pub struct PrimitiveParams {
     pub lift_m: f64,
     pub speed_mps: f64,
     pub min_score: f32,
+    /// Lower limb, `Auto`: the pull goes this far past the quilt that lies behind the leg, metres.
+    pub margin_m: f64,
+    /// Lower limb, `Auto`: a pull toward the head counts this much longer per unit of its headward
+    /// component, metres (it brings the quilt's top edge toward the face).
+    pub head_penalty_m: f64,
+    /// Lower limb, `Auto`: a direction whose releases come this close to the face keypoints is not taken
+    /// (the safety envelope would refuse it, and the quilt would land on the face).
+    pub face_clear_m: f64,
+    /// The limb's pixels: its mask within this distance of its keypoints' polyline, metres.
+    pub tube_m: f64,
+    /// Grasps lie this far inside the quilt mask's edge, pixels (a grasp on the mask's rim may miss the
+    /// cloth).
+    pub inset_px: i64,
+    /// Lower limb, `Auto`: one grasp (in front of the leg's middle) or two.
+    pub grasps: usize,
 }
 
 impl Default for PrimitiveParams {
     fn default() -> Self {
         PrimitiveParams {
             side_offset_m: 0.05,
-            overshoot_m: 0.15,
+            overshoot_m: 0.25,
             grasp_back_m: 0.03,
             pull_m: 0.3,
-            pull: LegPull::Toes,
+            pull: LegPull::Auto,
             lift_m: 0.15,
             speed_mps: 0.3,
             min_score: 0.5,
+            margin_m: 0.08,
+            head_penalty_m: 0.5,
+            face_clear_m: 0.15,
+            tube_m: 0.05,
+            inset_px: 3,
+            grasps: 2,
         }
     }
 }
@@ -85,6 +113,8 @@ impl Default for PrimitiveParams {
 /// The lower-limb pull's direction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LegPull {
+    /// The direction in which the least quilt lies behind the leg (see [`lower_limb`]).
+    Auto,
     /// Along the leg, past the toes.
     Toes,
     /// Along the leg, toward the head.
@@ -171,7 +201,12 @@ pub fn feet_direction(view: &View, min_score: f32) -> Result<Vector2<f64>, Primi
 
 /// The quilt pixel nearest to where a world spot projects, that is neither the infant nor the limb, lifted
 /// to the world: where the gripper actually finds quilt near the spot.
-fn quilt_near(view: &View, spot: Vector2<f64>, limb: &Interference) -> Option<Vector2<f64>> {
+fn quilt_near(
+    view: &View,
+    spot: Vector2<f64>,
+    limb: &Interference,
+    inset: i64,
+) -> Option<Vector2<f64>> {
     // Projected at mattress height: the quilt is thin.
     let (u, v, _) =
         crate::geometry::world_to_pixel(view.camera, nalgebra::Point3::new(spot.x, spot.y, 0.0))?;
@@ -182,7 +217,18 @@ fn quilt_near(view: &View, spot: Vector2<f64>, limb: &Interference) -> Option<Ve
             return false;
         }
         let i = (y * w + x) as usize;
-        view.quilt.data.get(i) == Some(&1)
+        let quilt_at = |x: i64, y: i64| {
+            x >= 0
+                && y >= 0
+                && x < w
+                && y < h
+                && view.quilt.data.get((y * w + x) as usize) == Some(&1)
+        };
+        let k = inset;
+        [(k, 0), (-k, 0), (0, k), (0, -k)]
+            .iter()
+            .all(|(dx, dy)| quilt_at(x + dx, y + dy))
+            && view.quilt.data.get(i) == Some(&1)
             && view.infant.data.get(i) != Some(&1)
             && limb_mask.is_none_or(|m| m.data.get(i) != Some(&1))
             && depth_at(view.depth, x as f64 + 0.5, y as f64 + 0.5).is_some()
@@ -240,7 +286,8 @@ pub fn upper_limb(
     let mut out = Vec::new();
     for sign in [-1.0, 1.0] {
         let spot = anchor + side * (sign * p.side_offset_m);
-        let grasp = quilt_near(view, spot, limb).ok_or(PrimitiveError::NoQuilt(limb.limb))?;
+        let grasp =
+            quilt_near(view, spot, limb, p.inset_px).ok_or(PrimitiveError::NoQuilt(limb.limb))?;
         let to_lowest = (lowest - grasp).dot(&feet).max(0.0);
         let release = clipped(view, grasp, feet, to_lowest + p.overshoot_m);
         out.push(manipulation(grasp, release, p));
@@ -292,6 +339,7 @@ pub fn lower_limb(
         _ => points.iter().sum::<Vector2<f64>>() / points.len() as f64,
     };
     let pull = match p.pull {
+        LegPull::Auto => return pull_clear(view, limb, p, &feet),
         LegPull::Toes => along,
         LegPull::Head => -along,
         LegPull::Outward => {
@@ -310,10 +358,244 @@ pub fn lower_limb(
     let mut out = Vec::new();
     for sign in [-1.0, 1.0] {
         let spot = anchor + side * (sign * p.side_offset_m);
-        let grasp = quilt_near(view, spot, limb).ok_or(PrimitiveError::NoQuilt(limb.limb))?;
+        let grasp =
+            quilt_near(view, spot, limb, p.inset_px).ok_or(PrimitiveError::NoQuilt(limb.limb))?;
         out.push(manipulation(grasp, clipped(view, grasp, pull, p.pull_m), p));
     }
     Ok(out)
+}
+
+/// The keypoint segments that draw a limb (COCO-WholeBody indices): shin and foot, or forearm and hand.
+fn limb_segments(limb: Limb) -> &'static [(usize, usize)] {
+    match limb {
+        Limb::LeftLeg => &[(13, 15), (15, 17), (15, 18), (15, 19)],
+        Limb::RightLeg => &[(14, 16), (16, 20), (16, 21), (16, 22)],
+        Limb::LeftArm => &[(7, 9), (9, 100)],
+        Limb::RightArm => &[(8, 10), (10, 121)],
+    }
+}
+
+/// Image pixels per metre at mattress height near a world spot.
+fn px_per_m(view: &View, at: Vector2<f64>) -> f64 {
+    let pix = |x: f64, y: f64| {
+        crate::geometry::world_to_pixel(view.camera, nalgebra::Point3::new(x, y, 0.0))
+    };
+    match (pix(at.x, at.y), pix(at.x + 0.1, at.y)) {
+        (Some(a), Some(b)) => ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt() / 0.1,
+        _ => view.camera.fx,
+    }
+}
+
+/// The limb as the camera sees it lying on the quilt: the pixels of its mask (or, without one, not
+/// quilt) within `tube_m` of its keypoints' polyline (low-scored guesses included: a hidden knee still
+/// bounds the shin). The segmenter's mask may cover the whole infant; the tube keeps the limb.
+fn limb_pixels(view: &View, limb: &Interference, p: &PrimitiveParams) -> Vec<(i64, i64)> {
+    let segs: Vec<([f64; 2], [f64; 2])> = limb_segments(limb.limb)
+        .iter()
+        .filter_map(|&(a, b)| {
+            Some((
+                keypoint(view, a, f32::MIN_POSITIVE)?,
+                keypoint(view, b, f32::MIN_POSITIVE)?,
+            ))
+        })
+        .collect();
+    let fallback: Vec<(i64, i64)> = limb
+        .points
+        .iter()
+        .map(|q| (q[0].floor() as i64, q[1].floor() as i64))
+        .collect();
+    if segs.is_empty() {
+        return fallback;
+    }
+    let (w, h) = (view.quilt.width as i64, view.quilt.height as i64);
+    let centre = segs[0].0;
+    let r = p.tube_m
+        * world_of(view, centre)
+            .map(|c| px_per_m(view, c))
+            .unwrap_or(view.camera.fx);
+    let dist2 = |q: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        let ab = [b[0] - a[0], b[1] - a[1]];
+        let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+        let t = if l2 > 0.0 {
+            (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (q[0] - a[0] - ab[0] * t).powi(2) + (q[1] - a[1] - ab[1] * t).powi(2)
+    };
+    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+    for (a, b) in &segs {
+        x0 = x0.min(a[0]).min(b[0]);
+        y0 = y0.min(a[1]).min(b[1]);
+        x1 = x1.max(a[0]).max(b[0]);
+        y1 = y1.max(a[1]).max(b[1]);
+    }
+    let mut out = Vec::new();
+    for y in ((y0 - r).floor() as i64).max(0)..((y1 + r).ceil() as i64).min(h) {
+        for x in ((x0 - r).floor() as i64).max(0)..((x1 + r).ceil() as i64).min(w) {
+            let i = (y * w + x) as usize;
+            let on = match &limb.mask {
+                Some(m) => m.data.get(i) == Some(&1),
+                None => view.quilt.data.get(i) != Some(&1),
+            };
+            if !on || view.quilt.data.get(i) == Some(&1) {
+                continue;
+            }
+            let q = [x as f64 + 0.5, y as f64 + 0.5];
+            if segs.iter().any(|(a, b)| dist2(q, *a, *b) <= r * r) {
+                out.push((x, y));
+            }
+        }
+    }
+    if out.is_empty() {
+        fallback
+    } else {
+        out
+    }
+}
+
+/// How far the quilt reaches behind the limb, pixels: from each limb pixel, back against image direction
+/// `e`, across quilt (and limb) pixels to the quilt's edge — the largest of these. Pulling the quilt
+/// along `e` by that much brings its trailing edge out from under the whole limb. Gaps of a few pixels
+/// in the quilt mask (its pattern, a fold's shadow) do not end the quilt.
+fn quilt_behind_px(view: &View, pixels: &[(i64, i64)], limb_set: &[bool], e: (f64, f64)) -> f64 {
+    let (w, h) = (view.quilt.width as i64, view.quilt.height as i64);
+    let on = |x: f64, y: f64| {
+        let (x, y) = (x.floor() as i64, y.floor() as i64);
+        if x < 0 || y < 0 || x >= w || y >= h {
+            return false;
+        }
+        let i = (y * w + x) as usize;
+        view.quilt.data.get(i) == Some(&1) || limb_set[i]
+    };
+    let mut worst = 0.0f64;
+    for &(x, y) in pixels.iter().step_by(2) {
+        let (mut last, mut gap) = (0usize, 0usize);
+        for k in 1..2000usize {
+            let (qx, qy) = (
+                x as f64 + 0.5 - e.0 * k as f64,
+                y as f64 + 0.5 - e.1 * k as f64,
+            );
+            if on(qx, qy) {
+                last = k;
+                gap = 0;
+            } else {
+                gap += 1;
+                if gap > 4 {
+                    break;
+                }
+            }
+        }
+        worst = worst.max(last as f64);
+    }
+    worst
+}
+
+/// The lower-limb primitive, `Auto`: the paper grasps "the cloth nearest to the interference and moves it
+/// vertically". In the simulator a leg lying on the quilt holds the cloth under it by friction, and the
+/// leg does not move: the interference is gone only once the quilt's trailing edge has slid out from under
+/// the whole shin and foot. So the direction that works is the one with the least quilt behind the leg:
+/// for every candidate direction the quilt lying behind the leg's pixels (back to the quilt's edge) is
+/// measured in the image, and the pull goes the way where that is shortest (a headward pull counts
+/// longer: it moves the quilt toward the face; one that cannot fit in the bed counts longer still). Both
+/// grasps are in front of the leg in that direction — pulling, never pushing, the cloth out from under
+/// it — and each travels the quilt behind the leg plus `margin_m`.
+fn pull_clear(
+    view: &View,
+    limb: &Interference,
+    p: &PrimitiveParams,
+    feet: &Vector2<f64>,
+) -> Result<Vec<Manipulation>, PrimitiveError> {
+    let pixels = limb_pixels(view, limb, p);
+    let world: Vec<Vector2<f64>> = pixels
+        .iter()
+        .step_by(3)
+        .filter_map(|&(x, y)| world_of(view, [x as f64 + 0.5, y as f64 + 0.5]).ok())
+        .collect();
+    if world.is_empty() {
+        return Err(PrimitiveError::NoLimbPoint(limb.limb));
+    }
+    let centre = world.iter().sum::<Vector2<f64>>() / world.len() as f64;
+    let ppm = px_per_m(view, centre);
+    let (w, h) = (view.quilt.width as usize, view.quilt.height as usize);
+    let mut limb_set = vec![false; w * h];
+    for &(x, y) in &pixels {
+        if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
+            limb_set[y as usize * w + x as usize] = true;
+        }
+    }
+    let image_dir = |d: Vector2<f64>| {
+        let pix = |q: Vector2<f64>| {
+            crate::geometry::world_to_pixel(view.camera, nalgebra::Point3::new(q.x, q.y, 0.0))
+        };
+        let (a, b) = (pix(centre)?, pix(centre + d * 0.05)?);
+        let (du, dv) = (b.0 - a.0, b.1 - a.1);
+        let n = (du * du + dv * dv).sqrt();
+        (n > 1e-9).then(|| (du / n, dv / n))
+    };
+    // Grasp spots for pulling along d: in front of the limb when it lies across d (at a quarter and three
+    // quarters of its width), beside it when it lies along d.
+    let spots = |d: Vector2<f64>| {
+        let side = Vector2::new(-d.y, d.x);
+        let (mut lo, mut hi, mut back, mut lead) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for q in &world {
+            let (a, s) = (q.dot(&d), q.dot(&side));
+            lo = lo.min(s);
+            hi = hi.max(s);
+            back = back.min(a);
+            lead = lead.max(a);
+        }
+        if p.grasps < 2 {
+            let at = lead + p.side_offset_m;
+            vec![d * at + side * ((lo + hi) / 2.0)]
+        } else if hi - lo > 2.0 * p.side_offset_m {
+            let at = lead + p.side_offset_m;
+            [lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]
+                .map(|s| d * at + side * s)
+                .to_vec()
+        } else {
+            let at = (lead + back) / 2.0;
+            [lo - p.side_offset_m, hi + p.side_offset_m]
+                .map(|s| d * at + side * s)
+                .to_vec()
+        }
+    };
+    let face: Vec<Vector2<f64>> = (0..5)
+        .filter_map(|k| keypoint(view, k, f32::MIN_POSITIVE))
+        .filter_map(|q| world_of(view, q).ok())
+        .collect();
+    let mut best: Option<(f64, Vector2<f64>, f64)> = None;
+    for k in 0..16 {
+        let angle = f64::from(k) * std::f64::consts::PI / 8.0;
+        let d = Vector2::new(angle.cos(), angle.sin());
+        let Some(e) = image_dir(d) else { continue };
+        let behind = quilt_behind_px(view, &pixels, &limb_set, e) / ppm;
+        let length = behind + p.margin_m;
+        let short: f64 = spots(d)
+            .iter()
+            .map(|&s| length - (clipped(view, s, d, length) - s).norm())
+            .fold(0.0, f64::max);
+        let near_face = spots(d).iter().any(|&s| {
+            let r = clipped(view, s, d, length);
+            face.iter().any(|f| (r - f).norm() < p.face_clear_m)
+        });
+        let cost = behind
+            + p.head_penalty_m * (-d.dot(feet)).max(0.0)
+            + 3.0 * short
+            + if near_face { 10.0 } else { 0.0 };
+        if best.is_none_or(|b| cost < b.0) {
+            best = Some((cost, d, length));
+        }
+    }
+    let (_, d, length) = best.ok_or(PrimitiveError::NoBodyAxis)?;
+    spots(d)
+        .iter()
+        .map(|&spot| {
+            let grasp = quilt_near(view, spot, limb, p.inset_px)
+                .ok_or(PrimitiveError::NoQuilt(limb.limb))?;
+            Ok(manipulation(grasp, clipped(view, grasp, d, length), p))
+        })
+        .collect()
 }
 
 /// The primitive for the limb's class.

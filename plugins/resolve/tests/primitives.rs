@@ -1,0 +1,48 @@
+//! The resolution primitives with perception in the loop: `trees/resolve.ron` (pose.sim + the classical
+//! segmenter) on the simulator frees a limb from the quilt — ground truth decides — without covering the
+//! face.
+
+use std::sync::atomic::AtomicBool;
+use tuck_runtime::run::{run_episode, RunConfig};
+use tuck_runtime::Registry;
+
+fn resolve(scenario: &str, seed: u64) -> serde_json::Value {
+    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../../trees/resolve.ron");
+    let mut c = RunConfig::new(tree);
+    c.backend = Some("sim".into());
+    c.scenario = Some(scenario.into());
+    c.seed = seed;
+    c.tick_period = std::time::Duration::ZERO;
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
+    c.log_dir = Some(dir.join("runs").join(format!("resolve-{scenario}-{seed}")));
+    let report = run_episode(&c, Registry::with_builtins(), &AtomicBool::new(false));
+    report.to_json()
+}
+
+fn assert_freed(scenario: &str, seed: u64, limb: &str, max_actions: i64) {
+    let r = resolve(scenario, seed);
+    assert_eq!(r["interferences_initial"], serde_json::json!([limb]), "{r}");
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!([]),
+        "still on the quilt: {r}"
+    );
+    assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
+    let actions = r["actions"].as_i64().unwrap();
+    assert!(
+        (1..=max_actions).contains(&actions),
+        "{actions} manipulations: {r}"
+    );
+}
+
+#[test]
+fn a_foot_on_the_quilt_is_freed_by_the_pull_with_the_least_quilt_behind_it() {
+    // Freed by the first primitive (2 manipulations); the classical segmenter then sees a right leg that
+    // is not on the quilt and the loop spends 2 more before it looks clean.
+    assert_freed("left_foot", 3, "left_leg", 4);
+}
+
+#[test]
+fn an_arm_on_the_quilt_is_freed_by_dragging_both_sides_downward() {
+    assert_freed("right_arm", 0, "right_arm", 2);
+}
