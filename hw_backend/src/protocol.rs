@@ -249,7 +249,7 @@ pub fn depth_to_bytes(depth: &[f32]) -> Vec<u8> {
 
 /// A `DepthF32Le` payload as metres; `None` when its length is not a multiple of 4.
 pub fn depth_from_bytes(bytes: &[u8]) -> Option<Vec<f32>> {
-    (bytes.len() % 4 == 0).then(|| {
+    bytes.len().is_multiple_of(4).then(|| {
         bytes
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))

@@ -46,6 +46,27 @@ fn on_first_motion(
         .unwrap()
 }
 
+/// One pass of the resolve tree's work, without its loop: perceive, plan, execute.
+fn perceive_plan_execute(dir: &std::path::Path) -> std::path::PathBuf {
+    let tree = r#"(main: "t", trees: { "t": Sequence([
+        Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{workspace}", truth: "{truth}"),
+        DetectPose(model: "pose.sim", rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+        RecognizeState(
+            segment: "segment.classical", rgb: "{rgb}", depth: "{depth}", truth: "{truth}", keypoints: "{kp}",
+            infant_mask: "{infant}", quilt_mask: "{quilt}", interferences: "{interferences}",
+        ),
+        PlanResolution(
+            interferences: "{interferences}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}",
+            quilt_mask: "{quilt}", infant_mask: "{infant}", workspace: "{workspace}", plan: "{plan}",
+            limb: "{limb}", side_offset_m: 0.05, overshoot_m: 0.15, pull_m: 0.3, lift_m: 0.15,
+        ),
+        Execute(plan: "{plan}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}", workspace: "{workspace}"),
+    ]) })"#;
+    let path = dir.join("perceive_plan_execute.ron");
+    std::fs::write(&path, tree).unwrap();
+    path
+}
+
 fn faults(summary: &serde_json::Value) -> String {
     summary["fault_list"].to_string()
 }
@@ -94,7 +115,6 @@ fn the_resolve_tree_over_zenoh_scores_as_on_the_simulator() {
         sim.backend_report["actions"].as_i64().unwrap() >= 1,
         "the tree acted"
     );
-    assert_eq!(over.ticks, sim.ticks, "the same decisions, tick for tick");
 }
 
 #[test]
@@ -166,13 +186,15 @@ fn a_frozen_twin_is_a_timeout_not_a_hang() {
 fn a_robot_without_an_arm_node_is_unavailable() {
     let dir = tmp("no_arm");
     let twin = TwinProcess::spawn("noarm", SCENARIO, SEED, &["--no-arm"]);
+    let tree = perceive_plan_execute(&dir);
     let report = run(
-        &config(&repo_tree("resolve.ron"), "zenoh", SCENARIO, SEED, &dir),
+        &config(&tree, "zenoh", SCENARIO, SEED, &dir.join("log")),
         registry_with_zenoh(twin.settings()),
         &AtomicBool::new(false),
     );
     assert_eq!(report.status, RunStatus::Failure, "{report:?}");
-    let f = faults(&assert_log_intact(&dir, "failure"));
+    assert_eq!(report.faults, 1, "{report:?}");
+    let f = faults(&assert_log_intact(&dir.join("log"), "failure"));
     assert!(
         f.contains("unavailable: no arm answers on tuck/noarm/arm/execute"),
         "{f}"

@@ -124,7 +124,8 @@ pub fn config(tree: &Path, backend: &str, scenario: &str, seed: u64, log: &Path)
     c.backend = Some(backend.into());
     c.scenario = Some(scenario.into());
     c.seed = seed;
-    c.tick_period = Duration::ZERO;
+    // Short, but not zero: a zero period spins a core while the arm moves, and the twin needs it.
+    c.tick_period = Duration::from_millis(2);
     c.log_dir = Some(log.to_path_buf());
     c
 }
