@@ -20,9 +20,9 @@ fn summary(mut v: Vec<f64>) -> serde_json::Value {
     let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
     serde_json::json!({
         "n": v.len(),
-        "p50_ms": (q(0.5) * 1e3).round() / 1e3,
-        "p95_ms": (q(0.95) * 1e3).round() / 1e3,
-        "max_ms": (q(1.0) * 1e3).round() / 1e3,
+        "p50_ms": (q(0.5) * 1e6).round() / 1e3,
+        "p95_ms": (q(0.95) * 1e6).round() / 1e3,
+        "max_ms": (q(1.0) * 1e6).round() / 1e3,
     })
 }
 

@@ -327,7 +327,7 @@ impl Twin {
                 let pace = options.pace;
                 threads.push(std::thread::spawn(move || {
                     while let Ok((query, req)) = rx.recv() {
-                        execute(&shared, &query, &req, pace, &|mode| {
+                        let last = execute(&shared, &query, &req, pace, &|mode| {
                             let _ = state_pub
                                 .put(protocol::encode(&ArmState {
                                     stamp_ns: shared.now_ns(),
@@ -335,8 +335,11 @@ impl Twin {
                                 }))
                                 .wait();
                         });
-                        drop(query);
+                        // Free before the final reply: a caller may send its next request the moment it
+                        // has it.
                         busy.store(false, Ordering::SeqCst);
+                        reply(&query, req.id, shared.now_ns(), last);
+                        drop(query);
                     }
                 }));
             }
@@ -481,14 +484,14 @@ fn reply(query: &Query, id: u64, stamp_ns: u64, status: ExecuteStatus) {
         .wait();
 }
 
-/// Runs one request in the simulator, replying as it goes.
+/// Runs one request in the simulator, replying as it goes; returns the final status, for the caller to send.
 fn execute(
     shared: &Shared,
     query: &Query,
     req: &ExecuteRequest,
     pace: f64,
     state: &dyn Fn(ArmMode),
-) {
+) -> ExecuteStatus {
     let world = |p: [f64; 3]| Target::World {
         x: p[0],
         y: p[1],
@@ -504,14 +507,7 @@ fn execute(
         let mut w = shared.lock();
         shared.estop.store(false, Ordering::SeqCst);
         if let Err(e) = w.sim.start(&m) {
-            drop(w);
-            reply(
-                query,
-                req.id,
-                shared.now_ns(),
-                ExecuteStatus::Rejected(e.to_string()),
-            );
-            return;
+            return ExecuteStatus::Rejected(e.to_string());
         }
         w.moving = Some((req.id, 0.0));
     }
@@ -560,14 +556,12 @@ fn execute(
             }
             end => {
                 let settled_ns = settled_ns.unwrap_or(now);
-                let status = match end {
+                state(ArmMode::Idle);
+                return match end {
                     None => ExecuteStatus::Stopped { settled_ns },
                     Some(Motion::Failed(reason)) => ExecuteStatus::Failed { reason, settled_ns },
                     _ => ExecuteStatus::Done { settled_ns },
                 };
-                reply(query, req.id, now, status);
-                state(ArmMode::Idle);
-                return;
             }
         }
         // Pacing: a slice takes at least `pace × SLICE_S` of wall time; an e-stop cuts the wait short.
