@@ -33,7 +33,7 @@ enum Command {
         /// Load a plugin library first (repeatable).
         #[arg(long = "plugin", value_name = "PATH")]
         plugins: Vec<PathBuf>,
-        /// Print one JSON object: {"nodes": [...], "backends": [...], "forward_models": [...], "control_nodes": [...]}.
+        /// Print one JSON object: {"nodes": [...], "backends": [...], "forward_models": [...], "planners": [...], "control_nodes": [...]}.
         #[arg(long)]
         json: bool,
     },
@@ -169,10 +169,15 @@ fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
             .iter()
             .map(|(k, m)| json!({ "name": k, "doc": m.doc, "origin": m.origin }))
             .collect();
+        let planners: Vec<_> = registry
+            .planners
+            .iter()
+            .map(|(k, p)| json!({ "name": k, "doc": p.doc, "origin": p.origin }))
+            .collect();
         let _ = writeln!(
             out,
             "{}",
-            json!({ "nodes": nodes, "backends": backends, "forward_models": models, "control_nodes": CONTROL_NODES })
+            json!({ "nodes": nodes, "backends": backends, "forward_models": models, "planners": planners, "control_nodes": CONTROL_NODES })
         );
         emit(&out);
         return 0;
@@ -195,6 +200,12 @@ fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
         let _ = writeln!(out, "Forward models:");
         for (name, m) in &registry.models {
             let _ = writeln!(out, "  {name:<12} {}  [{}]", m.doc, m.origin);
+        }
+    }
+    if !registry.planners.is_empty() {
+        let _ = writeln!(out, "Planners:");
+        for (name, p) in &registry.planners {
+            let _ = writeln!(out, "  {name:<12} {}  [{}]", p.doc, p.origin);
         }
     }
     emit(&out);

@@ -3,7 +3,7 @@
 use crate::error::PluginError;
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use tuck_api::plugin::{BackendFactory, ModelFactory, NodeFactory};
+use tuck_api::plugin::{BackendFactory, ModelFactory, NodeFactory, PlannerFactory};
 use tuck_api::{Manifest, Registrar};
 
 pub struct RegisteredNode {
@@ -24,12 +24,19 @@ pub struct RegisteredModel {
     pub origin: String,
 }
 
+pub struct RegisteredPlanner {
+    pub doc: String,
+    pub factory: PlannerFactory,
+    pub origin: String,
+}
+
 /// The merged registrations of the built-in and loaded plugins.
 #[derive(Default)]
 pub struct Registry {
     pub nodes: BTreeMap<String, RegisteredNode>,
     pub backends: BTreeMap<String, RegisteredBackend>,
     pub models: BTreeMap<String, Arc<RegisteredModel>>,
+    pub planners: BTreeMap<String, RegisteredPlanner>,
     /// Canonical paths of the dynamic plugins loaded so far, so a library named twice loads once.
     pub(crate) loaded: Vec<std::path::PathBuf>,
 }
@@ -83,6 +90,21 @@ impl Registry {
             if let Some(existing) = self.models.get(&e.name) {
                 return Err(taken("forward model", &e.name, &existing.origin));
             }
+        }
+        for e in &registrar.planners {
+            if let Some(existing) = self.planners.get(&e.name) {
+                return Err(taken("planner", &e.name, &existing.origin));
+            }
+        }
+        for e in registrar.planners {
+            self.planners.insert(
+                e.name,
+                RegisteredPlanner {
+                    doc: e.doc,
+                    factory: e.factory,
+                    origin: origin.clone(),
+                },
+            );
         }
         for e in registrar.nodes {
             let name = e.manifest.name.clone();

@@ -226,6 +226,10 @@ impl Backend for SimBackend {
         Ok(())
     }
 
+    fn forward_model(&mut self) -> Option<Box<dyn tuck_api::ForwardModel>> {
+        Some(Box::new(crate::oracle::Oracle::new(self.world.clone())))
+    }
+
     fn episode_report(&mut self) -> BTreeMap<String, Value> {
         let cov = self.world.coverage();
         let mut parts = BTreeMap::new();

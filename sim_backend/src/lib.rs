@@ -10,6 +10,7 @@ pub mod geometry;
 pub mod manipulate;
 pub mod math;
 pub mod npz;
+pub mod oracle;
 pub mod pick_place;
 pub mod render;
 pub mod scenario;

@@ -15,6 +15,7 @@ use tuck_api::{Camera, Grid, Limb, Workspace};
 /// Recompute which particles a resting limb presses every this many substeps.
 const PRESS_INTERVAL: usize = 10;
 
+#[derive(Clone)]
 pub struct World {
     pub cloth: Cloth,
     pub body: Body,

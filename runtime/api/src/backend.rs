@@ -66,6 +66,12 @@ pub trait Backend: Send {
     /// Stops the arm now (halt, Ctrl-C, abort). Must be safe to call at any time, repeatedly.
     fn stop(&mut self) -> Result<(), BackendError>;
 
+    /// A backend that can simulate itself offers its own forward model (the planners' oracle): each call a
+    /// fresh one, starting from the world as it is now. Real robots have none.
+    fn forward_model(&mut self) -> Option<Box<dyn crate::model::ForwardModel>> {
+        None
+    }
+
     /// Figures for the end of an episode (the simulator's score, coverage, …); empty by default.
     fn episode_report(&mut self) -> BTreeMap<String, Value> {
         BTreeMap::new()

@@ -8,6 +8,7 @@ pub mod error;
 pub mod manifest;
 pub mod model;
 pub mod node;
+pub mod planner;
 pub mod plugin;
 pub mod value;
 
@@ -16,6 +17,7 @@ pub use error::{BackendError, ModelError, NodeError, RegisterError};
 pub use manifest::{Manifest, NodeKind, ParamSpec, Params, PortSpec};
 pub use model::{ForwardModel, GridAction, Latent, LevelMap};
 pub use node::{Context, Node, NodeResult, NodeType, Status};
+pub use planner::{Planner, SpreadingPlan, SpreadingProblem};
 pub use plugin::{PluginHeader, Registrar};
 pub use value::*;
 

@@ -5,6 +5,7 @@ use crate::backend::Backend;
 use crate::error::NodeError;
 use crate::manifest::{Manifest, Params};
 use crate::model::ForwardModel;
+use crate::planner::{SpreadingPlan, SpreadingProblem};
 use crate::value::{FromValue, Value};
 
 /// What a tick of a node reports.
@@ -46,6 +47,20 @@ pub trait Context {
     fn path(&self) -> &str;
     /// A line for the run log, attributed to this node.
     fn log(&mut self, message: &str);
+    /// Runs the registered planner `planner` (created on first use, kept for the run) on `problem` with the
+    /// forward model `model` — a registered one, or `"backend"` for the backend's own (the simulator's
+    /// oracle). Contexts without planners (test doubles) refuse.
+    fn plan_spreading(
+        &mut self,
+        planner: &str,
+        model: &str,
+        problem: &SpreadingProblem,
+    ) -> Result<SpreadingPlan, NodeError> {
+        let _ = (model, problem);
+        Err(NodeError::Data(format!(
+            "this context runs no planners (asked for `{planner}`)"
+        )))
+    }
 }
 
 impl dyn Context + '_ {

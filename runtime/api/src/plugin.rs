@@ -11,13 +11,14 @@ use crate::error::{BackendError, ModelError, NodeError, RegisterError};
 use crate::manifest::{Manifest, Params};
 use crate::model::{ForwardModel, GridAction, Latent, LevelMap};
 use crate::node::{Context, Node, NodeResult, NodeType};
+use crate::planner::{Planner, SpreadingPlan, SpreadingProblem};
 use crate::value::{Grid, Manipulation};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// First bytes of every tuck plugin header.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"TUCKPLG\0";
 /// Bumped on every change to the Rust types that cross the plugin boundary.
-pub const API_VERSION: u32 = 3;
+pub const API_VERSION: u32 = 4;
 /// The compiler that built this copy of tuck-api (host and plugin must agree: Rust has no stable ABI).
 pub const RUSTC_VERSION: &str = env!("TUCK_RUSTC_VERSION");
 /// This crate's version.
@@ -118,6 +119,14 @@ pub type BackendFactory =
     Box<dyn Fn(&BackendOptions) -> Result<Box<dyn Backend>, BackendError> + Send + Sync>;
 /// Builds a forward model on first use.
 pub type ModelFactory = Box<dyn Fn() -> Result<Box<dyn ForwardModel>, ModelError> + Send + Sync>;
+/// Builds a planner on first use.
+pub type PlannerFactory = Box<dyn Fn() -> Result<Box<dyn Planner>, ModelError> + Send + Sync>;
+
+pub struct PlannerEntry {
+    pub name: String,
+    pub doc: String,
+    pub factory: PlannerFactory,
+}
 
 pub struct NodeEntry {
     pub manifest: Manifest,
@@ -142,6 +151,7 @@ pub struct Registrar {
     pub nodes: Vec<NodeEntry>,
     pub backends: Vec<BackendEntry>,
     pub models: Vec<ModelEntry>,
+    pub planners: Vec<PlannerEntry>,
 }
 
 impl Registrar {
@@ -152,6 +162,7 @@ impl Registrar {
             nodes: Vec::new(),
             backends: Vec::new(),
             models: Vec::new(),
+            planners: Vec::new(),
         }
     }
 
@@ -228,6 +239,45 @@ impl Registrar {
             factory,
         });
         Ok(())
+    }
+}
+
+impl Registrar {
+    /// Registers a spreading planner that `PlanSpreading(planner: NAME)` picks.
+    pub fn planner<P, F>(&mut self, name: &str, doc: &str, factory: F) -> Result<(), RegisterError>
+    where
+        P: Planner + 'static,
+        F: Fn() -> Result<P, ModelError> + Send + Sync + 'static,
+    {
+        if self.planners.iter().any(|e| e.name == name) {
+            return Err(RegisterError::Duplicate {
+                kind: "planner",
+                name: name.into(),
+            });
+        }
+        let factory: PlannerFactory = Box::new(move || {
+            let planner = guard(&factory).map_err(ModelError::Panic)??;
+            Ok(Box::new(Guarded(planner)) as Box<dyn Planner>)
+        });
+        self.planners.push(PlannerEntry {
+            name: name.into(),
+            doc: doc.into(),
+            factory,
+        });
+        Ok(())
+    }
+}
+
+impl<P: Planner> Planner for Guarded<P> {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn plan(
+        &mut self,
+        problem: &SpreadingProblem,
+        model: &mut dyn ForwardModel,
+    ) -> Result<SpreadingPlan, ModelError> {
+        guard(|| self.0.plan(problem, model)).map_err(ModelError::Panic)?
     }
 }
 
@@ -315,6 +365,9 @@ impl<B: Backend> Backend for Guarded<B> {
     }
     fn episode_report(&mut self) -> std::collections::BTreeMap<String, crate::value::Value> {
         guard(|| self.0.episode_report()).unwrap_or_default()
+    }
+    fn forward_model(&mut self) -> Option<Box<dyn ForwardModel>> {
+        guard(|| self.0.forward_model()).ok().flatten()
     }
 }
 

@@ -17,6 +17,18 @@ pub const PLUGINS: &[(&str, RegisterFn)] = &[
     ("built-in tuck-pose", tuck_pose::register),
     ("built-in tuck-segment", tuck_segment::register),
     ("built-in tuck-envelopment", tuck_envelopment::register),
+    ("built-in tuck-planning", tuck_planning::register),
+    ("built-in tuck-planner-ga", tuck_planner_ga::register),
+    ("built-in tuck-planner-pso", tuck_planner_pso::register),
+    ("built-in tuck-planner-cem", tuck_planner_cem::register),
+    (
+        "built-in tuck-planner-random",
+        tuck_planner_random::register,
+    ),
+    (
+        "built-in tuck-planner-gradient",
+        tuck_planner_gradient::register,
+    ),
 ];
 
 /// The runtime's own general-purpose nodes.

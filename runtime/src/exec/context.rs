@@ -6,7 +6,10 @@ use super::clock::Clock;
 use crate::observer::Observer;
 use crate::registry::Registry;
 use std::collections::BTreeMap;
-use tuck_api::{Backend, Context, ForwardModel, Manifest, NodeError, Value};
+use tuck_api::{
+    Backend, Context, ForwardModel, Manifest, NodeError, Planner, SpreadingPlan, SpreadingProblem,
+    Value,
+};
 
 /// Index of a blackboard entry; entries are interned per (scope, key) while the tree is lowered.
 pub type EntryId = usize;
@@ -53,6 +56,7 @@ pub struct World<'r> {
     pub backend: Option<Box<dyn Backend>>,
     pub registry: &'r Registry,
     pub models: BTreeMap<String, Box<dyn ForwardModel>>,
+    pub planners: BTreeMap<String, Box<dyn Planner>>,
     pub clock: Box<dyn Clock>,
     pub observers: Vec<Box<dyn Observer>>,
 }
@@ -164,6 +168,54 @@ impl Context for LeafCtx<'_, '_> {
                 "forward model `{name}` vanished from the cache"
             ))),
         }
+    }
+
+    fn plan_spreading(
+        &mut self,
+        planner: &str,
+        model: &str,
+        problem: &SpreadingProblem,
+    ) -> Result<SpreadingPlan, NodeError> {
+        if !self.world.planners.contains_key(planner) {
+            let Some(entry) = self.world.registry.planners.get(planner) else {
+                let known: Vec<&str> = self
+                    .world
+                    .registry
+                    .planners
+                    .keys()
+                    .map(String::as_str)
+                    .collect();
+                return Err(NodeError::Data(format!(
+                    "no planner `{planner}` is registered; known: {} (load another with --plugin)",
+                    known.join(", ")
+                )));
+            };
+            let p = (entry.factory)()?;
+            self.world.planners.insert(planner.to_string(), p);
+        }
+        // The model is taken out of the cache while the planner runs, so both can be borrowed.
+        let mut own: Box<dyn ForwardModel> = if model == "backend" {
+            let backend = self.backend()?;
+            let name = backend.name().to_string();
+            backend.forward_model().ok_or_else(|| {
+                NodeError::Data(format!(
+                    "the `{name}` backend offers no forward model of its own (only a simulator can)"
+                ))
+            })?
+        } else {
+            self.forward_model(model)?;
+            self.world.models.remove(model).ok_or_else(|| {
+                NodeError::Logic(format!("forward model `{model}` vanished from the cache"))
+            })?
+        };
+        let result = match self.world.planners.get_mut(planner) {
+            Some(p) => p.plan(problem, own.as_mut()).map_err(NodeError::from),
+            None => Err(NodeError::Logic(format!("planner `{planner}` vanished"))),
+        };
+        if model != "backend" {
+            self.world.models.insert(model.to_string(), own);
+        }
+        result
     }
 
     fn now_s(&self) -> f64 {

@@ -168,6 +168,7 @@ impl<'r> Executor<'r> {
             backend: options.backend,
             registry,
             models: BTreeMap::new(),
+            planners: BTreeMap::new(),
             clock: options.clock,
             observers: options.observers,
         };

@@ -1,0 +1,26 @@
+//! tuck-planning: the parts of the paper's spreading planner (section III.C) that do not depend on the
+//! search method, so every planner plugin — GA, PSO, CEM, gradient, random, a third party's — optimises
+//! the same objective under the same pruning and the same safety rule.
+//!
+//! - [`desired`] — the goal grid — the quilt flat over the body from below the neck to past the feet.
+//! - [`pruning`] — grasps only inside the quilt's contour (the contour test below) and away from the face; releases drawn
+//!   mostly in the least-covered quadrant (Fig. 6).
+//! - [`search`] — evaluating candidate plans through a forward model (eq. 5, the face rule), sampling.
+//! - [`node`] — `PlanSpreading` (perception outputs → problem → the named planner → a plan for `Execute`)
+//!   and `QuiltGrid` (depth + quilt mask → the level grid).
+//!
+//! Grasps must satisfy F(g) ≤ 0, the paper's contour test: a cell the quilt occupies.
+
+pub mod desired;
+pub mod node;
+pub mod pruning;
+pub mod search;
+
+pub use node::{PlanSpreading, QuiltGrid};
+pub use search::{Evaluator, Scored};
+
+/// Registers `PlanSpreading` and `QuiltGrid`.
+pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
+    r.node::<PlanSpreading>()?;
+    r.node::<QuiltGrid>()
+}

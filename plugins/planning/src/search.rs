@@ -1,0 +1,393 @@
+//! Evaluating candidate plans (the paper's eq. 5 under the pruning and the face rule) and drawing random
+//! ones — the two things every search method needs.
+
+use rand::Rng;
+use tuck_api::{
+    ForwardModel, GridAction, Latent, LevelMap, ModelError, SpreadingPlan, SpreadingProblem,
+    GRID_SIZE,
+};
+
+/// Highest grid coordinate.
+pub const MAX_CELL: f32 = (GRID_SIZE - 1) as f32;
+
+/// The paper's objective: mean squared level difference between a prediction and the goal.
+pub fn mse(predicted: &[f32], desired: &[f32]) -> f32 {
+    let n = predicted.len().min(desired.len()).max(1);
+    predicted
+        .iter()
+        .zip(desired)
+        .map(|(p, d)| (p - d) * (p - d))
+        .sum::<f32>()
+        / n as f32
+}
+
+/// Whether a predicted grid puts quilt on the face.
+pub fn covers_face(predicted: &[f32], problem: &SpreadingProblem) -> bool {
+    problem.face_cells.iter().any(|&k| {
+        predicted
+            .get(k)
+            .is_some_and(|&l| l > problem.face_max_level)
+    })
+}
+
+/// Cell index of a continuous grid point, clamped to the grid.
+pub fn cell_of(x: f32, y: f32) -> usize {
+    let c = x.round().clamp(0.0, MAX_CELL) as usize;
+    let r = y.round().clamp(0.0, MAX_CELL) as usize;
+    r * GRID_SIZE + c
+}
+
+/// Every coordinate clamped to 0..=63 (the paper's bounds); NaN becomes 0.
+pub fn clamp_action(a: GridAction) -> GridAction {
+    a.map(|v| {
+        if v.is_nan() {
+            0.0
+        } else {
+            v.clamp(0.0, MAX_CELL)
+        }
+    })
+}
+
+/// Whether every grasp of a plan is allowed. Later steps' grasps are checked against the current quilt's
+/// contour too (the model's intermediate states are not decoded), which only errs on the safe side.
+pub fn grasps_allowed(plan: &[GridAction], problem: &SpreadingProblem) -> bool {
+    plan.iter().all(|a| {
+        a.iter().all(|v| v.is_finite())
+            && problem
+                .grasp_allowed
+                .get(cell_of(a[0], a[1]))
+                .copied()
+                .unwrap_or(false)
+            && problem
+                .release_weight
+                .get(cell_of(a[2], a[3]))
+                .is_some_and(|&w| w > 0.0)
+    })
+}
+
+/// A plan and its objective (`f32::INFINITY` when pruned or unsafe).
+#[derive(Clone, Debug)]
+pub struct Scored {
+    pub plan: Vec<GridAction>,
+    pub loss: f32,
+    pub predicted: Option<LevelMap>,
+}
+
+/// Evaluates batches of plans from one encoded state, keeping the best safe one seen.
+pub struct Evaluator<'a> {
+    problem: &'a SpreadingProblem,
+    model: &'a mut dyn ForwardModel,
+    latent: Latent,
+    pub evaluations: usize,
+    pub best: Option<Scored>,
+}
+
+impl<'a> Evaluator<'a> {
+    /// Encodes the problem's state once.
+    pub fn new(
+        problem: &'a SpreadingProblem,
+        model: &'a mut dyn ForwardModel,
+    ) -> Result<Self, ModelError> {
+        if problem.steps == 0 {
+            return Err(ModelError::Input("a plan needs at least one step".into()));
+        }
+        if problem.desired.len() != GRID_SIZE * GRID_SIZE
+            || problem.grasp_allowed.len() != GRID_SIZE * GRID_SIZE
+            || problem.release_weight.len() != GRID_SIZE * GRID_SIZE
+        {
+            return Err(ModelError::Input(format!(
+                "desired grid, grasp mask and release weights must have {} cells",
+                GRID_SIZE * GRID_SIZE
+            )));
+        }
+        let latent = model.encode(&problem.state)?;
+        Ok(Evaluator {
+            problem,
+            model,
+            latent,
+            evaluations: 0,
+            best: None,
+        })
+    }
+
+    pub fn problem(&self) -> &SpreadingProblem {
+        self.problem
+    }
+
+    /// The objective of each plan (clamped to the grid first); pruned or face-covering plans score
+    /// `f32::INFINITY` and never become the best.
+    pub fn losses(&mut self, plans: &[Vec<GridAction>]) -> Result<Vec<f32>, ModelError> {
+        let plans: Vec<Vec<GridAction>> = plans
+            .iter()
+            .map(|p| p.iter().map(|&a| clamp_action(a)).collect())
+            .collect();
+        let valid: Vec<usize> = (0..plans.len())
+            .filter(|&i| {
+                plans[i].len() == self.problem.steps && grasps_allowed(&plans[i], self.problem)
+            })
+            .collect();
+        let mut losses = vec![f32::INFINITY; plans.len()];
+        if valid.is_empty() {
+            return Ok(losses);
+        }
+        let batch: Vec<Vec<GridAction>> = valid.iter().map(|&i| plans[i].clone()).collect();
+        let predicted = self.model.predict(&self.latent, &batch)?;
+        self.evaluations += batch.len();
+        for (j, &i) in valid.iter().enumerate() {
+            let pred = &predicted[j];
+            if covers_face(pred, self.problem) {
+                continue;
+            }
+            let loss = mse(pred, &self.problem.desired);
+            if !loss.is_finite() {
+                continue;
+            }
+            losses[i] = loss;
+            if self.best.as_ref().is_none_or(|b| loss < b.loss) {
+                self.best = Some(Scored {
+                    plan: plans[i].clone(),
+                    loss,
+                    predicted: Some(pred.clone()),
+                });
+            }
+        }
+        Ok(losses)
+    }
+
+    /// The best safe plan seen, or an error when every candidate was pruned or unsafe.
+    pub fn finish(self) -> Result<SpreadingPlan, ModelError> {
+        match self.best {
+            Some(Scored {
+                plan,
+                loss,
+                predicted: Some(predicted),
+            }) => Ok(SpreadingPlan {
+                actions: plan,
+                predicted,
+                loss,
+                evaluations: self.evaluations,
+            }),
+            _ => Err(ModelError::Input(format!(
+                "no safe plan among {} candidates (every one was pruned or covered the face)",
+                self.evaluations
+            ))),
+        }
+    }
+}
+
+/// A cell drawn with probability proportional to `weight` (continuous coordinates: its centre plus up to
+/// half a cell of jitter); `None` when every weight is 0.
+pub fn sample_weighted(rng: &mut impl Rng, weight: impl Fn(usize) -> f32) -> Option<[f32; 2]> {
+    let total: f32 = (0..GRID_SIZE * GRID_SIZE).map(&weight).sum();
+    if total <= 0.0 || !total.is_finite() {
+        return None;
+    }
+    let mut t = rng.random_range(0.0..total);
+    for k in 0..GRID_SIZE * GRID_SIZE {
+        t -= weight(k);
+        if t <= 0.0 {
+            let (r, c) = ((k / GRID_SIZE) as f32, (k % GRID_SIZE) as f32);
+            return Some([
+                (c + rng.random_range(-0.49..0.49)).clamp(0.0, MAX_CELL),
+                (r + rng.random_range(-0.49..0.49)).clamp(0.0, MAX_CELL),
+            ]);
+        }
+    }
+    None
+}
+
+/// A random action under the pruning: the grasp on the quilt, the release by the release weights.
+pub fn random_action(rng: &mut impl Rng, problem: &SpreadingProblem) -> Option<GridAction> {
+    let g = sample_weighted(rng, |k| f32::from(u8::from(problem.grasp_allowed[k])))?;
+    let r = sample_weighted(rng, |k| problem.release_weight[k])?;
+    Some([g[0], g[1], r[0], r[1]])
+}
+
+/// A random plan of the problem's length.
+pub fn random_plan(rng: &mut impl Rng, problem: &SpreadingProblem) -> Option<Vec<GridAction>> {
+    (0..problem.steps)
+        .map(|_| random_action(rng, problem))
+        .collect()
+}
+
+/// The nearest allowed grasp cell to (x, y), for repairing a candidate a search moved off the quilt.
+pub fn nearest_allowed_grasp(problem: &SpreadingProblem, x: f32, y: f32) -> Option<[f32; 2]> {
+    (0..GRID_SIZE * GRID_SIZE)
+        .filter(|&k| problem.grasp_allowed[k])
+        .map(|k| ((k % GRID_SIZE) as f32, (k / GRID_SIZE) as f32))
+        .min_by(|a, b| {
+            let da = (a.0 - x).powi(2) + (a.1 - y).powi(2);
+            let db = (b.0 - x).powi(2) + (b.1 - y).powi(2);
+            da.total_cmp(&db)
+        })
+        .map(|(c, r)| [c, r])
+}
+
+/// A small analytic forward model for tests and examples: a pick-and-place moves the level at the grasp
+/// cell's neighbourhood to the release cell's (a block of `radius` cells). Its optimum for a goal made by
+/// one known action is that action.
+pub struct BlockMover {
+    pub radius: i64,
+}
+
+impl ForwardModel for BlockMover {
+    fn name(&self) -> &str {
+        "block-mover"
+    }
+    fn encode(&mut self, state: &tuck_api::Grid) -> Result<Latent, ModelError> {
+        Ok(Latent(state.levels.iter().map(|&l| f32::from(l)).collect()))
+    }
+    fn manipulate(
+        &mut self,
+        latents: &[Latent],
+        actions: &[GridAction],
+    ) -> Result<Vec<Latent>, ModelError> {
+        Ok(latents
+            .iter()
+            .zip(actions)
+            .map(|(l, a)| {
+                let mut out = l.0.clone();
+                let (gc, gr, rc, rr) = (
+                    a[0].round() as i64,
+                    a[1].round() as i64,
+                    a[2].round() as i64,
+                    a[3].round() as i64,
+                );
+                let n = GRID_SIZE as i64;
+                let mut moved = Vec::new();
+                for dr in -self.radius..=self.radius {
+                    for dc in -self.radius..=self.radius {
+                        let (r, c) = (gr + dr, gc + dc);
+                        if (0..n).contains(&r) && (0..n).contains(&c) {
+                            let k = (r * n + c) as usize;
+                            moved.push((dr, dc, l.0[k]));
+                            out[k] = 0.0;
+                        }
+                    }
+                }
+                for (dr, dc, v) in moved {
+                    let (r, c) = (rr + dr, rc + dc);
+                    if (0..n).contains(&r) && (0..n).contains(&c) {
+                        let k = (r * n + c) as usize;
+                        out[k] = out[k].max(v);
+                    }
+                }
+                Latent(out)
+            })
+            .collect())
+    }
+    fn decode(&mut self, latents: &[Latent]) -> Result<Vec<LevelMap>, ModelError> {
+        Ok(latents.iter().map(|l| l.0.clone()).collect())
+    }
+}
+
+/// A smooth analytic model: the prediction is a bump (height 10, width ~10 cells) centred on the last
+/// release point, whatever the grasp. For a goal bump at a known point the optimum is a release there.
+pub struct ReleaseBump;
+
+/// The bump [`ReleaseBump`] predicts for a release at (x, y).
+pub fn bump(x: f32, y: f32) -> LevelMap {
+    (0..GRID_SIZE * GRID_SIZE)
+        .map(|k| {
+            let (r, c) = ((k / GRID_SIZE) as f32, (k % GRID_SIZE) as f32);
+            10.0 * (-((c - x).powi(2) + (r - y).powi(2)) / 200.0).exp()
+        })
+        .collect()
+}
+
+impl ForwardModel for ReleaseBump {
+    fn name(&self) -> &str {
+        "release-bump"
+    }
+    fn encode(&mut self, _: &tuck_api::Grid) -> Result<Latent, ModelError> {
+        Ok(Latent(vec![0.0, 0.0]))
+    }
+    fn manipulate(
+        &mut self,
+        _: &[Latent],
+        actions: &[GridAction],
+    ) -> Result<Vec<Latent>, ModelError> {
+        Ok(actions.iter().map(|a| Latent(vec![a[2], a[3]])).collect())
+    }
+    fn decode(&mut self, latents: &[Latent]) -> Result<Vec<LevelMap>, ModelError> {
+        Ok(latents.iter().map(|l| bump(l.0[0], l.0[1])).collect())
+    }
+}
+
+/// A problem for [`BlockMover`] with a known optimum: the quilt is a block at (`from`), the goal the same
+/// block moved to (`to`); no face nearby. Planner crates test against it.
+pub fn block_problem(
+    from: [usize; 2],
+    to: [usize; 2],
+    steps: usize,
+    seed: u64,
+) -> SpreadingProblem {
+    let mut state = tuck_api::Grid::empty();
+    let mut desired = vec![0.0; GRID_SIZE * GRID_SIZE];
+    for dr in -3i64..=3 {
+        for dc in -3i64..=3 {
+            let (r, c) = (from[1] as i64 + dr, from[0] as i64 + dc);
+            state.levels[(r * GRID_SIZE as i64 + c) as usize] = 2;
+            let (r, c) = (to[1] as i64 + dr, to[0] as i64 + dc);
+            desired[(r * GRID_SIZE as i64 + c) as usize] = 2.0;
+        }
+    }
+    let grasp_allowed = crate::pruning::grasp_allowed(&state, &[]);
+    SpreadingProblem {
+        grasp_allowed,
+        release_weight: vec![1.0; GRID_SIZE * GRID_SIZE],
+        state,
+        desired,
+        steps,
+        face_cells: Vec::new(),
+        face_max_level: 0.5,
+        seed,
+        options: Default::default(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn the_known_action_is_optimal_pruned_plans_are_infinite_and_the_face_rule_rejects() {
+        let mut problem = block_problem([20, 20], [40, 44], 1, 1);
+        let mut model = BlockMover { radius: 3 };
+        let mut ev = Evaluator::new(&problem, &mut model).unwrap();
+        let l = ev
+            .losses(&[
+                vec![[20.0, 20.0, 40.0, 44.0]],
+                vec![[21.0, 20.0, 30.0, 30.0]],
+                vec![[5.0, 5.0, 40.0, 44.0]],
+            ])
+            .unwrap();
+        assert_eq!(l[0], 0.0);
+        assert!(l[1] > 0.0 && l[1].is_finite());
+        assert_eq!(l[2], f32::INFINITY, "a grasp off the quilt is pruned");
+        let best = ev.finish().unwrap();
+        assert_eq!(best.actions, vec![[20.0, 20.0, 40.0, 44.0]]);
+        // The face sits where the block would land: that plan is now unsafe.
+        problem.face_cells = crate::pruning::cells_near(&[[40.0, 44.0]], 1.0);
+        let mut ev = Evaluator::new(&problem, &mut model).unwrap();
+        let l = ev.losses(&[vec![[20.0, 20.0, 40.0, 44.0]]]).unwrap();
+        assert_eq!(l[0], f32::INFINITY);
+        assert!(ev.finish().is_err());
+    }
+
+    #[test]
+    fn random_actions_respect_the_pruning() {
+        let mut problem = block_problem([20, 20], [40, 44], 2, 1);
+        problem.release_weight = vec![0.0; GRID_SIZE * GRID_SIZE];
+        problem.release_weight[50 * GRID_SIZE + 50] = 1.0;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        for _ in 0..200 {
+            let plan = random_plan(&mut rng, &problem).unwrap();
+            assert!(grasps_allowed(&plan, &problem), "{plan:?}");
+            assert!(plan
+                .iter()
+                .all(|a| cell_of(a[2], a[3]) == 50 * GRID_SIZE + 50));
+        }
+    }
+}
