@@ -105,6 +105,12 @@ impl NodeType for RecognizeState {
             "with depth: a limb lies on the quilt when it stands this high above the quilt around it",
         )
         .range(0.0, 0.5)
+        .param(
+            "min_quilt_height_m",
+            d.min_quilt_height_m,
+            "with depth: quilt prompt points lower than this above the mattress are dropped",
+        )
+        .range(0.0, 0.1)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -118,6 +124,7 @@ impl NodeType for RecognizeState {
                 min_support: p.get("min_support")?,
                 depth_envelopment_threshold: p.get("depth_envelopment_threshold")?,
                 min_lift_m: p.get("min_lift_m")?,
+                min_quilt_height_m: p.get("min_quilt_height_m")?,
             },
         })
     }

@@ -30,6 +30,9 @@ pub struct RecognizeParams {
     /// it, metres. In the simulator limbs on the quilt stand 3–8 cm above it; a foot or hand under the
     /// quilt, the quilt draped over it, at most 2.2 cm (a toe through the cloth, an elbow at its edge).
     pub min_lift_m: f64,
+    /// With depth, a quilt prompt point must stand this high above the mattress (the quilt is a few
+    /// millimetres thick); points on the bare mattress are dropped.
+    pub min_quilt_height_m: f64,
 }
 
 impl Default for RecognizeParams {
@@ -42,6 +45,7 @@ impl Default for RecognizeParams {
             min_support: 0.5,
             depth_envelopment_threshold: 0.15,
             min_lift_m: 0.027,
+            min_quilt_height_m: 0.003,
         }
     }
 }
@@ -98,8 +102,15 @@ pub fn recognize(
             negative: Vec::new(),
         },
     )?;
-    let (p_in, p_out) = quilt_prompt_points(kp, &infant, params.interval_px, params.min_score)
+    let (p_in, axis_out) = quilt_prompt_points(kp, &infant, params.interval_px, params.min_score)
         .ok_or(RecognizeError::NoBodyAxis)?;
+    let plane = frame
+        .depth
+        .and_then(|d| tuck_segment::support_plane(d, 0.003).map(|p| (d, p)));
+    let p_out = match &plane {
+        Some((depth, plane)) => quilt_points_on_something(&axis_out, depth, plane, &infant, params),
+        None => axis_out,
+    };
     let quilt = if p_out.is_empty() {
         // Every point down the body axis is on the infant: no quilt in sight along it.
         empty_like(&infant)
@@ -128,9 +139,6 @@ pub fn recognize(
                 .fold(0.0, f64::max)
         })
         .collect();
-    let plane = frame
-        .depth
-        .and_then(|d| tuck_segment::support_plane(d, 0.003).map(|p| (d, p)));
     let lift: Vec<Option<f64>> = checks
         .iter()
         .map(|c| {
@@ -203,6 +211,50 @@ fn interferes(
     } else {
         check.envelopment >= params.envelopment_threshold && support >= params.min_support
     }
+}
+
+/// With depth, the quilt's positive prompts must lie on something raised off the mattress: an axis point on
+/// the bare mattress (the quilt pulled off the body's line) would make the segmenter take the bed for the
+/// quilt. When none of the axis points is raised, the quilt is looked for where it is: raised pixels off the
+/// infant, on a lattice of `interval_px`.
+fn quilt_points_on_something(
+    axis_out: &[Point],
+    depth: &DepthImage,
+    plane: &SupportPlane,
+    infant: &Mask,
+    params: &RecognizeParams,
+) -> Vec<Point> {
+    let raised =
+        |p: Point| height_at(depth, plane, p).is_some_and(|h| h >= params.min_quilt_height_m);
+    let kept: Vec<Point> = axis_out.iter().copied().filter(|&p| raised(p)).collect();
+    if !kept.is_empty() {
+        return kept;
+    }
+    let step = params.interval_px.max(2.0);
+    let mut out = Vec::new();
+    let mut y = step / 2.0;
+    while y < f64::from(depth.height) {
+        let mut x = step / 2.0;
+        while x < f64::from(depth.width) {
+            let p = [x, y];
+            // Off the infant with a margin, so a limb's edge does not seed the quilt.
+            let near_infant = [
+                (-step, 0.0),
+                (step, 0.0),
+                (0.0, -step),
+                (0.0, step),
+                (0.0, 0.0),
+            ]
+            .iter()
+            .any(|(dx, dy)| inside(infant, [x + dx, y + dy]));
+            if !near_infant && raised(p) {
+                out.push(p);
+            }
+            x += step;
+        }
+        y += step;
+    }
+    out
 }
 
 fn height_at(depth: &DepthImage, plane: &SupportPlane, p: Point) -> Option<f64> {
