@@ -148,6 +148,41 @@ pub fn errors(model: &mut Emd, data: &Dataset) -> Result<(Errors, Errors), Strin
     Ok((all.errors(), finals.errors()))
 }
 
+/// Consecutive transitions (i, j) of one episode: S_{k+1} of i is S_k of j. Datagen stores an episode's
+/// steps in order, each under the 8 symmetries, so the next step of transition i is i + 8.
+pub fn chains(data: &Dataset) -> Vec<(usize, usize)> {
+    (0..data.len().saturating_sub(8))
+        .map(|i| (i, i + 8))
+        .filter(|&(i, j)| data.kind[i] == 0 && data.kind[j] == 0 && data.after(i) == data.before(j))
+        .collect()
+}
+
+/// Two-step rollouts Ŝ_{k+2} = D(M(M(E(S_k), o_k), o_{k+1})) — the manipulation module chained in latent
+/// space — scored against the simulator's S_{k+2}; the baseline is S_k.
+pub fn two_step_errors(model: &mut Emd, data: &Dataset) -> Result<Errors, String> {
+    let pairs = chains(data);
+    let mut sums = Sums::default();
+    for batch in pairs.chunks(BATCH) {
+        let grids: Vec<Grid> = batch.iter().map(|&(i, _)| grid(data.before(i))).collect();
+        let refs: Vec<&Grid> = grids.iter().collect();
+        let mut latents = model.encode_batch(&refs).map_err(|e| e.to_string())?;
+        for step in 0..2 {
+            let actions: Vec<GridAction> = batch
+                .iter()
+                .map(|&(i, j)| data.action[if step == 0 { i } else { j }])
+                .collect();
+            latents = model
+                .manipulate(&latents, &actions)
+                .map_err(|e| e.to_string())?;
+        }
+        let preds = model.decode(&latents).map_err(|e| e.to_string())?;
+        for (&(i, j), p) in batch.iter().zip(&preds) {
+            sums.add(data.before(i), data.after(j), p);
+        }
+    }
+    Ok(sums.errors())
+}
+
 /// The seed the training data of the model in `dir` was made with, from its `metrics.json`.
 fn training_seeds(dir: &Path) -> Vec<u64> {
     let Ok(text) = std::fs::read_to_string(dir.join("metrics.json")) else {
@@ -186,7 +221,8 @@ pub fn generate(
 }
 
 /// `tuck emd eval`. The returned object's top-level `mse`, `mse_no_change`, `ratio`, `mean_abs_cm` and
-/// `iou` are the depth model's; `voxel` holds the same for the voxel model and `fig5a` the ranking check.
+/// `iou` are the depth model's one-step errors; `voxel` holds the same for the voxel model, `*_final` the
+/// final-covering transitions alone, `*_two_step` two chained steps, and `fig5a` the ranking check.
 pub fn eval(args: &EvalArgs) -> Result<Value, String> {
     let depth_dir = args.models.join(Kind::Depth.name());
     let voxel_dir = args.models.join(Kind::Voxel.name());
@@ -222,6 +258,8 @@ pub fn eval(args: &EvalArgs) -> Result<Value, String> {
     let (d_all, d_final) = errors(&mut depth, &data)?;
     let (v_all, v_final) = errors(&mut voxel, &data)?;
     let finals = data.kind.iter().filter(|&&k| k == 1).count();
+    let d_two = two_step_errors(&mut depth, &data)?;
+    let v_two = two_step_errors(&mut voxel, &data)?;
 
     let fig5a = if args.pairs > 0 {
         eprintln!("Fig. 5a: simulating {} action pairs", args.pairs);
@@ -242,8 +280,10 @@ pub fn eval(args: &EvalArgs) -> Result<Value, String> {
         "mean_abs_cm": d["mean_abs_cm"],
         "iou": d["iou"],
         "depth_final": d_final.to_json(),
+        "depth_two_step": d_two.to_json(),
         "voxel": v_all.to_json(),
         "voxel_final": v_final.to_json(),
+        "voxel_two_step": v_two.to_json(),
     });
     out["fig5a"] = fig5a;
     Ok(out)
@@ -280,7 +320,7 @@ fn pick_place(particle: usize, release: [f32; 2]) -> PickPlace {
 
 /// One Fig. 5a case: the desired (well-spread) grid, the disturbed grid, a reasonable covering action
 /// (drag the displaced corner back home) and an unreasonable one (drag it on, as far again, away from
-/// home), with what the simulator makes of each.
+/// home; clamped to the grid), with what the simulator makes of each.
 pub struct Pair {
     pub desired: Vec<u8>,
     pub state: Vec<u8>,
@@ -307,7 +347,18 @@ struct Disturbed {
     particle: usize,
 }
 
-/// The world of `seed` after its corner was dragged away; `None` when the corner cannot be grasped there.
+/// Whether a world point lies on the grid, a cell clear of its edges (actions there are what they say).
+fn on_grid(world: &World, p: [f32; 2]) -> bool {
+    let (c, r) = world
+        .workspace
+        .world_to_grid(f64::from(p[0]), f64::from(p[1]));
+    let m = (GRID_SIZE - 2) as f64;
+    (1.0..=m).contains(&c) && (1.0..=m).contains(&r)
+}
+
+/// The world of `seed` after a corner or edge point of its well-spread quilt was dragged away (as the data
+/// generator's final-covering episodes do); `None` when the corner's home, where it is dragged or where it
+/// ends lies off the grid, or the corner cannot be grasped after the drag.
 fn disturbed(seed: u64) -> Result<Option<Disturbed>, String> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut world = World::from_scenario(&spread(), seed, ClothParams::default())?;
@@ -327,13 +378,21 @@ fn disturbed(seed: u64) -> Result<Option<Disturbed>, String> {
     let k = world.cloth.index(i, j);
     let home = world.cloth.pos[k];
     let angle = rng.random_range(0.0..std::f32::consts::TAU);
-    let dist = rng.random_range(0.08..0.25);
-    let away = [home[0] + dist * angle.cos(), home[1] + dist * angle.sin()];
+    let dist = rng.random_range(0.08..0.2);
+    let (dx, dy) = (dist * angle.cos(), dist * angle.sin());
+    let away = [home[0] + dx, home[1] + dy];
+    if !on_grid(&world, [home[0], home[1]]) || !on_grid(&world, away) {
+        return Ok(None);
+    }
     world.run(pick_place(k, away));
     let here = world.cloth.pos[k];
     let Some(particle) = world.grasp(here[0], here[1], 0.03) else {
         return Ok(None);
     };
+    let g = world.cloth.pos[particle];
+    if !on_grid(&world, [g[0], g[1]]) {
+        return Ok(None);
+    }
     Ok(Some(Disturbed {
         world,
         desired,
@@ -416,30 +475,29 @@ pub fn cross_entropy(logp: &[f32], target: &[u8]) -> f64 {
         / target.len() as f64
 }
 
+/// `count` pairs from consecutive seeds derived from `seed` (trying at most 8 × `count` seeds), simulated
+/// on `workers` threads.
 fn pairs_in_parallel(seed: u64, count: usize, workers: usize) -> Result<Vec<Pair>, String> {
-    let seeds: Vec<u64> = (0..count as u64)
-        .map(|k| {
-            seed.wrapping_mul(1_000_003)
-                .wrapping_add(7 << 40)
-                .wrapping_add(k)
-        })
-        .collect();
-    let chunks: Vec<Vec<u64>> = seeds
-        .chunks(count.div_ceil(workers.max(1)).max(1))
-        .map(<[u64]>::to_vec)
-        .collect();
-    let results: Vec<Result<Vec<Pair>, String>> = std::thread::scope(|s| {
-        let handles: Vec<_> = chunks
-            .iter()
-            .map(|c| {
-                s.spawn(move || {
+    let base = seed.wrapping_mul(1_000_003).wrapping_add(7 << 40);
+    let next = std::sync::atomic::AtomicU64::new(0);
+    let made = std::sync::atomic::AtomicUsize::new(0);
+    let attempts = 8 * count as u64;
+    let results: Vec<Result<Vec<(u64, Pair)>, String>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..workers.max(1))
+            .map(|_| {
+                s.spawn(|| {
                     let mut out = Vec::new();
-                    for &sd in c {
-                        if let Some(p) = make_pair(sd)? {
-                            out.push(p);
+                    loop {
+                        use std::sync::atomic::Ordering::SeqCst;
+                        let k = next.fetch_add(1, SeqCst);
+                        if k >= attempts || made.load(SeqCst) >= count {
+                            return Ok(out);
+                        }
+                        if let Some(p) = make_pair(base.wrapping_add(k))? {
+                            made.fetch_add(1, SeqCst);
+                            out.push((k, p));
                         }
                     }
-                    Ok(out)
                 })
             })
             .collect();
@@ -455,7 +513,10 @@ fn pairs_in_parallel(seed: u64, count: usize, workers: usize) -> Result<Vec<Pair
     for r in results {
         all.extend(r?);
     }
-    Ok(all)
+    // The same pairs whatever the thread timing: the first `count` seeds that gave one.
+    all.sort_by_key(|(k, _)| *k);
+    all.truncate(count);
+    Ok(all.into_iter().map(|(_, p)| p).collect())
 }
 
 /// For each pair where the simulator agrees that the reasonable action ends nearer the desired state, does
@@ -517,4 +578,37 @@ pub fn fig5a(
         "depth_mse_gap": depth_gap / n,
         "voxel_ce_gap": voxel_gap / n,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chains_link_a_step_to_the_next_under_the_same_symmetry() {
+        // Two steps of one random episode under 8 symmetries, datagen's order: step 0 (8), step 1 (8).
+        let mut d = Dataset::default();
+        for step in 0..2u8 {
+            for sym in 0..8u8 {
+                d.before.extend(vec![10 * step + sym; CELLS]);
+                d.after.extend(vec![10 * (step + 1) + sym; CELLS]);
+                d.action.push([0.0; 4]);
+                d.kind.push(0);
+            }
+        }
+        assert_eq!(chains(&d), (0..8).map(|i| (i, i + 8)).collect::<Vec<_>>());
+        // A final-covering transition is never part of a chain.
+        d.kind[3] = 1;
+        assert_eq!(chains(&d).len(), 7);
+    }
+
+    #[test]
+    fn cross_entropy_reads_the_target_levels_probability() {
+        let mut logp = vec![-10.0f32; LEVELS * CELLS];
+        let target: Vec<u8> = (0..CELLS).map(|c| (c % 32) as u8).collect();
+        for (c, &l) in target.iter().enumerate() {
+            logp[usize::from(l) * CELLS + c] = -0.25;
+        }
+        assert!((cross_entropy(&logp, &target) - 0.25).abs() < 1e-9);
+    }
 }

@@ -225,19 +225,19 @@ impl Emd {
                 "only a voxel model has per-cell level probabilities".into(),
             ));
         }
-        if self.decoder_logp.is_none() {
-            self.decoder_logp = Some(
-                Model::load(&self.dir.join(DECODER_LOGP_FILE), &decoder_logp_signature())
-                    .map_err(load_error)?,
-            );
-        }
         let data = latent_data(latents)?;
-        let Some(model) = self.decoder_logp.as_mut() else {
-            unreachable!("loaded above")
-        };
         if latents.is_empty() {
             return Ok(Vec::new());
         }
+        if self.decoder_logp.is_none() {
+            let path = self.dir.join(DECODER_LOGP_FILE);
+            self.decoder_logp =
+                Some(Model::load(&path, &decoder_logp_signature()).map_err(load_error)?);
+        }
+        let model = self
+            .decoder_logp
+            .as_mut()
+            .ok_or_else(|| ModelError::Load(format!("{DECODER_LOGP_FILE} is not loaded")))?;
         let out = model
             .run_f32(&[("latent", view(&[latents.len(), LATENT], &data)?)])
             .map_err(inference_error)?;
@@ -326,5 +326,58 @@ pub fn to_grid(levels: &[f32]) -> Grid {
             .iter()
             .map(|&l| l.round().clamp(0.0, (LEVELS - 1) as f32) as u8)
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grids_are_checked_for_size_and_levels() {
+        assert!(check_grid(&Grid::empty()).is_ok());
+        let e = check_grid(&Grid {
+            levels: vec![0; 10],
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("4096") && e.contains("10"), "{e}");
+        let mut g = Grid::empty();
+        g.levels[GRID_SIZE + 2] = 32;
+        let e = check_grid(&g).unwrap_err().to_string();
+        assert!(e.contains("level 32 at row 1, column 2"), "{e}");
+        g.levels[GRID_SIZE + 2] = 31;
+        assert!(check_grid(&g).is_ok());
+    }
+
+    #[test]
+    fn actions_must_be_finite_cells_on_the_grid() {
+        assert!(check_action(0, &[0.0, 0.0, 63.0, 63.0]).is_ok());
+        assert!(check_action(0, &[31.5, 2.25, 0.0, 62.9]).is_ok());
+        for (bad, name) in [
+            ([63.01, 0.0, 0.0, 0.0], "g_x"),
+            ([0.0, -1.0, 0.0, 0.0], "g_y"),
+            ([0.0, 0.0, f32::INFINITY, 0.0], "r_x"),
+            ([0.0, 0.0, 0.0, f32::NAN], "r_y"),
+        ] {
+            let e = check_action(3, &bad).unwrap_err().to_string();
+            assert!(
+                e.starts_with("invalid input: action 3:") && e.contains(name),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn predictions_round_and_clamp_into_a_grid() {
+        let g = to_grid(&[-0.7, 0.49, 0.5, 3.6, 40.0, f32::NAN]);
+        assert_eq!(g.levels, [0, 0, 1, 4, 31, 0]);
+    }
+
+    #[test]
+    fn kinds_name_their_models_and_folders() {
+        assert_eq!(Kind::Depth.model_name(), "emd.depth");
+        assert_eq!(Kind::Voxel.name(), "voxel");
+        assert!(default_models_dir().ends_with("plugins/emd/models"));
     }
 }

@@ -88,8 +88,13 @@ class Decoder(nn.Module):
             nn.Conv2d(16, 4 * self.out, 1),  # 4 sub-pixels of each 32x32 cell
         )
 
+    def raw(self, latent: torch.Tensor) -> torch.Tensor:
+        """Before the sub-pixel shuffle: [B, 4 * out, 32, 32], channel c * 4 + (2 * i + j) for output channel c
+        at sub-pixel (i, j)."""
+        return self.net(latent.view(-1, 64, 4, 4))
+
     def forward(self, latent: torch.Tensor) -> torch.Tensor:
-        y = F.pixel_shuffle(self.net(latent.view(-1, 64, 4, 4)), 2)
+        y = F.pixel_shuffle(self.raw(latent), 2)
         if self.kind == "depth":
             return y[:, 0] * float(LEVELS - 1)
         return y
@@ -97,7 +102,7 @@ class Decoder(nn.Module):
     def expected_levels(self, latent: torch.Tensor) -> torch.Tensor:
         """Voxel head -> continuous levels [B, 64, 64]: the expected level under each cell's softmax, taken
         before the sub-pixel shuffle (32x smaller than shuffling the logits first)."""
-        y = self.net(latent.view(-1, 64, 4, 4))
+        y = self.raw(latent)
         b, _, h, w = y.shape
         p = torch.softmax(y.view(b, LEVELS, 4, h, w), dim=1)
         lv = torch.arange(LEVELS, dtype=y.dtype, device=y.device).view(1, LEVELS, 1, 1, 1)

@@ -177,6 +177,7 @@ def main():
     ap.add_argument("--latent-weight", type=float, default=0.1, help="weight of |M(E(S_k),o) - E(S_k+1)|^2 (keeps chains in the encoder's space)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--max-minutes", type=float, default=0, help="safety net: stop after this long (0: never); recorded in metrics.json")
     ap.add_argument("--checkpoint", default=None, help="where to save the torch weights (default: not saved)")
     args = ap.parse_args()
 
@@ -208,17 +209,26 @@ def main():
     start = time.time()
     step = 0
     history = []
+    stopped_at = None
     for epoch in range(args.epochs):
+        if stopped_at is not None:
+            break
         order = rng.permutation(pool)
-        running = 0.0
+        running, counted = 0.0, 0
         for k in range(steps_per_epoch):
             idx = np.sort(order[k * args.batch : (k + 1) * args.batch])
             b = torch.from_numpy(train["before"][idx]).float()
             a = torch.from_numpy(train["action"][idx])
             t = torch.from_numpy(train["after"][idx]).float()
             z = model.manipulate(model.encoder(b), a)
-            out = model.decoder(z)
-            loss = loss_fn(args.kind, out, t)
+            if args.kind == "voxel":
+                # The same cross-entropy as loss_fn, on the decoder's output before the sub-pixel shuffle
+                # (and the target unshuffled to match): no 32 x 64 x 64 shuffle per sample.
+                y = model.decoder.raw(z)
+                target = F.pixel_unshuffle(t.unsqueeze(1), 2).long()
+                loss = F.cross_entropy(y.view(len(y), LEVELS, 4, *y.shape[2:]), target)
+            else:
+                loss = loss_fn(args.kind, model.decoder(z), t)
             if args.latent_weight > 0:
                 with torch.no_grad():
                     target = model.encoder(t)
@@ -229,17 +239,21 @@ def main():
             sched.step()
             step += 1
             running += loss.item()
+            counted += 1
+            if args.max_minutes > 0 and time.time() - start > 60 * args.max_minutes:
+                stopped_at = step
+                print(f"stopping at step {step} of {total}: --max-minutes {args.max_minutes} reached", flush=True)
+                break
             if step % 100 == 0 or step == total:
                 el = time.time() - start
                 rate = step * args.batch / el
                 eta = (total - step) * el / step
                 print(
-                    f"epoch {epoch + 1}/{args.epochs} step {step}/{total} loss {running / (k % 100 + 1):.5f} "
+                    f"epoch {epoch + 1}/{args.epochs} step {step}/{total} loss {running / counted:.5f} "
                     f"lr {sched.get_last_lr()[0]:.2e} {rate:.0f} samples/s eta {eta / 60:.1f} min",
                     flush=True,
                 )
-                if (k + 1) % 100 == 0:
-                    running = 0.0
+                running, counted = 0.0, 0
         m = evaluate(model, test)
         m["epoch"] = epoch + 1
         history.append(m)
@@ -251,8 +265,18 @@ def main():
         torch.save(model.state_dict(), args.checkpoint)
     export(model, args.out)
     test_final = {k: v[test["kind"] == 1] for k, v in test.items()}
+    def data_seed(folder):
+        try:
+            with open(os.path.join(folder, "dataset.json")) as f:
+                return json.load(f).get("seed")
+        except (OSError, ValueError):
+            return None
+
     metrics = {
         "kind": args.kind,
+        "train_data": os.path.abspath(args.data),
+        "train_data_seed": data_seed(args.data),
+        "test_data_seed": data_seed(args.test),
         "latent": LATENT,
         "parameters": params,
         "train_transitions": int(n),
@@ -266,6 +290,8 @@ def main():
         "seed": args.seed,
         "threads": args.threads,
         "train_seconds": round(train_s, 1),
+        "steps": step,
+        "stopped_early_at_step": stopped_at,
         "torch": torch.__version__,
         "test": evaluate(model, test),
         "test_final_only": evaluate(model, test_final),
