@@ -70,6 +70,24 @@ enum Command {
         /// Make the last line of stdout one JSON object with the run's result.
         #[arg(long)]
         json: bool,
+        /// zenoh backend: an endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable).
+        #[arg(long, value_name = "ENDPOINT")]
+        connect: Vec<String>,
+        /// zenoh backend: an endpoint to listen on (repeatable; nothing is listened on unless told).
+        #[arg(long, value_name = "ENDPOINT")]
+        listen: Vec<String>,
+        /// zenoh backend: the robot id (key expressions live under tuck/<robot>/).
+        #[arg(long)]
+        robot: Option<String>,
+        /// zenoh backend: a config file with the settings (see hw_backend/PROTOCOL.md).
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// zenoh backend: the user/password file to authenticate with.
+        #[arg(long, value_name = "FILE")]
+        credentials: Option<PathBuf>,
+        /// Any other backend setting, KEY=VALUE (repeatable; e.g. stale_ms=500).
+        #[arg(long = "backend-setting", value_name = "KEY=VALUE")]
+        backend_settings: Vec<String>,
     },
     /// One observation through the perception pipeline, scored against ground truth (or a sweep).
     Perceive(perceive_cli::PerceiveArgs),
@@ -100,8 +118,38 @@ fn main() -> ExitCode {
             max_ticks,
             verbose,
             json,
+            connect,
+            listen,
+            robot,
+            config,
+            credentials,
+            backend_settings,
         } => {
+            let mut settings = std::collections::BTreeMap::new();
+            if !connect.is_empty() {
+                settings.insert("connect".to_string(), connect.join(","));
+            }
+            if !listen.is_empty() {
+                settings.insert("listen".to_string(), listen.join(","));
+            }
+            for (key, value) in [
+                ("robot", robot),
+                ("config", config.map(|p| p.display().to_string())),
+                ("credentials", credentials.map(|p| p.display().to_string())),
+            ] {
+                if let Some(v) = value {
+                    settings.insert(key.to_string(), v);
+                }
+            }
+            for kv in backend_settings {
+                let Some((k, v)) = kv.split_once('=') else {
+                    eprintln!("error: --backend-setting {kv:?} is not KEY=VALUE");
+                    return ExitCode::from(2);
+                };
+                settings.insert(k.to_string(), v.to_string());
+            }
             let config = RunConfig {
+                backend_settings: settings,
                 backend: Some(backend),
                 scenario,
                 seed,

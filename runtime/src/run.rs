@@ -29,6 +29,8 @@ pub struct RunConfig {
     pub max_ticks: Option<u64>,
     /// Print node transitions and log lines to stderr.
     pub verbose: bool,
+    /// Backend settings by name (the zenoh backend's `connect`, `listen`, `robot`, …).
+    pub backend_settings: std::collections::BTreeMap<String, String>,
 }
 
 impl RunConfig {
@@ -44,6 +46,7 @@ impl RunConfig {
             tick_period: Duration::from_millis(10),
             max_ticks: None,
             verbose: false,
+            backend_settings: Default::default(),
         }
     }
 }
@@ -194,7 +197,7 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
             let options = BackendOptions {
                 scenario: config.scenario.clone(),
                 seed: config.seed,
-                settings: Default::default(),
+                settings: config.backend_settings.clone(),
             };
             match (entry.factory)(&options) {
                 Ok(b) => Some(b),

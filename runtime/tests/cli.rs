@@ -439,3 +439,33 @@ fn perceive_json_reports_the_interferences_and_mask_ious_and_writes_the_overlay(
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("no_such_scenario"));
 }
+
+#[test]
+fn run_over_zenoh_with_no_robot_listening_is_an_error_within_seconds() {
+    let dir = log_dir("zenoh_nobody");
+    let started = Instant::now();
+    let out = tuck(&[
+        "run",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron"),
+        "--backend",
+        "zenoh",
+        "--connect",
+        "tcp/127.0.0.1:1",
+        "--robot",
+        "nobody",
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(started.elapsed() < Duration::from_secs(15));
+    let j = last_json_line(&out);
+    assert_eq!(j["status"], "error");
+    let bad = tuck(&["run", "trees/none.ron", "--backend-setting", "novalue"]);
+    assert_eq!(bad.status.code(), Some(2));
+}

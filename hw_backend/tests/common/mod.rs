@@ -88,6 +88,8 @@ impl Drop for TwinProcess {
 /// map onto them are not wired yet).
 pub fn registry_with_zenoh(settings: BTreeMap<String, String>) -> Registry {
     let mut registry = Registry::with_builtins();
+    // The built-in `zenoh` backend is replaced by one that adds this test's twin settings.
+    registry.backends.remove("zenoh");
     let mut r = Registrar::new("test tuck-hw");
     r.backend(
         "zenoh",
