@@ -88,17 +88,17 @@ fn bad_inputs_are_refused_with_what_is_wrong() {
 
     let z = m.encode(&pattern(1)).unwrap();
     let e = m
-        .manipulate(&[z.clone()], &[[1.0, 2.0, 64.0, 0.0]])
+        .manipulate(std::slice::from_ref(&z), &[[1.0, 2.0, 64.0, 0.0]])
         .unwrap_err()
         .to_string();
     assert!(e.contains("r_x = 64") && e.contains("0..=63"), "{e}");
     let e = m
-        .manipulate(&[z.clone()], &[[f32::NAN, 0.0, 0.0, 0.0]])
+        .manipulate(std::slice::from_ref(&z), &[[f32::NAN, 0.0, 0.0, 0.0]])
         .unwrap_err()
         .to_string();
     assert!(e.contains("g_x = NaN"), "{e}");
     let e = m
-        .manipulate(&[z.clone()], &[[0.0, -0.5, 0.0, 0.0]])
+        .manipulate(std::slice::from_ref(&z), &[[0.0, -0.5, 0.0, 0.0]])
         .unwrap_err()
         .to_string();
     assert!(e.contains("g_y = -0.5"), "{e}");
@@ -126,7 +126,7 @@ fn voxel_log_probabilities_come_from_their_own_graph() {
     let mut voxel = Emd::load(&tiny(), Kind::Voxel).unwrap();
     let grid = pattern(5);
     let z = voxel.encode(&grid).unwrap();
-    let logp = voxel.decode_logp(&[z.clone()]).unwrap();
+    let logp = voxel.decode_logp(std::slice::from_ref(&z)).unwrap();
     assert_eq!(logp[0].len(), 32 * CELLS);
     // Fixture: logp[l, c] = -|l - level(c)|, so the cross-entropy against the encoded grid itself is 0 and
     // against a grid one level off everywhere is 1.
