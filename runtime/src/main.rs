@@ -89,6 +89,8 @@ enum Command {
         #[arg(long = "backend-setting", value_name = "KEY=VALUE")]
         backend_settings: Vec<String>,
     },
+    /// One spreading plan on a scenario with its interferences resolved, executed in the simulator.
+    Plan(plan_cli::PlanArgs),
     /// One observation through the perception pipeline, scored against ground truth (or a sweep).
     Perceive(perceive_cli::PerceiveArgs),
     /// The simulator: scenarios, pictures, the physics check.
@@ -100,6 +102,7 @@ enum Command {
 
 mod overlay;
 mod perceive_cli;
+mod plan_cli;
 mod sim_cli;
 
 fn main() -> ExitCode {
@@ -162,6 +165,13 @@ fn main() -> ExitCode {
             };
             run(&config, json)
         }
+        Command::Plan(args) => match plan_cli::run(args) {
+            Ok(code) => code,
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
         Command::Perceive(args) => match perceive_cli::run(args) {
             Ok(()) => 0,
             Err(e) => {

@@ -55,8 +55,24 @@ impl SimBackend {
     pub fn new(options: &BackendOptions) -> Result<SimBackend, BackendError> {
         let name = options.scenario.as_deref().unwrap_or("none");
         let s = scenario::load(name).map_err(BackendError::Rejected)?;
-        let world = World::from_scenario(&s, options.seed, ClothParams::default())
+        let mut world = World::from_scenario(&s, options.seed, ClothParams::default())
             .map_err(BackendError::Rejected)?;
+        for (key, value) in &options.settings {
+            match (key.as_str(), value.as_str()) {
+                // The spreading experiments start with every interference already resolved: the limbs
+                // stop holding the quilt, which then settles as it lies.
+                ("interferences", "resolved") => {
+                    world.resting.clear();
+                    world.settle(1.0);
+                }
+                ("interferences", "as_set_up") => {}
+                _ => {
+                    return Err(BackendError::Rejected(format!(
+                        "unknown sim setting {key}={value}; known: interferences=resolved|as_set_up"
+                    )))
+                }
+            }
+        }
         Ok(SimBackend {
             initial_limbs: world.limbs_on_quilt(),
             world,

@@ -111,6 +111,12 @@ impl NodeType for RecognizeState {
             "with depth: quilt prompt points lower than this above the mattress are dropped",
         )
         .range(0.0, 0.1)
+        .param(
+            "depth_min_support",
+            d.depth_min_support,
+            "with depth: share of quilt around a limb (not counting the infant) for it to lie on the quilt",
+        )
+        .range(0.0, 1.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -125,6 +131,7 @@ impl NodeType for RecognizeState {
                 depth_envelopment_threshold: p.get("depth_envelopment_threshold")?,
                 min_lift_m: p.get("min_lift_m")?,
                 min_quilt_height_m: p.get("min_quilt_height_m")?,
+                depth_min_support: p.get("depth_min_support")?,
             },
         })
     }

@@ -33,6 +33,9 @@ pub struct RecognizeParams {
     /// With depth, a quilt prompt point must stand this high above the mattress (the quilt is a few
     /// millimetres thick); points on the bare mattress are dropped.
     pub min_quilt_height_m: f64,
+    /// With depth, also this share of quilt around the limb: a limb beside the quilt stands as high above
+    /// it as one lying on it, but has bed, not quilt, around it.
+    pub depth_min_support: f64,
 }
 
 impl Default for RecognizeParams {
@@ -46,6 +49,7 @@ impl Default for RecognizeParams {
             depth_envelopment_threshold: 0.15,
             min_lift_m: 0.027,
             min_quilt_height_m: 0.003,
+            depth_min_support: 0.3,
         }
     }
 }
@@ -208,6 +212,7 @@ fn interferes(
     if has_depth {
         check.envelopment >= params.depth_envelopment_threshold
             && lift.is_some_and(|l| l >= params.min_lift_m)
+            && support >= params.depth_min_support
     } else {
         check.envelopment >= params.envelopment_threshold && support >= params.min_support
     }
