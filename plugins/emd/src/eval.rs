@@ -45,7 +45,7 @@ impl Default for EvalArgs {
             seed: 9001,
             random: 384,
             final_covering: 128,
-            pairs: 24,
+            pairs: 48,
             workers: std::thread::available_parallelism().map_or(1, |n| n.get()),
         }
     }
