@@ -89,6 +89,11 @@ enum Command {
         #[arg(long = "backend-setting", value_name = "KEY=VALUE")]
         backend_settings: Vec<String>,
     },
+    /// The EM*D forward model: held-out evaluation and speed.
+    Emd {
+        #[command(subcommand)]
+        command: emd_cli::EmdCommand,
+    },
     /// One spreading plan on a scenario with its interferences resolved, executed in the simulator.
     Plan(plan_cli::PlanArgs),
     /// One observation through the perception pipeline, scored against ground truth (or a sweep).
@@ -100,6 +105,7 @@ enum Command {
     },
 }
 
+mod emd_cli;
 mod overlay;
 mod perceive_cli;
 mod plan_cli;
@@ -165,6 +171,13 @@ fn main() -> ExitCode {
             };
             run(&config, json)
         }
+        Command::Emd { command } => match emd_cli::run(command) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
         Command::Plan(args) => match plan_cli::run(args) {
             Ok(code) => code,
             Err(e) => {

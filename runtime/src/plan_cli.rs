@@ -83,7 +83,7 @@ fn last_write(log: &std::path::Path, key: &str) -> Option<Json> {
     text.lines()
         .filter_map(|l| serde_json::from_str::<Json>(l).ok())
         .filter(|e| e["event"] == "write" && e["key"] == key)
-        .last()
+        .next_back()
         .map(|e| e["value"].clone())
 }
 

@@ -19,6 +19,7 @@ pub const PLUGINS: &[(&str, RegisterFn)] = &[
     ("built-in tuck-envelopment", tuck_envelopment::register),
     ("built-in tuck-planning", tuck_planning::register),
     ("built-in tuck-hw", tuck_hw::register),
+    ("built-in tuck-emd", tuck_emd::register),
     ("built-in tuck-planner-ga", tuck_planner_ga::register),
     ("built-in tuck-planner-pso", tuck_planner_pso::register),
     ("built-in tuck-planner-cem", tuck_planner_cem::register),
