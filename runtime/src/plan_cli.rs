@@ -82,8 +82,7 @@ fn last_write(log: &std::path::Path, key: &str) -> Option<Json> {
     let text = std::fs::read_to_string(log.join("events.jsonl")).ok()?;
     text.lines()
         .filter_map(|l| serde_json::from_str::<Json>(l).ok())
-        .filter(|e| e["event"] == "write" && e["key"] == key)
-        .next_back()
+        .rfind(|e| e["event"] == "write" && e["key"] == key)
         .map(|e| e["value"].clone())
 }
 
