@@ -59,10 +59,10 @@ fn tree(a: &PlanArgs) -> String {
                 planner: {planner:?}, model: {model:?}, steps: {steps}, seed: {seed},
                 population: {population}, iterations: {iterations},
                 grid: "{{grid}}", keypoints: "{{kp}}", depth: "{{depth}}", camera: "{{camera}}",
-                workspace: "{{workspace}}", infant_mask: "{{infant}}",
+                workspace: "{{workspace}}", infant_mask: "{{infant}}", quilt_mask: "{{quilt}}",
                 plan: "{{plan}}", loss: "{{loss}}", plan_s: "{{plan_s}}",
             ),
-            Execute(plan: "{{plan}}", first_only: {first_only}, keypoints: "{{kp}}", depth: "{{depth}}", camera: "{{camera}}", workspace: "{{workspace}}"),
+            Execute(plan: "{{plan}}", first_only: {first_only}, keypoints: "{{kp}}", depth: "{{depth}}", camera: "{{camera}}", workspace: "{{workspace}}", quilt_mask: "{{quilt}}"),
         ]),
     }},
 )

@@ -224,13 +224,13 @@ fn forward_models_are_created_on_first_use_and_chain_plans() {
 
     let c = config(
         "model_missing",
-        r#"Predict(model: "emd.depth", mean: "{m}")"#,
+        r#"Predict(model: "no.such.model", mean: "{m}")"#,
     );
     let report = run_episode(&c, registry(Arc::default()), &AtomicBool::new(false));
     assert_eq!(report.status, RunStatus::Failure);
     let summary = std::fs::read_to_string(report.log.unwrap().join("summary.json")).unwrap();
     assert!(
-        summary.contains("no forward model `emd.depth` is registered; known: add-one"),
+        summary.contains("no forward model `no.such.model` is registered; known: add-one"),
         "{summary}"
     );
 }

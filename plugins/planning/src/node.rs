@@ -73,6 +73,11 @@ impl NodeType for PlanSpreading {
         .input("camera", Ty::Camera, "the camera")
         .input("workspace", Ty::Workspace, "the bed")
         .input("infant_mask", Ty::Mask, "the infant")
+        .optional_input(
+            "quilt_mask",
+            Ty::Mask,
+            "the quilt: the model-free face rule drags all of it, also what lies off the grid",
+        )
         .output("plan", Ty::Plan, "the actions, grid coordinates")
         .output("desired", Ty::Grid, "the goal grid")
         .output("predicted", Ty::Grid, "the model's prediction after the plan")
@@ -236,6 +241,19 @@ impl PlanSpreading {
         let face_cells = cells_near(&face_grid, self.face_keep_out_m / cell);
         let release_keep_out = cells_near(&face_grid, self.release_keep_out_m / cell);
         let seed = self.seed.wrapping_add(self.runs);
+        let quilt_mask: Option<Mask> = ctx.optional_input("quilt_mask")?;
+        let quilt_points = quilt_mask
+            .map(|m| {
+                tuck_resolve::safety::QuiltFootprint::from_mask(&m, &depth, &camera, 6)
+                    .points
+                    .iter()
+                    .map(|p| {
+                        let (c, r) = ws.world_to_grid(p[0], p[1]);
+                        [c as f32, r as f32]
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
         Ok(Some(SpreadingProblem {
             grasp_allowed: grasp_allowed(&state, &face_cells),
             release_weight: release_weight(&state, &desired, &release_keep_out, 3.0, 0.25),
@@ -244,6 +262,7 @@ impl PlanSpreading {
             steps: self.steps,
             face_cells,
             face_max_level: 0.5,
+            quilt_points,
             seed,
             options: self.options.clone(),
         }))
@@ -282,11 +301,13 @@ impl Node for PlanSpreading {
         };
         let plan_s = start.elapsed().as_secs_f64();
         ctx.log(&format!(
-            "{} planned {} step(s) in {plan_s:.3} s: loss {:.3}, {} predictions",
+            "{} planned {} step(s) in {plan_s:.3} s: loss {:.3}, {} predictions ({} face cells, {} grasp cells)",
             self.planner,
             plan.actions.len(),
             plan.loss,
-            plan.evaluations
+            plan.evaluations,
+            problem.face_cells.len(),
+            problem.grasp_allowed.iter().filter(|&&a| a).count()
         ));
         let steps = plan
             .actions

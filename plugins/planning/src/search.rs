@@ -65,6 +65,45 @@ pub fn grasps_allowed(plan: &[GridAction], problem: &SpreadingProblem) -> bool {
     })
 }
 
+/// The geometric face rule, independent of any model: every step's displacement (release − grasp, summed
+/// over the plan) applied to the whole quilt as it lies now must leave it off the face cells. A dragged
+/// quilt's parts move by at most about the grasp's displacement, so a plan that passes cannot pull cloth
+/// over the face however wrong the model's prediction is; it forbids some safe plans, never an unsafe
+/// rigid pull. (Measured before this rule: GA and PSO plans whose prediction kept the face clear covered it
+/// in 3 of 20 executions.)
+pub fn shift_keeps_face_clear(plan: &[GridAction], problem: &SpreadingProblem) -> bool {
+    if problem.face_cells.is_empty() {
+        return true;
+    }
+    let n = GRID_SIZE as i64;
+    let mut face = vec![false; GRID_SIZE * GRID_SIZE];
+    for &k in &problem.face_cells {
+        if let Some(f) = face.get_mut(k) {
+            *f = true;
+        }
+    }
+    let quilt: Vec<[f32; 2]> = if problem.quilt_points.is_empty() {
+        (0..GRID_SIZE * GRID_SIZE)
+            .filter(|&k| problem.state.levels[k] > 0)
+            .map(|k| [(k % GRID_SIZE) as f32, (k / GRID_SIZE) as f32])
+            .collect()
+    } else {
+        problem.quilt_points.clone()
+    };
+    let (mut dx, mut dy) = (0.0f32, 0.0f32);
+    for a in plan {
+        dx += a[2] - a[0];
+        dy += a[3] - a[1];
+        for q in &quilt {
+            let (c, r) = ((q[0] + dx).round() as i64, (q[1] + dy).round() as i64);
+            if (0..n).contains(&r) && (0..n).contains(&c) && face[(r * n + c) as usize] {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 /// A plan and its objective (`f32::INFINITY` when pruned or unsafe).
 #[derive(Clone, Debug)]
 pub struct Scored {
@@ -123,7 +162,9 @@ impl<'a> Evaluator<'a> {
             .collect();
         let valid: Vec<usize> = (0..plans.len())
             .filter(|&i| {
-                plans[i].len() == self.problem.steps && grasps_allowed(&plans[i], self.problem)
+                plans[i].len() == self.problem.steps
+                    && grasps_allowed(&plans[i], self.problem)
+                    && shift_keeps_face_clear(&plans[i], self.problem)
             })
             .collect();
         let mut losses = vec![f32::INFINITY; plans.len()];
@@ -341,6 +382,7 @@ pub fn block_problem(
         steps,
         face_cells: Vec::new(),
         face_max_level: 0.5,
+        quilt_points: Vec::new(),
         seed,
         options: Default::default(),
     }
@@ -374,6 +416,75 @@ mod tests {
         let l = ev.losses(&[vec![[20.0, 20.0, 40.0, 44.0]]]).unwrap();
         assert_eq!(l[0], f32::INFINITY);
         assert!(ev.finish().is_err());
+    }
+
+    #[test]
+    fn a_pull_that_would_drag_the_quilt_onto_the_face_is_refused_whatever_the_model_says() {
+        // The quilt is a block at (20, 40); the face at (20, 20). A pull of 15 rows toward the head brings
+        // the block's top rows (37..43 → 22..28) within the face keep-out of radius 3: refused.
+        let mut problem = block_problem([20, 40], [20, 30], 1, 1);
+        problem.face_cells = crate::pruning::cells_near(&[[20.0, 20.0]], 3.0);
+        assert!(!shift_keeps_face_clear(
+            &[[20.0, 40.0, 20.0, 25.0]],
+            &problem
+        ));
+        assert!(shift_keeps_face_clear(
+            &[[20.0, 40.0, 20.0, 32.0]],
+            &problem
+        ));
+        // The evaluator applies it: the unsafe pull scores infinite, the safe one does not.
+        let mut model = BlockMover { radius: 3 };
+        let mut ev = Evaluator::new(&problem, &mut model).unwrap();
+        let l = ev
+            .losses(&[
+                vec![[20.0, 40.0, 20.0, 25.0]],
+                vec![[20.0, 40.0, 20.0, 32.0]],
+            ])
+            .unwrap();
+        assert_eq!(l[0], f32::INFINITY);
+        assert!(l[1].is_finite());
+        // Two steps that each look harmless add up.
+        assert!(!shift_keeps_face_clear(
+            &[[20.0, 40.0, 20.0, 33.0], [20.0, 33.0, 20.0, 26.0]],
+            &problem
+        ));
+    }
+
+    /// Property: over random quilts, faces and plans, nothing the evaluator scores finite breaks the
+    /// pruning or either face rule.
+    #[test]
+    fn random_states_never_yield_a_finite_score_for_a_pruned_or_unsafe_plan() {
+        use rand::Rng;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        for _ in 0..40 {
+            let from = [rng.random_range(5..58), rng.random_range(5..58)];
+            let to = [rng.random_range(5..58), rng.random_range(5..58)];
+            let mut problem = block_problem(from, to, rng.random_range(1..=3), rng.random());
+            let face = [rng.random_range(0.0..63.0), rng.random_range(0.0..63.0)];
+            problem.face_cells = crate::pruning::cells_near(&[face], 4.0);
+            problem.grasp_allowed =
+                crate::pruning::grasp_allowed(&problem.state, &problem.face_cells);
+            let mut model = BlockMover { radius: 3 };
+            let mut ev = Evaluator::new(&problem, &mut model).unwrap();
+            let plans: Vec<Vec<GridAction>> = (0..64)
+                .map(|_| {
+                    (0..problem.steps)
+                        .map(|_| std::array::from_fn(|_| rng.random_range(-5.0..70.0)))
+                        .collect()
+                })
+                .collect();
+            let losses = ev.losses(&plans).unwrap();
+            for (plan, loss) in plans.iter().zip(&losses) {
+                if loss.is_finite() {
+                    let clamped: Vec<GridAction> = plan.iter().map(|&a| clamp_action(a)).collect();
+                    assert!(grasps_allowed(&clamped, &problem));
+                    assert!(shift_keeps_face_clear(&clamped, &problem));
+                }
+            }
+            if let Some(best) = ev.best.clone() {
+                assert!(!covers_face(best.predicted.as_ref().unwrap(), &problem));
+            }
+        }
     }
 
     #[test]

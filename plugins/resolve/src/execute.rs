@@ -1,4 +1,4 @@
-use crate::safety::{self, FaceRegion, SafetyEnvelope};
+use crate::safety::{self, FaceRegion, QuiltFootprint, SafetyEnvelope};
 use tuck_api::{
     Camera, Context, DepthImage, Keypoints, Manifest, Manipulation, Motion, Node, NodeError,
     NodeResult, NodeType, Params, Plan, Status, Ty, Workspace,
@@ -15,6 +15,8 @@ pub struct Execute {
     next: usize,
     /// The envelope and face of the current run of the node (`None` with `safety: false`).
     envelope: Option<(SafetyEnvelope, Option<FaceRegion>)>,
+    /// Where the quilt lies, when `quilt_mask` is connected: drags are checked against it.
+    quilt: Option<QuiltFootprint>,
 }
 
 #[derive(Clone, Copy)]
@@ -24,6 +26,7 @@ struct Limits {
     max_lift_m: f64,
     grasp_keep_out_m: f64,
     release_keep_out_m: f64,
+    drag_keep_out_m: f64,
 }
 
 impl Execute {
@@ -60,6 +63,11 @@ impl NodeType for Execute {
         .optional_input(Self::DEPTH, Ty::Depth, "depth image, to place the face in the world")
         .optional_input(Self::CAMERA, Ty::Camera, "the camera the keypoints were seen with")
         .optional_input(Self::WORKSPACE, Ty::Workspace, "the bed workspace")
+        .optional_input(
+            "quilt_mask",
+            Ty::Mask,
+            "the quilt: when connected, no step may drag it (moved rigidly) near the face",
+        )
         .param(
             Self::FIRST_ONLY,
             false,
@@ -83,6 +91,12 @@ impl NodeType for Execute {
         .param("max_lift_m", 0.4, "highest lift allowed")
         .range(0.0, 1.0)
         .param(
+            "drag_keep_out_m",
+            0.03,
+            "with quilt_mask: the quilt moved by a step's displacement stays this far from the face",
+        )
+        .range(0.0, 0.5)
+        .param(
             "margin_m",
             0.0,
             "grasp and release this far inside the workspace's edge",
@@ -100,10 +114,12 @@ impl NodeType for Execute {
                 max_lift_m: params.get("max_lift_m")?,
                 grasp_keep_out_m: params.get("grasp_keep_out_m")?,
                 release_keep_out_m: params.get("release_keep_out_m")?,
+                drag_keep_out_m: params.get("drag_keep_out_m")?,
             },
             steps: Vec::new(),
             next: 0,
             envelope: None,
+            quilt: None,
         })
     }
 }
@@ -112,7 +128,7 @@ impl Execute {
     /// The envelope for this run of the node, from its inputs; a face that cannot be placed is `None`,
     /// which refuses every step.
     fn envelope_from(
-        &self,
+        &mut self,
         ctx: &mut dyn Context,
     ) -> Result<(SafetyEnvelope, Option<FaceRegion>), NodeError> {
         let workspace: Option<Workspace> = ctx.optional_input(Self::WORKSPACE)?;
@@ -136,6 +152,8 @@ impl Execute {
             release_keep_out_m: l.release_keep_out_m,
         };
         let face = FaceRegion::from_keypoints(&keypoints, &depth, &camera, 0.3);
+        let quilt: Option<tuck_api::Mask> = ctx.optional_input("quilt_mask")?;
+        self.quilt = quilt.map(|m| QuiltFootprint::from_mask(&m, &depth, &camera, 6));
         Ok((envelope, face))
     }
 
@@ -144,7 +162,13 @@ impl Execute {
             return Ok(Status::Success);
         };
         if let Some((envelope, face)) = &self.envelope {
-            if let Err(violation) = safety::check(envelope, &step, face.as_ref()) {
+            let drag = match (&self.quilt, face) {
+                (Some(quilt), Some(face)) => {
+                    safety::check_drag(envelope, &step, quilt, face, self.limits.drag_keep_out_m)
+                }
+                _ => Ok(()),
+            };
+            if let Err(violation) = safety::check(envelope, &step, face.as_ref()).and(drag) {
                 ctx.log(&format!(
                     "step {} of {} refused by the safety envelope: {violation}",
                     self.next + 1,

@@ -65,6 +65,76 @@ pub enum Violation {
     },
     #[error("no face is known: without the head's position no manipulation is safe")]
     NoFace,
+    #[error("the pull ({dx:.3}, {dy:.3}) m would drag the quilt to {distance:.3} m from the face (keep-out {keep_out:.3} m)")]
+    DragsQuiltOverFace {
+        dx: f64,
+        dy: f64,
+        distance: f64,
+        keep_out: f64,
+    },
+}
+
+/// Where the quilt lies now, world (x, y) of a sample of its pixels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuiltFootprint {
+    pub points: Vec<[f64; 2]>,
+}
+
+impl QuiltFootprint {
+    /// Every `stride`-th pixel of the mask (both axes) with a depth reading, lifted to the world.
+    pub fn from_mask(
+        mask: &tuck_api::Mask,
+        depth: &DepthImage,
+        camera: &Camera,
+        stride: usize,
+    ) -> QuiltFootprint {
+        let mut points = Vec::new();
+        let (w, h) = (mask.width as usize, mask.height as usize);
+        for row in (0..h).step_by(stride.max(1)) {
+            for col in (0..w).step_by(stride.max(1)) {
+                if mask.data.get(row * w + col) != Some(&1) {
+                    continue;
+                }
+                let (u, v) = (col as f64 + 0.5, row as f64 + 0.5);
+                if let Some(d) = depth_at(depth, u, v) {
+                    let p = pixel_to_world(camera, u, v, d);
+                    points.push([p.x, p.y]);
+                }
+            }
+        }
+        QuiltFootprint { points }
+    }
+}
+
+/// The model-free drag rule: the whole quilt moved rigidly by the manipulation's displacement must stay
+/// `keep_out` from the face. A dragged quilt's parts move by about the grasp's displacement at most, so a
+/// pull toward the head that passes this cannot put cloth on the face.
+pub fn check_drag(
+    envelope: &SafetyEnvelope,
+    m: &Manipulation,
+    quilt: &QuiltFootprint,
+    face: &FaceRegion,
+    keep_out: f64,
+) -> Result<(), Violation> {
+    let (g, r) = (
+        target_xy(&m.grasp, &envelope.workspace),
+        target_xy(&m.release, &envelope.workspace),
+    );
+    let (dx, dy) = (r.0 - g.0, r.1 - g.1);
+    let distance = quilt
+        .points
+        .iter()
+        .map(|p| face.distance(p[0] + dx, p[1] + dy))
+        .fold(f64::INFINITY, f64::min);
+    if distance < keep_out {
+        return Err(Violation::DragsQuiltOverFace {
+            dx,
+            dy,
+            distance,
+            keep_out,
+        });
+    }
+    Ok(())
 }
 
 /// Where a target lies in the world, (x, y) metres.
@@ -276,6 +346,25 @@ mod tests {
             passed > 1000 && refused > 1000,
             "{passed} passed, {refused} refused"
         );
+    }
+
+    #[test]
+    fn a_drag_that_would_bring_the_quilt_onto_the_face_is_refused() {
+        let (env, face) = (envelope(), face());
+        // The quilt's top edge 15 cm below the nose (y = 0.15 … 0.0).
+        let quilt = QuiltFootprint {
+            points: (0..16).map(|i| [0.0, 0.15 - 0.01 * f64::from(i)]).collect(),
+        };
+        let pull = |dy: f64| Manipulation {
+            grasp: world(0.0, 0.0),
+            release: world(0.0, dy),
+            lift_m: 0.1,
+            speed_mps: 0.3,
+        };
+        assert!(check_drag(&env, &pull(0.05), &quilt, &face, 0.03).is_ok());
+        let e = check_drag(&env, &pull(0.13), &quilt, &face, 0.03).unwrap_err();
+        assert!(e.to_string().contains("would drag the quilt"), "{e}");
+        assert!(check_drag(&env, &pull(-0.3), &quilt, &face, 0.03).is_ok());
     }
 
     #[test]

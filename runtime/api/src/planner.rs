@@ -28,6 +28,9 @@ pub struct SpreadingProblem {
     /// covers the face and is rejected.
     pub face_cells: Vec<usize>,
     pub face_max_level: f32,
+    /// Where the whole quilt lies, grid coordinates (x = column, y = row), including any part off the
+    /// grid; empty: the state's occupied cells stand for it. The model-free face rule drags these.
+    pub quilt_points: Vec<[f32; 2]>,
     /// Seed for the planner's random numbers (reproducible plans).
     pub seed: u64,
     /// Planner-specific settings from the tree (`population`, `iterations`, …).
