@@ -60,7 +60,7 @@ fn tree(a: &PlanArgs) -> String {
                 population: {population}, iterations: {iterations},
                 grid: "{{grid}}", keypoints: "{{kp}}", depth: "{{depth}}", camera: "{{camera}}",
                 workspace: "{{workspace}}", infant_mask: "{{infant}}", quilt_mask: "{{quilt}}",
-                plan: "{{plan}}", loss: "{{loss}}", plan_s: "{{plan_s}}",
+                plan: "{{plan}}", loss: "{{loss}}", plan_s: "{{plan_s}}", desired: "{{desired}}", predicted: "{{predicted}}",
             ),
             Execute(plan: "{{plan}}", first_only: {first_only}, keypoints: "{{kp}}", depth: "{{depth}}", camera: "{{camera}}", workspace: "{{workspace}}", quilt_mask: "{{quilt}}"),
         ]),

@@ -1,6 +1,10 @@
 //! The desired grid: the quilt spread flat over the infant, from just below the neck to past the feet, as
 //! wide as the quilt, following the body's axis. Over the body the quilt lies on it (the infant's surface
-//! level plus one for the cloth); beside it, flat on the mattress (level 1).
+//! level plus one for the cloth); beside it, flat on the mattress (level 1). The camera sees only the
+//! uncovered body, so where the quilt already lies inside the region its own level is taken as the goal
+//! there: without that, a covered leg would look like bare mattress (goal 1) and the objective would reward
+//! pulling the quilt off it — measured: every planner, the oracle too, lowered the true score in half the
+//! episodes.
 
 use tuck_api::{LevelMap, GRID_SIZE};
 
@@ -21,6 +25,7 @@ pub struct BodyAxis {
 pub fn desired_grid(
     axis: &BodyAxis,
     infant_levels: &[u8],
+    quilt_levels: &[u8],
     start_cells: f64,
     length_cells: f64,
     width_cells: f64,
@@ -40,7 +45,9 @@ pub fn desired_grid(
             {
                 let k = row * GRID_SIZE + col;
                 let body = infant_levels.get(k).copied().unwrap_or(0);
-                out[k] = if body > 0 { f32::from(body) + 1.0 } else { 1.0 };
+                let over = if body > 0 { f32::from(body) + 1.0 } else { 1.0 };
+                let quilt = f32::from(quilt_levels.get(k).copied().unwrap_or(0));
+                out[k] = over.max(quilt);
             }
         }
     }
@@ -59,7 +66,14 @@ mod tests {
         };
         let mut infant = vec![0u8; GRID_SIZE * GRID_SIZE];
         infant[20 * GRID_SIZE + 32] = 12;
-        let d = desired_grid(&axis, &infant, -1.0, 40.0, 20.0);
+        let mut quilt = vec![0u8; GRID_SIZE * GRID_SIZE];
+        quilt[30 * GRID_SIZE + 30] = 9;
+        let d = desired_grid(&axis, &infant, &quilt, -1.0, 40.0, 20.0);
+        assert_eq!(
+            d[30 * GRID_SIZE + 30],
+            9.0,
+            "the quilt over a hidden leg is already where it should be"
+        );
         assert_eq!(
             d[9 * GRID_SIZE + 32],
             0.0,

@@ -222,6 +222,7 @@ impl PlanSpreading {
         let desired = desired_grid(
             &BodyAxis { shoulders, feet },
             &infant_levels,
+            &state.levels,
             -self.neck_gap_m / cell,
             self.quilt_length_m / cell,
             self.quilt_width_m / cell,
@@ -300,6 +301,18 @@ impl Node for PlanSpreading {
             Err(e) => return Err(e),
         };
         let plan_s = start.elapsed().as_secs_f64();
+        // Doing nothing is always a candidate: a plan predicted to end farther from the goal than the quilt
+        // is now is not worth executing (the tree decides what next — usually: done spreading).
+        let levels: Vec<f32> = problem.state.levels.iter().map(|&l| f32::from(l)).collect();
+        let now = crate::search::mse(&levels, &problem.desired);
+        ctx.output("plan_s", Value::Float(plan_s))?;
+        if plan.loss >= now {
+            ctx.log(&format!(
+                "{}: the best plan found (loss {:.3}) does not improve on the quilt as it lies (loss {now:.3})",
+                self.planner, plan.loss
+            ));
+            return Ok(Status::Failure);
+        }
         ctx.log(&format!(
             "{} planned {} step(s) in {plan_s:.3} s: loss {:.3}, {} predictions ({} face cells, {} grasp cells)",
             self.planner,
@@ -329,7 +342,6 @@ impl Node for PlanSpreading {
         ctx.output("desired", Value::Grid(to_grid(&problem.desired)))?;
         ctx.output("predicted", Value::Grid(to_grid(&plan.predicted)))?;
         ctx.output("loss", Value::Float(f64::from(plan.loss)))?;
-        ctx.output("plan_s", Value::Float(plan_s))?;
         Ok(Status::Success)
     }
 }
