@@ -205,7 +205,7 @@ fn an_unknown_backend_lists_the_known_ones() {
     assert_eq!(report.status, RunStatus::Error);
     assert_eq!(
         report.error.unwrap(),
-        "unknown backend `warp`; available: none, sim, slow-arm"
+        "unknown backend `warp`; available: none, sim, slow-arm, zenoh"
     );
 }
 

@@ -200,3 +200,46 @@ fn a_node_name_registered_twice_is_refused_naming_the_owner() {
         "{err}"
     );
 }
+
+/// A third party's planner, loaded from the example .so, plans through the same `PlanSpreading` node as
+/// the built-in ones (with the committed EM*D model) and its plan is executed in the simulator.
+#[test]
+fn a_planner_from_a_plugin_plans_through_plan_spreading() {
+    if !tuck_onnx::runtime_or_skip("a_planner_from_a_plugin_plans_through_plan_spreading").unwrap()
+    {
+        return;
+    }
+    let mut registry = Registry::with_builtins();
+    load_plugin(&mut registry, &example_plugin()).unwrap();
+    assert!(registry.planners.contains_key("example.lattice"));
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plugin_planner");
+    std::fs::create_dir_all(&dir).unwrap();
+    let tree = dir.join("plan.ron");
+    std::fs::write(
+        &tree,
+        r#"(main: "plan", trees: { "plan": Sequence([
+            Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", truth: "{truth}"),
+            DetectPose(rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+            RecognizeState(rgb: "{rgb}", depth: "{depth}", keypoints: "{kp}", infant_mask: "{infant}", quilt_mask: "{quilt}", interferences: "{i}"),
+            QuiltGrid(depth: "{depth}", quilt_mask: "{quilt}", camera: "{camera}", workspace: "{ws}", grid: "{grid}"),
+            PlanSpreading(planner: "example.lattice", grid: "{grid}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}",
+                          workspace: "{ws}", infant_mask: "{infant}", quilt_mask: "{quilt}", plan: "{plan}"),
+            Execute(plan: "{plan}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", quilt_mask: "{quilt}"),
+        ]) })"#,
+    )
+    .unwrap();
+    let mut c = tuck_runtime::run::RunConfig::new(&tree);
+    c.backend = Some("sim".into());
+    c.scenario = Some("none".into());
+    c.seed = 0;
+    c.tick_period = std::time::Duration::ZERO;
+    c.log_dir = Some(dir.join("run"));
+    c.backend_settings
+        .insert("interferences".into(), "resolved".into());
+    let report =
+        tuck_runtime::run::run_episode(&c, registry, &std::sync::atomic::AtomicBool::new(false));
+    let j = report.to_json();
+    assert_eq!(j["status"], "success", "{j}");
+    assert_eq!(j["actions"], 1, "{j}");
+    assert_eq!(j["face_covered"], false, "{j}");
+}

@@ -103,11 +103,25 @@ fn missing_runtime_message(env_path: Option<&Path>, default_path: &Path) -> Stri
 pub fn default_library_path() -> PathBuf {
     // The crate lives at <repo>/plugins/onnx; resolved at compile time because a plugin .so
     // has no other reliable way to find the checkout it was built from.
+    let relative = Path::new(".cache")
+        .join("onnxruntime")
+        .join(format!("libonnxruntime.so.{ORT_VERSION}"));
     let repo = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."));
     let repo = repo.canonicalize().unwrap_or_else(|_| repo.to_path_buf());
-    repo.join(".cache")
-        .join("onnxruntime")
-        .join(format!("libonnxruntime.so.{ORT_VERSION}"))
+    let built_from = repo.join(&relative);
+    if built_from.exists() {
+        return built_from;
+    }
+    // A build cache shared between checkouts can hold a copy compiled in another one: look up from the
+    // working directory too (tests and `cargo run` start inside the checkout).
+    std::env::current_dir()
+        .ok()
+        .and_then(|cwd| {
+            cwd.ancestors()
+                .map(|dir| dir.join(&relative))
+                .find(|candidate| candidate.exists())
+        })
+        .unwrap_or(built_from)
 }
 
 /// The library [`environment`] would load, or why there is none. Reads `$ORT_DYLIB_PATH`.

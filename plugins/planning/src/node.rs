@@ -301,6 +301,11 @@ impl Node for PlanSpreading {
             Err(e) => return Err(e),
         };
         let plan_s = start.elapsed().as_secs_f64();
+        // A planner from a plugin is not trusted with the rules: its plan is checked again here.
+        if let Err(why) = crate::search::check_plan(&plan, &problem) {
+            ctx.log(&format!("{}: plan refused: {why}", self.planner));
+            return Ok(Status::Failure);
+        }
         // Doing nothing is always a candidate: a plan predicted to end farther from the goal than the quilt
         // is now is not worth executing (the tree decides what next — usually: done spreading).
         let levels: Vec<f32> = problem.state.levels.iter().map(|&l| f32::from(l)).collect();

@@ -104,6 +104,37 @@ pub fn shift_keeps_face_clear(plan: &[GridAction], problem: &SpreadingProblem) -
     true
 }
 
+/// Whether a planner's answer keeps every rule: the problem's length, grasps under the pruning, releases
+/// allowed, the drag rule, and a prediction of the right size that keeps the face clear.
+pub fn check_plan(plan: &SpreadingPlan, problem: &SpreadingProblem) -> Result<(), String> {
+    if plan.actions.len() != problem.steps {
+        return Err(format!(
+            "{} actions for a {}-step problem",
+            plan.actions.len(),
+            problem.steps
+        ));
+    }
+    if plan.actions.iter().any(|a| {
+        a.iter()
+            .any(|v| !v.is_finite() || *v < 0.0 || *v > MAX_CELL)
+    }) {
+        return Err("an action leaves the grid".into());
+    }
+    if !grasps_allowed(&plan.actions, problem) {
+        return Err("a grasp off the quilt or near the face, or a forbidden release".into());
+    }
+    if !shift_keeps_face_clear(&plan.actions, problem) {
+        return Err("it would drag the quilt onto the face".into());
+    }
+    if plan.predicted.len() != GRID_SIZE * GRID_SIZE {
+        return Err(format!("a prediction of {} cells", plan.predicted.len()));
+    }
+    if covers_face(&plan.predicted, problem) {
+        return Err("its predicted quilt covers the face".into());
+    }
+    Ok(())
+}
+
 /// A plan and its objective (`f32::INFINITY` when pruned or unsafe).
 #[derive(Clone, Debug)]
 pub struct Scored {
