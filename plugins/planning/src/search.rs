@@ -295,6 +295,22 @@ pub fn nearest_allowed_grasp(problem: &SpreadingProblem, x: f32, y: f32) -> Opti
         .map(|(c, r)| [c, r])
 }
 
+/// A standard normal draw (Box–Muller), for the planners' mutations and samples.
+pub fn gauss(rng: &mut impl Rng) -> f32 {
+    let (u1, u2): (f32, f32) = (rng.random_range(1e-7..1.0), rng.random_range(0.0..1.0));
+    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+}
+
+/// Moves a grasp that a search step put off the quilt (or near the face) onto the nearest allowed cell.
+pub fn repair_grasp(problem: &SpreadingProblem, step: &mut GridAction) {
+    if !problem.grasp_allowed[cell_of(step[0], step[1])] {
+        if let Some(g) = nearest_allowed_grasp(problem, step[0], step[1]) {
+            step[0] = g[0];
+            step[1] = g[1];
+        }
+    }
+}
+
 /// A small analytic forward model for tests and examples: a pick-and-place moves the level at the grasp
 /// cell's neighbourhood to the release cell's (a block of `radius` cells). Its optimum for a goal made by
 /// one known action is that action.

@@ -3,20 +3,15 @@
 //! `iterations`. Also the oracle: CEM planned through the simulator itself (the `PlanSpreading` node hands
 //! the oracle the backend's own forward model), a ceiling for the learned model.
 
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use tuck_api::{ForwardModel, GridAction, ModelError, Planner, SpreadingPlan, SpreadingProblem};
-use tuck_planning::search::{nearest_allowed_grasp, random_plan};
+use tuck_planning::search::{gauss, random_plan, repair_grasp};
 use tuck_planning::Evaluator;
 
 pub struct Cem {
     name: &'static str,
     default_population: usize,
     default_iterations: usize,
-}
-
-fn gauss(rng: &mut impl Rng) -> f32 {
-    let (u1, u2): (f32, f32) = (rng.random_range(1e-7..1.0), rng.random_range(0.0..1.0));
-    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
 }
 
 impl Planner for Cem {
@@ -74,14 +69,7 @@ impl Planner for Cem {
                                 *v = mean[d] + std[d] * gauss(&mut rng);
                             }
                             // A grasp drawn off the quilt is moved onto the nearest quilt cell.
-                            if let Some(g) = nearest_allowed_grasp(problem, a[0], a[1]) {
-                                if !problem.grasp_allowed
-                                    [tuck_planning::search::cell_of(a[0], a[1])]
-                                {
-                                    a[0] = g[0];
-                                    a[1] = g[1];
-                                }
-                            }
+                            repair_grasp(problem, &mut a);
                             a
                         })
                         .collect()

@@ -4,15 +4,10 @@
 
 use rand::{Rng, SeedableRng};
 use tuck_api::{ForwardModel, GridAction, ModelError, Planner, SpreadingPlan, SpreadingProblem};
-use tuck_planning::search::{cell_of, nearest_allowed_grasp, random_plan};
+use tuck_planning::search::{gauss, random_plan, repair_grasp};
 use tuck_planning::Evaluator;
 
 pub struct Genetic;
-
-fn gauss(rng: &mut impl Rng) -> f32 {
-    let (u1, u2): (f32, f32) = (rng.random_range(1e-7..1.0), rng.random_range(0.0..1.0));
-    (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
-}
 
 fn tournament(rng: &mut impl Rng, losses: &[f32]) -> usize {
     let (a, b) = (
@@ -78,12 +73,7 @@ impl Planner for Genetic {
                             *gene += sigma * gauss(&mut rng);
                         }
                     }
-                    if !problem.grasp_allowed[cell_of(step[0], step[1])] {
-                        if let Some(g) = nearest_allowed_grasp(problem, step[0], step[1]) {
-                            step[0] = g[0];
-                            step[1] = g[1];
-                        }
-                    }
+                    repair_grasp(problem, step);
                 }
                 next.push(child);
             }

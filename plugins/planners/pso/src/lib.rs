@@ -4,7 +4,7 @@
 
 use rand::{Rng, SeedableRng};
 use tuck_api::{ForwardModel, GridAction, ModelError, Planner, SpreadingPlan, SpreadingProblem};
-use tuck_planning::search::{cell_of, nearest_allowed_grasp, random_plan, MAX_CELL};
+use tuck_planning::search::{random_plan, repair_grasp, MAX_CELL};
 use tuck_planning::Evaluator;
 
 pub struct Swarm;
@@ -50,13 +50,7 @@ impl Planner for Swarm {
                         v[i][s][j] = v[i][s][j].clamp(-16.0, 16.0);
                         x[i][s][j] = (x[i][s][j] + v[i][s][j]).clamp(0.0, MAX_CELL);
                     }
-                    let step = &mut x[i][s];
-                    if !problem.grasp_allowed[cell_of(step[0], step[1])] {
-                        if let Some(q) = nearest_allowed_grasp(problem, step[0], step[1]) {
-                            step[0] = q[0];
-                            step[1] = q[1];
-                        }
-                    }
+                    repair_grasp(problem, &mut x[i][s]);
                 }
             }
             losses = ev.losses(&x)?;
