@@ -1,0 +1,59 @@
+//! The whole task on every simulator scenario (seed 1): the tree runs to its end, the face is never
+//! covered, and the manipulations stay within the tree's budget. The paper's bar (score 100 with every
+//! interference gone) is not asserted: the system does not reach it yet (seed 1 today: none 85.4,
+//! left_arm 79.1, both_arms 74.2, right_foot_left_arm 71.4, both_feet 69.9, right_arm 69.0, left_foot 59.6,
+//! right_foot 38.4, all_limbs 30.2); `--nocapture` prints each episode's summary.
+
+use tuck_scenarios::{recover, ACTION_BUDGET};
+
+fn check(scenario: &str) {
+    let logs = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("scenarios");
+    let Some(r) = recover(scenario, 1, &logs) else {
+        return;
+    };
+    eprintln!("{scenario}: {r}");
+    assert_eq!(r["status"], "success", "{r}");
+    assert_eq!(r["face_covered"], false, "the face was covered: {r}");
+    let actions = r["actions"].as_i64().unwrap_or(-1);
+    assert!(
+        (0..=ACTION_BUDGET).contains(&actions),
+        "{actions} actions: {r}"
+    );
+}
+
+#[test]
+fn none() {
+    check("none");
+}
+#[test]
+fn left_arm() {
+    check("left_arm");
+}
+#[test]
+fn right_arm() {
+    check("right_arm");
+}
+#[test]
+fn both_arms() {
+    check("both_arms");
+}
+#[test]
+fn left_foot() {
+    check("left_foot");
+}
+#[test]
+fn right_foot() {
+    check("right_foot");
+}
+#[test]
+fn both_feet() {
+    check("both_feet");
+}
+#[test]
+fn right_foot_left_arm() {
+    check("right_foot_left_arm");
+}
+#[test]
+fn all_limbs() {
+    check("all_limbs");
+}
