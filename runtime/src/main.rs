@@ -89,6 +89,8 @@ enum Command {
         #[arg(long = "backend-setting", value_name = "KEY=VALUE")]
         backend_settings: Vec<String>,
     },
+    /// Many episodes of one or more strategies over scenarios and seeds: results.csv, results.md, plots.
+    Eval(eval_cli::EvalArgs),
     /// The EM*D forward model: held-out evaluation and speed.
     Emd {
         #[command(subcommand)]
@@ -106,6 +108,7 @@ enum Command {
 }
 
 mod emd_cli;
+mod eval_cli;
 mod overlay;
 mod perceive_cli;
 mod plan_cli;
@@ -171,6 +174,13 @@ fn main() -> ExitCode {
             };
             run(&config, json)
         }
+        Command::Eval(args) => match eval_cli::run(args) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
         Command::Emd { command } => match emd_cli::run(command) {
             Ok(()) => 0,
             Err(e) => {

@@ -469,3 +469,46 @@ fn run_over_zenoh_with_no_robot_listening_is_an_error_within_seconds() {
     let bad = tuck(&["run", "trees/none.ron", "--backend-setting", "novalue"]);
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn eval_writes_the_csv_the_table_and_the_plots_and_a_json_summary() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval_none");
+    let _ = std::fs::remove_dir_all(&out);
+    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron");
+    let run = tuck(&[
+        "eval",
+        "--tree",
+        tree,
+        "--scenarios",
+        "none",
+        "--seeds",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let j = last_json_line(&run);
+    assert_eq!(j["episodes"], 1, "{j}");
+    assert_eq!(j["face_violations"], 0, "{j}");
+    for file in [
+        "results.csv",
+        "results.md",
+        "score_over_steps.png",
+        "strategies.png",
+    ] {
+        assert!(out.join(file).exists(), "{file} missing");
+    }
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert!(
+        csv.lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("resolve,none,0,success,"),
+        "{csv}"
+    );
+}

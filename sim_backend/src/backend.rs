@@ -30,6 +30,8 @@ pub struct SimBackend {
     pub actions: u32,
     /// The limbs on the quilt when the episode began (ground truth, for the episode report).
     initial_limbs: Vec<Limb>,
+    /// The score when the episode began and after each manipulation that ran to its end.
+    score_history: Vec<f64>,
 }
 
 /// A limb as reports name it: `right_leg`.
@@ -74,6 +76,7 @@ impl SimBackend {
             }
         }
         Ok(SimBackend {
+            score_history: vec![f64::from(world.coverage().score)],
             initial_limbs: world.limbs_on_quilt(),
             world,
             motion: None,
@@ -227,6 +230,8 @@ impl Backend for SimBackend {
         let done = self.world.advance(&mut motion, SLICE_S);
         self.stamp_s += f64::from(SLICE_S);
         if done {
+            self.score_history
+                .push(f64::from(self.world.coverage().score));
             return Ok(MotionStatus::Done);
         }
         let progress = motion.progress();
@@ -260,6 +265,15 @@ impl Backend for SimBackend {
             ("face_covered".to_string(), Value::Bool(cov.face_covered)),
             ("coverage".to_string(), Value::Map(parts)),
             ("actions".to_string(), Value::Int(i64::from(self.actions))),
+            (
+                "score_history".to_string(),
+                Value::List(
+                    self.score_history
+                        .iter()
+                        .map(|&v| Value::Float(v))
+                        .collect(),
+                ),
+            ),
             (
                 "interferences_initial".to_string(),
                 limb_list(&self.initial_limbs),
