@@ -89,6 +89,13 @@ enum Command {
         #[arg(long = "backend-setting", value_name = "KEY=VALUE")]
         backend_settings: Vec<String>,
     },
+    /// A run log rendered as annotated frames (masks, keypoints, planned arrows, score).
+    Replay {
+        run_dir: PathBuf,
+        /// Where the frames go (default RUN_DIR/replay).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Many episodes of one or more strategies over scenarios and seeds: results.csv, results.md, plots.
     Eval(eval_cli::EvalArgs),
     /// The EM*D forward model: held-out evaluation and speed.
@@ -112,6 +119,7 @@ mod eval_cli;
 mod overlay;
 mod perceive_cli;
 mod plan_cli;
+mod replay_cli;
 mod sim_cli;
 
 fn main() -> ExitCode {
@@ -174,6 +182,13 @@ fn main() -> ExitCode {
             };
             run(&config, json)
         }
+        Command::Replay { run_dir, out } => match replay_cli::run(&run_dir, out) {
+            Ok(()) => 0,
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
         Command::Eval(args) => match eval_cli::run(args) {
             Ok(()) => 0,
             Err(e) => {

@@ -512,3 +512,51 @@ fn eval_writes_the_csv_the_table_and_the_plots_and_a_json_summary() {
         "{csv}"
     );
 }
+
+#[test]
+fn replay_renders_a_run_log_into_frames() {
+    let dir = log_dir("replay_source");
+    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron");
+    let run = tuck(&[
+        "run",
+        tree,
+        "--backend",
+        "sim",
+        "--scenario",
+        "right_arm",
+        "--seed",
+        "0",
+        "--tick-ms",
+        "0",
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        run.status.code().is_some_and(|c| c <= 1),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let out = dir.join("frames");
+    let replay = tuck(&[
+        "replay",
+        dir.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        replay.status.success(),
+        "{}",
+        String::from_utf8_lossy(&replay.stderr)
+    );
+    let j = last_json_line(&replay);
+    let frames = j["frames"].as_u64().unwrap();
+    assert!(
+        frames >= 2,
+        "an observation before and after resolving: {j}"
+    );
+    assert!(out.join("frame_000.png").exists());
+    let missing = tuck(&["replay", "/nowhere/run"]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("/nowhere/run"));
+}
