@@ -2,6 +2,7 @@
 //! interference-resolution primitives built on them; [`geometry`] maps pixels, world and grid.
 
 mod execute;
+mod face;
 pub mod geometry;
 mod observe;
 mod plan_resolution;
@@ -9,6 +10,7 @@ pub mod primitives;
 pub mod safety;
 
 pub use execute::Execute;
+pub use face::{FaceCovered, UncoverFace};
 pub use observe::Observe;
 pub use plan_resolution::PlanResolution;
 
@@ -18,5 +20,7 @@ pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
     r.node::<Observe>()?;
     r.node::<Execute>()?;
     r.node::<PlanResolution>()?;
+    r.node::<FaceCovered>()?;
+    r.node::<UncoverFace>()?;
     Ok(())
 }

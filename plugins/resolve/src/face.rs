@@ -1,0 +1,283 @@
+//! The face check after every manipulation, and the way back: `FaceCovered` (a condition: the quilt is on
+//! or against the face, or the face keypoints vanished under it) and `UncoverFace` (a plan that grasps the
+//! quilt just outside the grasp keep-out below the face and pulls it toward the feet). No model can promise
+//! a quilt never slides up; the tree looks after every action and undoes it.
+
+use crate::geometry::pixel_to_world;
+use crate::primitives::feet_direction;
+use crate::primitives::View;
+use crate::safety::{depth_at, FACE_KEYPOINTS};
+use tuck_api::{
+    Camera, Context, DepthImage, Keypoints, Manifest, Manipulation, Mask, Node, NodeError,
+    NodeResult, NodeType, Params, Plan, Status, Target, Ty, Value, Workspace,
+};
+
+/// Success when the face is covered or about to be.
+pub struct FaceCovered {
+    min_score: f32,
+    head_scale: f64,
+}
+
+impl NodeType for FaceCovered {
+    fn manifest() -> Manifest {
+        Manifest::condition(
+            "FaceCovered",
+            "Success when quilt lies on the head (within `head_scale` × the nose-to-ear distance of the nose) or the nose and eyes are no longer seen",
+        )
+        .input("keypoints", Ty::Keypoints, "the infant's keypoints (this observation)")
+        .input("quilt_mask", Ty::Mask, "the quilt (this observation)")
+        .param(
+            "head_scale",
+            1.3,
+            "the head is this many nose-to-ear distances around the nose (quilt inside it is on the face)",
+        )
+        .range(0.5, 3.0)
+        .param("min_score", 0.3, "a face keypoint scored lower is hidden")
+        .range(0.0, 1.0)
+    }
+    fn create(p: &Params) -> Result<Self, NodeError> {
+        Ok(FaceCovered {
+            min_score: p.get::<f64>("min_score")? as f32,
+            head_scale: p.get("head_scale")?,
+        })
+    }
+}
+
+fn near_mask(mask: &Mask, x: f64, y: f64, r: f64) -> bool {
+    let (w, h) = (i64::from(mask.width), i64::from(mask.height));
+    let (cx, cy, ri) = (x.floor() as i64, y.floor() as i64, r.ceil() as i64);
+    for dy in -ri..=ri {
+        for dx in -ri..=ri {
+            let (px, py) = (cx + dx, cy + dy);
+            if (dx * dx + dy * dy) as f64 <= r * r
+                && px >= 0
+                && py >= 0
+                && px < w
+                && py < h
+                && mask.data.get((py * w + px) as usize) == Some(&1)
+            {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+impl Node for FaceCovered {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        let kp: Keypoints = ctx.input("keypoints")?;
+        let quilt: Mask = ctx.input("quilt_mask")?;
+        // Nose and eyes: the quilt hides them first.
+        let hidden = FACE_KEYPOINTS[..3]
+            .iter()
+            .all(|&k| kp.points.get(k).is_none_or(|p| p.score < self.min_score));
+        // The head's extent in the image: the farthest face keypoint from the nose (an ear, seen from above).
+        let seen: Vec<[f64; 2]> = FACE_KEYPOINTS
+            .iter()
+            .filter_map(|&k| kp.points.get(k))
+            .filter(|p| p.score >= self.min_score && p.x.is_finite() && p.y.is_finite())
+            .map(|p| [f64::from(p.x), f64::from(p.y)])
+            .collect();
+        let touching = match seen.first() {
+            Some(&nose) if kp.points.first().is_some_and(|p| p.score >= self.min_score) => {
+                let reach = seen
+                    .iter()
+                    .map(|q| ((q[0] - nose[0]).powi(2) + (q[1] - nose[1]).powi(2)).sqrt())
+                    .fold(0.0, f64::max);
+                near_mask(&quilt, nose[0], nose[1], (reach * self.head_scale).max(6.0))
+            }
+            _ => false,
+        };
+        if hidden || touching {
+            ctx.log(if hidden {
+                "face covered: the nose and eyes are hidden"
+            } else {
+                "face covered: the quilt is on the head"
+            });
+            return Ok(Status::Success);
+        }
+        Ok(Status::Failure)
+    }
+}
+
+/// A plan that pulls the quilt off the face toward the feet.
+pub struct UncoverFace {
+    below_m: f64,
+    pull_m: f64,
+    lift_m: f64,
+}
+
+impl NodeType for UncoverFace {
+    fn manifest() -> Manifest {
+        Manifest::action(
+            "UncoverFace",
+            "grasps the quilt `below_m` below the face (outside the grasp keep-out) and pulls it `pull_m` toward the feet",
+        )
+        .input("keypoints", Ty::Keypoints, "the infant's keypoints")
+        .input("depth", Ty::Depth, "depth image")
+        .input("camera", Ty::Camera, "the camera")
+        .input("quilt_mask", Ty::Mask, "the quilt")
+        .input("infant_mask", Ty::Mask, "the infant")
+        .input("workspace", Ty::Workspace, "the bed")
+        .output("plan", Ty::Plan, "one manipulation")
+        .param("below_m", 0.07, "grasp this far below the face along the body")
+        .range(0.05, 0.3)
+        .param("pull_m", 0.15, "pull this far toward the feet")
+        .range(0.02, 0.5)
+        .param("lift_m", 0.1, "gripper altitude")
+        .range(0.02, 0.4)
+    }
+    fn create(p: &Params) -> Result<Self, NodeError> {
+        Ok(UncoverFace {
+            below_m: p.get("below_m")?,
+            pull_m: p.get("pull_m")?,
+            lift_m: p.get("lift_m")?,
+        })
+    }
+}
+
+impl Node for UncoverFace {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        let kp: Keypoints = ctx.input("keypoints")?;
+        let depth: DepthImage = ctx.input("depth")?;
+        let camera: Camera = ctx.input("camera")?;
+        let quilt: Mask = ctx.input("quilt_mask")?;
+        let infant: Mask = ctx.input("infant_mask")?;
+        let workspace: Workspace = ctx.input("workspace")?;
+        let view = View {
+            camera: &camera,
+            depth: &depth,
+            keypoints: &kp,
+            quilt: &quilt,
+            infant: &infant,
+            workspace: &workspace,
+        };
+        let Ok(feet) = feet_direction(&view, 0.3) else {
+            ctx.log("no body axis: cannot tell which way is off the face");
+            return Ok(Status::Failure);
+        };
+        // The nose, even a low-scored guess of it (a covered nose is why this runs).
+        let Some(nose) = kp
+            .points
+            .first()
+            .filter(|p| p.score > 0.0 && p.x.is_finite())
+        else {
+            ctx.log("no nose estimate");
+            return Ok(Status::Failure);
+        };
+        let (u, v) = (f64::from(nose.x), f64::from(nose.y));
+        let d = depth_at(&depth, u, v).unwrap_or(1.0);
+        let n = pixel_to_world(&camera, u, v, d);
+        let grasp = (n.x + feet.x * self.below_m, n.y + feet.y * self.below_m);
+        let release = (
+            grasp.0 + feet.x * self.pull_m,
+            grasp.1 + feet.y * self.pull_m,
+        );
+        ctx.output(
+            "plan",
+            Value::Plan(Plan {
+                steps: vec![Manipulation {
+                    grasp: Target::World {
+                        x: grasp.0,
+                        y: grasp.1,
+                        z: 0.0,
+                    },
+                    release: Target::World {
+                        x: release.0,
+                        y: release.1,
+                        z: 0.0,
+                    },
+                    lift_m: self.lift_m,
+                    speed_mps: 0.2,
+                }],
+            }),
+        )?;
+        Ok(Status::Success)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+    use tuck_api::{Backend, ForwardModel, Keypoint};
+
+    /// Just enough context for a condition node: two inputs and a log.
+    struct Ctx {
+        values: BTreeMap<String, Value>,
+        log: Vec<String>,
+    }
+
+    impl Context for Ctx {
+        fn read(&self, port: &str) -> Result<Option<&Value>, NodeError> {
+            Ok(self.values.get(port))
+        }
+        fn write(&mut self, _: &str, _: Value) -> Result<(), NodeError> {
+            Ok(())
+        }
+        fn backend(&mut self) -> Result<&mut dyn Backend, NodeError> {
+            Err(NodeError::Data("no backend".into()))
+        }
+        fn forward_model(&mut self, _: &str) -> Result<&mut dyn ForwardModel, NodeError> {
+            Err(NodeError::Data("no models".into()))
+        }
+        fn now_s(&self) -> f64 {
+            0.0
+        }
+        fn path(&self) -> &str {
+            "test"
+        }
+        fn log(&mut self, m: &str) {
+            self.log.push(m.into());
+        }
+    }
+
+    fn face(score: f32) -> Keypoints {
+        // Nose at (50, 50), eyes 5 px up, ears 10 px to the sides.
+        let at = |x: f32, y: f32| Keypoint { x, y, score };
+        Keypoints {
+            points: vec![
+                at(50.0, 50.0),
+                at(45.0, 45.0),
+                at(55.0, 45.0),
+                at(40.0, 50.0),
+                at(60.0, 50.0),
+            ],
+        }
+    }
+
+    fn quilt_below(row: u32) -> Mask {
+        Mask {
+            width: 100,
+            height: 100,
+            data: (0..100 * 100).map(|i| u8::from(i / 100 >= row)).collect(),
+        }
+    }
+
+    fn covered(kp: Keypoints, quilt: Mask) -> Status {
+        let mut node = FaceCovered {
+            min_score: 0.3,
+            head_scale: 1.3,
+        };
+        let mut ctx = Ctx {
+            values: BTreeMap::from([
+                ("keypoints".to_string(), Value::Keypoints(kp)),
+                ("quilt_mask".to_string(), Value::Mask(quilt)),
+            ]),
+            log: Vec::new(),
+        };
+        node.on_start(&mut ctx).unwrap()
+    }
+
+    #[test]
+    fn quilt_on_the_head_or_a_hidden_face_counts_as_covered() {
+        // The head reaches 13 px from the nose (1.3 × the 10 px to the ears).
+        assert_eq!(covered(face(1.0), quilt_below(70)), Status::Failure);
+        assert_eq!(covered(face(1.0), quilt_below(60)), Status::Success);
+        assert_eq!(
+            covered(face(0.1), quilt_below(90)),
+            Status::Success,
+            "nose and eyes hidden"
+        );
+    }
+}
