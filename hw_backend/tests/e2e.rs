@@ -175,8 +175,11 @@ fn a_frozen_twin_is_a_timeout_not_a_hang() {
     assert_eq!(report.status, RunStatus::Failure, "{report:?}");
     let summary = assert_log_intact(&dir, "failure");
     let f = faults(&summary);
+    // Frozen before or after the arm accepted: either timeout, never a hang.
     assert!(
-        f.contains("timed out: no word from the arm for") && f.contains("Execute"),
+        (f.contains("timed out: no word from the arm for")
+            || f.contains("timed out: the arm did not accept"))
+            && f.contains("Execute"),
         "{f}"
     );
     assert!(wall < Duration::from_secs(30), "{wall:?}");
