@@ -59,7 +59,7 @@ struct Sample {
 }
 
 /// A quilt spread over the infant from below the neck down, as after a good re-cover (jittered by seed).
-fn spread() -> Scenario {
+pub fn spread() -> Scenario {
     Scenario {
         name: "spread".into(),
         description: "quilt spread over the infant".into(),
@@ -80,7 +80,8 @@ fn to_grid(world: &World, x: f32, y: f32) -> (f32, f32) {
     ((c as f32).clamp(0.0, max), (r as f32).clamp(0.0, max))
 }
 
-fn plan(particle: usize, release: [f32; 2]) -> PickPlace {
+/// The generator's pick-and-place settings (EM*D's evaluation uses the same).
+pub fn plan(particle: usize, release: [f32; 2]) -> PickPlace {
     PickPlace {
         particle,
         release,
@@ -117,14 +118,11 @@ fn random_episode(seed: u64, cloth: &ClothParams) -> Result<Vec<Raw>, String> {
     Ok(out)
 }
 
-/// The raw transition of one final-covering episode (the drag back).
-fn final_episode(seed: u64, cloth: &ClothParams) -> Result<Vec<Raw>, String> {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let mut world = World::from_scenario(&spread(), seed, cloth.clone())?;
-    let n = world.cloth.n();
+/// Corners and edge midpoints of an `n`×`n` quilt, (i, j) particle coordinates: where a final-covering
+/// episode displaces the quilt.
+pub fn edge_points(n: usize) -> [(usize, usize); 8] {
     let last = n - 1;
-    // Corners and edge midpoints of the quilt.
-    let candidates = [
+    [
         (0, 0),
         (0, last),
         (last, 0),
@@ -133,7 +131,14 @@ fn final_episode(seed: u64, cloth: &ClothParams) -> Result<Vec<Raw>, String> {
         (last, last / 2),
         (last / 2, 0),
         (last / 2, last),
-    ];
+    ]
+}
+
+/// The raw transition of one final-covering episode (the drag back).
+fn final_episode(seed: u64, cloth: &ClothParams) -> Result<Vec<Raw>, String> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let mut world = World::from_scenario(&spread(), seed, cloth.clone())?;
+    let candidates = edge_points(world.cloth.n());
     let (i, j) = candidates[rng.random_range(0..candidates.len())];
     let k = world.cloth.index(i, j);
     let home = world.cloth.pos[k];

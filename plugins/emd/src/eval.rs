@@ -6,8 +6,7 @@ use rand::{Rng, SeedableRng};
 use serde_json::{json, Value};
 use tuck_api::{ForwardModel, Grid, GridAction, Latent, GRID_LEVEL_M, GRID_SIZE};
 use tuck_sim::cloth::ClothParams;
-use tuck_sim::manipulate::PickPlace;
-use tuck_sim::scenario::{QuiltPlacement, Scenario};
+use tuck_sim::datagen::{edge_points, plan, spread};
 use tuck_sim::world::World;
 
 use crate::data::Dataset;
@@ -289,35 +288,6 @@ pub fn eval(args: &EvalArgs) -> Result<Value, String> {
     Ok(out)
 }
 
-/// The data generator's well-spread quilt over the infant (`tuck_sim::datagen`'s `spread` scenario).
-fn spread() -> Scenario {
-    Scenario {
-        name: "spread".into(),
-        description: "quilt spread over the infant".into(),
-        quilt: QuiltPlacement {
-            center: (0.0, -0.17),
-            rotation_deg: 0.0,
-            jitter_m: 0.03,
-            jitter_deg: 6.0,
-            kicks: 0,
-        },
-        on_quilt: Vec::new(),
-    }
-}
-
-/// The data generator's pick-and-place settings.
-fn pick_place(particle: usize, release: [f32; 2]) -> PickPlace {
-    PickPlace {
-        particle,
-        release,
-        lift_z: 0.15,
-        release_z: 0.05,
-        speed: 0.4,
-        settle_s: 1.5,
-        rest_energy: Some(2e-5),
-    }
-}
-
 /// One Fig. 5a case: the desired (well-spread) grid, the disturbed grid, a reasonable covering action
 /// (drag the displaced corner back home) and an unreasonable one (drag it on, as far again, away from
 /// home; clamped to the grid), with what the simulator makes of each.
@@ -363,17 +333,7 @@ fn disturbed(seed: u64) -> Result<Option<Disturbed>, String> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut world = World::from_scenario(&spread(), seed, ClothParams::default())?;
     let desired = world.grid().levels;
-    let last = world.cloth.n() - 1;
-    let candidates = [
-        (0, 0),
-        (0, last),
-        (last, 0),
-        (last, last),
-        (0, last / 2),
-        (last, last / 2),
-        (last / 2, 0),
-        (last / 2, last),
-    ];
+    let candidates = edge_points(world.cloth.n());
     let (i, j) = candidates[rng.random_range(0..candidates.len())];
     let k = world.cloth.index(i, j);
     let home = world.cloth.pos[k];
@@ -384,7 +344,7 @@ fn disturbed(seed: u64) -> Result<Option<Disturbed>, String> {
     if !on_grid(&world, [home[0], home[1]]) || !on_grid(&world, away) {
         return Ok(None);
     }
-    world.run(pick_place(k, away));
+    world.run(plan(k, away));
     let here = world.cloth.pos[k];
     let Some(particle) = world.grasp(here[0], here[1], 0.03) else {
         return Ok(None);
@@ -422,7 +382,7 @@ pub fn make_pair(seed: u64) -> Result<Option<Pair>, String> {
         to_cell(&world, home),
         to_cell(&world, on),
     );
-    world.run(pick_place(particle, home));
+    world.run(plan(particle, home));
     let reasonable_after = world.grid().levels;
     // Same start again (the simulator is deterministic from the seed), the other action.
     let Some(again) = disturbed(seed)? else {
@@ -437,7 +397,7 @@ pub fn make_pair(seed: u64) -> Result<Option<Pair>, String> {
     let release = world2
         .workspace
         .grid_to_world(f64::from(oc[0]), f64::from(oc[1]));
-    world2.run(pick_place(particle, [release.0 as f32, release.1 as f32]));
+    world2.run(plan(particle, [release.0 as f32, release.1 as f32]));
     Ok(Some(Pair {
         desired,
         state,
