@@ -105,17 +105,9 @@ fn strategies(args: &EvalArgs) -> Result<Vec<Strategy>, String> {
 
 /// Every planning time the run log holds (one per `PlanSpreading` call), seconds.
 fn plan_times(log: &Json) -> Vec<f64> {
-    let Some(dir) = log.as_str() else {
-        return Vec::new();
-    };
-    let Ok(text) = std::fs::read_to_string(Path::new(dir).join("events.jsonl")) else {
-        return Vec::new();
-    };
-    text.lines()
-        .filter_map(|l| serde_json::from_str::<Json>(l).ok())
-        .filter(|e| e["event"] == "write" && e["key"] == "plan_s")
-        .filter_map(|e| e["value"].as_f64().or_else(|| e["value"]["Float"].as_f64()))
-        .collect()
+    log.as_str()
+        .map(|dir| tuck_runtime::runlog::numbers_written(Path::new(dir), "plan_s"))
+        .unwrap_or_default()
 }
 
 fn number(j: &Json) -> f64 {

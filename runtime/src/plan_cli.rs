@@ -2,12 +2,13 @@
 //! simulator — the planners' benchmark (plan time, predicted loss, true score before and after).
 
 use clap::Args;
-use serde_json::{json, Value as Json};
+use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use tuck_api::{Backend, BackendOptions, Value};
 use tuck_runtime::run::{run_episode, RunConfig, RunStatus};
+use tuck_runtime::runlog::numbers_written;
 use tuck_runtime::Registry;
 
 #[derive(Args)]
@@ -77,20 +78,6 @@ fn tree(a: &PlanArgs) -> String {
     )
 }
 
-/// The last value written to `key` in a run log, as JSON.
-fn last_write(log: &std::path::Path, key: &str) -> Option<Json> {
-    let text = std::fs::read_to_string(log.join("events.jsonl")).ok()?;
-    text.lines()
-        .filter_map(|l| serde_json::from_str::<Json>(l).ok())
-        .rfind(|e| e["event"] == "write" && e["key"] == key)
-        .map(|e| e["value"].clone())
-}
-
-fn number(v: Option<Json>) -> Option<f64> {
-    let v = v?;
-    v.as_f64().or_else(|| v["Float"].as_f64())
-}
-
 pub fn run(args: PlanArgs) -> Result<u8, String> {
     if !(1..=3).contains(&args.steps) {
         return Err(format!("--steps {} must be 1, 2 or 3", args.steps));
@@ -121,8 +108,11 @@ pub fn run(args: PlanArgs) -> Result<u8, String> {
     let report = run_episode(&config, Registry::with_builtins(), &AtomicBool::new(false));
     let summary = report.to_json();
     let log = report.log.clone();
-    let plan_s = log.as_deref().and_then(|l| number(last_write(l, "plan_s")));
-    let loss = log.as_deref().and_then(|l| number(last_write(l, "loss")));
+    let last = |key| {
+        log.as_deref()
+            .and_then(|l| numbers_written(l, key).last().copied())
+    };
+    let (plan_s, loss) = (last("plan_s"), last("loss"));
     let line = json!({
         "planner": args.planner,
         "steps": args.steps,

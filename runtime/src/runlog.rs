@@ -246,6 +246,19 @@ fn round_us(t: f64) -> f64 {
 }
 
 /// A one-line description of a value for the console and log lines.
+/// Every number a run log in `dir` recorded as written to blackboard key `key`, in order (empty when the
+/// log cannot be read). The reports (`tuck plan`, `tuck eval`) read planning times and losses this way.
+pub fn numbers_written(dir: &Path, key: &str) -> Vec<f64> {
+    let Ok(text) = std::fs::read_to_string(dir.join("events.jsonl")) else {
+        return Vec::new();
+    };
+    text.lines()
+        .filter_map(|l| serde_json::from_str::<Json>(l).ok())
+        .filter(|e| e["event"] == "write" && e["key"] == key)
+        .filter_map(|e| e["value"].as_f64().or_else(|| e["value"]["Float"].as_f64()))
+        .collect()
+}
+
 pub fn brief(value: &Value) -> String {
     match value {
         Value::Bool(b) => b.to_string(),

@@ -11,10 +11,6 @@ pub struct Lattice;
 
 const STRIDE: usize = 8;
 
-fn mse(a: &[f32], b: &[f32]) -> f32 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>() / a.len().max(1) as f32
-}
-
 impl Planner for Lattice {
     fn name(&self) -> &str {
         "example.lattice"
@@ -50,7 +46,7 @@ impl Planner for Lattice {
             for (plan, pred) in chunk.iter().zip(predicted) {
                 let candidate = SpreadingPlan {
                     actions: plan.clone(),
-                    loss: mse(&pred, &problem.desired),
+                    loss: tuck_planning::search::mse(&pred, &problem.desired),
                     predicted: pred,
                     evaluations: plans.len(),
                 };
