@@ -23,13 +23,6 @@ pub fn limb_points(limb: Limb) -> &'static [usize] {
 
 pub const LIMBS: [Limb; 4] = [Limb::LeftArm, Limb::RightArm, Limb::LeftLeg, Limb::RightLeg];
 
-pub(crate) fn visible(kp: &Keypoints, k: usize, min_score: f32) -> Option<Point> {
-    kp.points
-        .get(k)
-        .filter(|p| p.score >= min_score && p.x.is_finite() && p.y.is_finite())
-        .map(|p| [f64::from(p.x), f64::from(p.y)])
-}
-
 pub(crate) fn inside(mask: &Mask, p: Point) -> bool {
     let (x, y) = (p[0].floor(), p[1].floor());
     if x < 0.0 || y < 0.0 || x >= f64::from(mask.width) || y >= f64::from(mask.height) {
@@ -49,10 +42,10 @@ pub fn body_axis(kp: &Keypoints, min_score: f32) -> Option<(Point, Point)> {
 }
 
 fn axis_from(kp: &Keypoints, min_score: f32) -> Option<(Point, Point)> {
-    let nose = visible(kp, NOSE, min_score)?;
+    let nose = kp.seen(NOSE, min_score)?;
     let (l, r) = (
-        visible(kp, LEFT_SHOULDER, min_score)?,
-        visible(kp, RIGHT_SHOULDER, min_score)?,
+        kp.seen(LEFT_SHOULDER, min_score)?,
+        kp.seen(RIGHT_SHOULDER, min_score)?,
     );
     let shoulder = [r[0] - l[0], r[1] - l[1]];
     let len = (shoulder[0].powi(2) + shoulder[1].powi(2)).sqrt();
@@ -127,7 +120,7 @@ pub fn check_limbs(
     for limb in LIMBS {
         let points: Vec<Point> = limb_points(limb)
             .iter()
-            .filter_map(|&k| visible(kp, k, min_score))
+            .filter_map(|&k| kp.seen(k, min_score))
             .collect();
         if points.is_empty() {
             continue;

@@ -93,7 +93,7 @@ pub fn recognize(
 ) -> Result<Recognition, RecognizeError> {
     let face: Vec<[f32; 2]> = FACE
         .iter()
-        .filter_map(|&k| crate::recognition::visible(kp, k, params.min_score))
+        .filter_map(|&k| kp.seen(k, params.min_score))
         .map(|p| [p[0] as f32, p[1] as f32])
         .collect();
     if face.is_empty() {

@@ -74,12 +74,10 @@ impl Node for FaceCovered {
         // The head's extent in the image: the farthest face keypoint from the nose (an ear, seen from above).
         let seen: Vec<[f64; 2]> = FACE_KEYPOINTS
             .iter()
-            .filter_map(|&k| kp.points.get(k))
-            .filter(|p| p.score >= self.min_score && p.x.is_finite() && p.y.is_finite())
-            .map(|p| [f64::from(p.x), f64::from(p.y)])
+            .filter_map(|&k| kp.seen(k, self.min_score))
             .collect();
-        let touching = match seen.first() {
-            Some(&nose) if kp.points.first().is_some_and(|p| p.score >= self.min_score) => {
+        let touching = match kp.seen(0, self.min_score) {
+            Some(nose) => {
                 let reach = seen
                     .iter()
                     .map(|q| ((q[0] - nose[0]).powi(2) + (q[1] - nose[1]).powi(2)).sqrt())

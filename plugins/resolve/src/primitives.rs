@@ -162,22 +162,14 @@ fn world_of(view: &View, p: [f64; 2]) -> Result<Vector2<f64>, PrimitiveError> {
     Ok(Vector2::new(w.x, w.y))
 }
 
-fn keypoint(view: &View, k: usize, min_score: f32) -> Option<[f64; 2]> {
-    view.keypoints
-        .points
-        .get(k)
-        .filter(|p| p.score >= min_score && p.x.is_finite() && p.y.is_finite())
-        .map(|p| [f64::from(p.x), f64::from(p.y)])
-}
-
 /// The unit world direction from the head toward the feet: perpendicular to the shoulder line, away from
 /// the nose. Falls back to low-scored guesses when a point is hidden, as the recognition does.
 pub fn feet_direction(view: &View, min_score: f32) -> Result<Vector2<f64>, PrimitiveError> {
     for score in [min_score, f32::MIN_POSITIVE] {
         let (Some(nose), Some(l), Some(r)) = (
-            keypoint(view, 0, score),
-            keypoint(view, 5, score),
-            keypoint(view, 6, score),
+            view.keypoints.seen(0, score),
+            view.keypoints.seen(5, score),
+            view.keypoints.seen(6, score),
         ) else {
             continue;
         };
@@ -317,8 +309,8 @@ pub fn lower_limb(
     };
     // Along the leg when knee and ankle are both seen and the leg is not folded back; else along the body.
     let along = match (
-        keypoint(view, knee, p.min_score),
-        keypoint(view, ankle, p.min_score),
+        view.keypoints.seen(knee, p.min_score),
+        view.keypoints.seen(ankle, p.min_score),
     ) {
         (Some(k), Some(a)) => {
             let d = world_of(view, a)? - world_of(view, k)?;
@@ -333,7 +325,11 @@ pub fn lower_limb(
     let side = Vector2::new(-along.y, along.x);
     // Beside the shin, where the leg's weight holds the quilt: between knee and ankle, using the model's
     // guesses for whichever is hidden; the visible points' centre when it has none.
-    let guess = |k| keypoint(view, k, f32::MIN_POSITIVE).and_then(|q| world_of(view, q).ok());
+    let guess = |k| {
+        view.keypoints
+            .seen(k, f32::MIN_POSITIVE)
+            .and_then(|q| world_of(view, q).ok())
+    };
     let anchor = match (guess(knee), guess(ankle)) {
         (Some(k), Some(a)) => (k + a) / 2.0,
         _ => points.iter().sum::<Vector2<f64>>() / points.len() as f64,
@@ -344,7 +340,9 @@ pub fn lower_limb(
         LegPull::Head => -along,
         LegPull::Outward => {
             // Away from the midline: the side of the leg away from the nose's line along the body.
-            let nose = keypoint(view, 0, f32::MIN_POSITIVE)
+            let nose = view
+                .keypoints
+                .seen(0, f32::MIN_POSITIVE)
                 .and_then(|n| world_of(view, n).ok())
                 .unwrap_or(anchor);
             let off = (anchor - nose) - feet * (anchor - nose).dot(&feet);
@@ -394,8 +392,8 @@ fn limb_pixels(view: &View, limb: &Interference, p: &PrimitiveParams) -> Vec<(i6
         .iter()
         .filter_map(|&(a, b)| {
             Some((
-                keypoint(view, a, f32::MIN_POSITIVE)?,
-                keypoint(view, b, f32::MIN_POSITIVE)?,
+                view.keypoints.seen(a, f32::MIN_POSITIVE)?,
+                view.keypoints.seen(b, f32::MIN_POSITIVE)?,
             ))
         })
         .collect();
@@ -561,7 +559,7 @@ fn pull_clear(
         }
     };
     let face: Vec<Vector2<f64>> = (0..5)
-        .filter_map(|k| keypoint(view, k, f32::MIN_POSITIVE))
+        .filter_map(|k| view.keypoints.seen(k, f32::MIN_POSITIVE))
         .filter_map(|q| world_of(view, q).ok())
         .collect();
     let mut best: Option<(f64, Vector2<f64>, f64)> = None;

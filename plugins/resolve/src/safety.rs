@@ -157,12 +157,8 @@ impl FaceRegion {
     ) -> Option<FaceRegion> {
         let seen: Vec<(f64, f64, Option<f64>)> = FACE_KEYPOINTS
             .iter()
-            .filter_map(|&k| kp.points.get(k))
-            .filter(|p| p.score >= min_score && p.x.is_finite() && p.y.is_finite())
-            .map(|p| {
-                let (u, v) = (f64::from(p.x), f64::from(p.y));
-                (u, v, depth_at(depth, u, v))
-            })
+            .filter_map(|&k| kp.seen(k, min_score))
+            .map(|[u, v]| (u, v, depth_at(depth, u, v)))
             .collect();
         let mut depths: Vec<f64> = seen.iter().filter_map(|s| s.2).collect();
         if depths.is_empty() {

@@ -53,6 +53,16 @@ pub struct Keypoints {
     pub points: Vec<Keypoint>,
 }
 
+impl Keypoints {
+    /// Keypoint `k` in image pixels when it is scored at least `min_score` and its position is finite.
+    pub fn seen(&self, k: usize, min_score: f32) -> Option<[f64; 2]> {
+        self.points
+            .get(k)
+            .filter(|p| p.score >= min_score && p.x.is_finite() && p.y.is_finite())
+            .map(|p| [f64::from(p.x), f64::from(p.y)])
+    }
+}
+
 /// The paper's quilt state: `GRID_SIZE × GRID_SIZE` elevation levels 0..GRID_LEVELS, row 0 at the head end.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Grid {
