@@ -34,6 +34,20 @@ pub struct SimBackend {
     score_history: Vec<f64>,
 }
 
+/// How the backend carries out a manipulation once the particle is grasped: lowered to a third of the lift
+/// before letting go, then settled (the oracle simulates its candidates the same way).
+pub fn pick_place(particle: usize, release: [f32; 2], lift: f32, speed: f32) -> PickPlace {
+    PickPlace {
+        particle,
+        release,
+        lift_z: lift,
+        release_z: lift / 3.0,
+        speed,
+        settle_s: 2.0,
+        rest_energy: Some(2e-5),
+    }
+}
+
 /// A limb as reports name it: `right_leg`.
 pub fn limb_name(limb: Limb) -> &'static str {
     match limb {
@@ -206,16 +220,7 @@ impl Backend for SimBackend {
             self.failed = Some(format!("failed grasp: no quilt within {GRASP_RADIUS_M} m of ({gx:.3}, {gy:.3}); the quilt is untouched"));
             return Ok(());
         };
-        let lift = m.lift_m as f32;
-        let plan = PickPlace {
-            particle,
-            release: [rx, ry],
-            lift_z: lift,
-            release_z: lift / 3.0,
-            speed: m.speed_mps as f32,
-            settle_s: 2.0,
-            rest_energy: Some(2e-5),
-        };
+        let plan = pick_place(particle, [rx, ry], m.lift_m as f32, m.speed_mps as f32);
         self.motion = Some(Motion::start(&mut self.world.cloth, plan));
         Ok(())
     }

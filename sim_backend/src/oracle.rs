@@ -3,8 +3,7 @@
 //! where the learned model approximates, and thousands of times slower — the ceiling a planner's learned
 //! model is measured against.
 
-use crate::backend::GRASP_RADIUS_M;
-use crate::manipulate::PickPlace;
+use crate::backend::{pick_place, GRASP_RADIUS_M};
 use crate::world::World;
 use tuck_api::{ForwardModel, Grid, GridAction, Latent, LevelMap, ModelError};
 
@@ -43,15 +42,12 @@ fn act(mut world: World, a: &GridAction) -> World {
         .workspace
         .grid_to_world(f64::from(a[2]), f64::from(a[3]));
     if let Some(particle) = world.grasp(gx as f32, gy as f32, GRASP_RADIUS_M) {
-        world.run(PickPlace {
+        world.run(pick_place(
             particle,
-            release: [rx as f32, ry as f32],
-            lift_z: LIFT_M,
-            release_z: LIFT_M / 3.0,
-            speed: SPEED_MPS,
-            settle_s: 2.0,
-            rest_energy: Some(2e-5),
-        });
+            [rx as f32, ry as f32],
+            LIFT_M,
+            SPEED_MPS,
+        ));
     }
     world
 }
