@@ -99,6 +99,15 @@ pub struct LeafCtx<'a, 'r> {
     pub path: &'a str,
 }
 
+/// The registered names of one kind, for "known: …" in an error.
+fn names<V>(entries: &BTreeMap<String, V>) -> String {
+    entries
+        .keys()
+        .map(String::as_str)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 impl Context for LeafCtx<'_, '_> {
     fn read(&self, port: &str) -> Result<Option<&Value>, NodeError> {
         if self.bindings.manifest.find_input(port).is_none() {
@@ -147,16 +156,9 @@ impl Context for LeafCtx<'_, '_> {
     fn forward_model(&mut self, name: &str) -> Result<&mut dyn ForwardModel, NodeError> {
         if !self.world.models.contains_key(name) {
             let Some(entry) = self.world.registry.models.get(name) else {
-                let known: Vec<&str> = self
-                    .world
-                    .registry
-                    .models
-                    .keys()
-                    .map(String::as_str)
-                    .collect();
                 return Err(NodeError::Data(format!(
                     "no forward model `{name}` is registered; known: {}",
-                    known.join(", ")
+                    names(&self.world.registry.models)
                 )));
             };
             let model = (entry.factory)()?;
@@ -178,16 +180,9 @@ impl Context for LeafCtx<'_, '_> {
     ) -> Result<SpreadingPlan, NodeError> {
         if !self.world.planners.contains_key(planner) {
             let Some(entry) = self.world.registry.planners.get(planner) else {
-                let known: Vec<&str> = self
-                    .world
-                    .registry
-                    .planners
-                    .keys()
-                    .map(String::as_str)
-                    .collect();
                 return Err(NodeError::Data(format!(
                     "no planner `{planner}` is registered; known: {} (load another with --plugin)",
-                    known.join(", ")
+                    names(&self.world.registry.planners)
                 )));
             };
             let p = (entry.factory)()?;
