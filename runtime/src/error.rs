@@ -6,7 +6,8 @@ use std::fmt;
 use std::path::PathBuf;
 use thiserror::Error;
 
-/// Something in a tree file must be fixed; `file:line:col: message`.
+/// Something in a tree file must be fixed; `file:line:col: message`. Where `pos` knows its file (a node of
+/// an included file, reported by code that only knows the main file) that file is shown.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub struct LoadError {
     pub file: PathBuf,
@@ -16,7 +17,8 @@ pub struct LoadError {
 
 impl fmt::Display for LoadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}: {}", self.file.display(), self.pos, self.message)
+        let file = self.pos.file.unwrap_or(&self.file);
+        write!(f, "{}:{}: {}", file.display(), self.pos, self.message)
     }
 }
 

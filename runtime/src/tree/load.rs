@@ -1,5 +1,6 @@
 //! Turns a tree file's syntax into a [`TreeFile`], checking every node against the registry. Each error names
-//! `file:line:col` and what was expected there.
+//! `file:line:col` and what was expected there. A file may `include` others: their trees, plugins and
+//! blackboard entries join its own, and every position keeps the file it came from.
 
 use super::syntax::{self, Arg, Ast, AstKind, Pos};
 use super::{
@@ -11,21 +12,52 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use tuck_api::{Params, Ty, Value};
 
-/// A parsed tree file whose nodes are not checked yet: enough to know which plugins it needs.
+/// A parsed tree file, its includes read in, whose nodes are not checked yet: enough to know which plugins it
+/// needs.
 #[derive(Clone, Debug)]
 pub struct RawTree {
     pub path: PathBuf,
+    /// Of the file and everything it includes, each resolved against its own file's folder, each once.
     pub plugins: Vec<PathBuf>,
     main: (String, Pos),
-    trees: Vec<(String, Pos, Ast)>,
+    /// Every tree of the file and of its includes.
+    trees: Vec<RawDef>,
+    /// Per file read, the trees its SubTrees may call.
+    scopes: Vec<Scope>,
     /// Initial values with the position of their key.
     blackboard: BTreeMap<String, (Value, Pos)>,
     on_error: ErrorPolicy,
 }
 
-const TOP_FIELDS: &[&str] = &["main", "trees", "plugins", "blackboard", "on_error"];
+#[derive(Clone, Debug)]
+struct RawDef {
+    name: String,
+    pos: Pos,
+    ast: Ast,
+    /// Index into [`RawTree::scopes`]: the file that defines it.
+    scope: usize,
+}
 
-/// Reads `path`, loads the plugins it lists into `registry`, and validates it.
+/// The trees a file's SubTrees may call: its own and those of its includes, transitively.
+#[derive(Clone, Debug)]
+struct Scope {
+    names: BTreeSet<String>,
+    has_includes: bool,
+}
+
+const TOP_FIELDS: &[&str] = &[
+    "main",
+    "trees",
+    "plugins",
+    "blackboard",
+    "on_error",
+    "include",
+];
+
+/// Include chains longer than this are refused; cycles are caught anyway, this bounds the reader's recursion.
+const MAX_INCLUDE_DEPTH: usize = 64;
+
+/// Reads `path`, loads the plugins it (and its includes) list into `registry`, and validates it.
 pub fn load(path: &Path, registry: &mut Registry) -> Result<TreeFile, RunError> {
     let raw = read_header(path)?;
     for plugin in &raw.plugins {
@@ -34,150 +66,356 @@ pub fn load(path: &Path, registry: &mut Registry) -> Result<TreeFile, RunError> 
     Ok(validate(&raw, registry)?)
 }
 
-/// Reads and parses `path`: top-level fields checked, trees not yet.
+/// Reads and parses `path` and the files it includes: top-level fields checked, trees not yet.
 pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
     let text = std::fs::read_to_string(path).map_err(|e| LoadError {
         file: path.to_path_buf(),
-        pos: Pos { line: 0, col: 0 },
+        pos: Pos::default(),
         message: format!("cannot read the tree file: {e}"),
     })?;
     parse_header(&text, path)
 }
 
-/// Parses tree-file `text` as if read from `path` (which names errors and anchors relative plugin paths).
+/// Parses tree-file `text` as if read from `path` (which names errors and anchors relative plugin and include
+/// paths). Included files are read from disk.
 pub fn parse_header(text: &str, path: &Path) -> Result<RawTree, LoadError> {
-    let at = |pos: Pos, message: String| LoadError {
-        file: path.to_path_buf(),
-        pos,
-        message,
-    };
-    let ast = syntax::parse(text).map_err(|e| at(e.pos, e.message))?;
-    let AstKind::Call { name, args } = &ast.kind else {
-        return Err(at(
-            ast.pos,
-            format!(
-                "expected the tree file's `( main: ..., trees: {{...}} )`, found {}",
-                ast.kind.describe()
-            ),
-        ));
-    };
-    if !name.is_empty() {
-        return Err(at(
-            ast.pos,
-            format!("expected `(` to open the tree file, found `{name}(`"),
-        ));
-    }
-    let fields = named_args(args, TOP_FIELDS, "the tree file").map_err(|(p, m)| at(p, m))?;
-    let main = match fields.get("main") {
-        Some(v) => (expect_str(v).map_err(|(p, m)| at(p, m))?, v.pos),
-        None => {
-            return Err(at(
-                ast.pos,
-                "missing field `main`: the name of the tree to run".into(),
-            ))
-        }
-    };
-    let mut trees = Vec::new();
-    match fields.get("trees") {
-        Some(Ast {
-            kind: AstKind::Map(entries),
-            ..
-        }) => {
-            for (key, value) in entries {
-                let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
-                if trees.iter().any(|(n, _, _)| n == &name) {
-                    return Err(at(key.pos, format!("tree \"{name}\" is defined twice")));
-                }
-                trees.push((name, key.pos, value.clone()));
-            }
-        }
-        Some(other) => {
-            return Err(at(
-                other.pos,
-                format!(
-                    "expected a map of named trees, found {}",
-                    other.kind.describe()
-                ),
-            ))
-        }
-        None => {
-            return Err(at(
-                ast.pos,
-                "missing field `trees`: a map from tree names to trees".into(),
-            ))
-        }
-    }
-    let base = path.parent().unwrap_or(Path::new("."));
-    let mut plugins = Vec::new();
-    if let Some(v) = fields.get("plugins") {
-        let AstKind::List(items) = &v.kind else {
-            return Err(at(
-                v.pos,
-                format!(
-                    "expected a list of plugin paths, found {}",
-                    v.kind.describe()
-                ),
-            ));
-        };
-        for item in items {
-            plugins.push(base.join(expect_str(item).map_err(|(p, m)| at(p, m))?));
-        }
-    }
-    let mut blackboard = BTreeMap::new();
-    if let Some(v) = fields.get("blackboard") {
-        let AstKind::Map(entries) = &v.kind else {
-            return Err(at(
-                v.pos,
-                format!(
-                    "expected a map of initial blackboard values, found {}",
-                    v.kind.describe()
-                ),
-            ));
-        };
-        for (key, value) in entries {
-            let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
-            check_key_name(&name).map_err(|m| at(key.pos, m))?;
-            blackboard.insert(name, (literal(value).map_err(|(p, m)| at(p, m))?, key.pos));
-        }
-    }
-    let on_error = match fields.get("on_error") {
-        None => ErrorPolicy::FailNode,
-        Some(v) => match expect_str(v).map_err(|(p, m)| at(p, m))?.as_str() {
-            "fail_node" => ErrorPolicy::FailNode,
-            "abort_tree" => ErrorPolicy::AbortTree,
-            other => {
-                return Err(at(
-                    v.pos,
-                    format!("on_error is \"fail_node\" or \"abort_tree\", found \"{other}\""),
-                ))
-            }
-        },
+    let mut reader = Reader::default();
+    // A path that is not on disk (text given directly) cannot be included again, so it needs no identity.
+    let identity = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    reader.stack.push((identity, path.to_path_buf()));
+    let root = reader.file(text, path, true)?;
+    let Some(main) = root.main else {
+        return Err(LoadError {
+            file: path.to_path_buf(),
+            pos: root.pos,
+            message: "missing field `main`: the name of the tree to run".into(),
+        });
     };
     Ok(RawTree {
         path: path.to_path_buf(),
-        plugins,
+        plugins: reader.plugins,
         main,
-        trees,
-        blackboard,
-        on_error,
+        trees: reader.trees,
+        scopes: reader.scopes,
+        blackboard: root.blackboard,
+        on_error: root.on_error,
     })
 }
 
-/// Checks every tree of `raw` against the registry.
-pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadError> {
-    let at = |pos: Pos, message: String| LoadError {
-        file: raw.path.clone(),
+/// A positioned error, in the file the position is in (`fallback` for one that knows none).
+fn fail(pos: Pos, message: String, fallback: &Path) -> LoadError {
+    LoadError {
+        file: pos
+            .file
+            .map_or_else(|| fallback.to_path_buf(), Path::to_path_buf),
         pos,
         message,
-    };
-    let names: BTreeSet<&str> = raw.trees.iter().map(|(n, _, _)| n.as_str()).collect();
-    let checker = Checker {
-        registry,
-        tree_names: &names,
-    };
+    }
+}
+
+/// `there` as seen from an error at `here`: `line:col` in the same file, `file:line:col` in another.
+fn place_from(there: Pos, here: Pos) -> String {
+    if there.file == here.file {
+        there.to_string()
+    } else {
+        there.place()
+    }
+}
+
+/// What one file (with its includes) gives the file that includes it.
+#[derive(Clone)]
+struct Included {
+    names: BTreeSet<String>,
+    blackboard: BTreeMap<String, (Value, Pos)>,
+}
+
+/// One file's top-level fields, its includes merged in.
+struct FileHeader {
+    /// The position of the file's opening `(`.
+    pos: Pos,
+    main: Option<(String, Pos)>,
+    names: BTreeSet<String>,
+    blackboard: BTreeMap<String, (Value, Pos)>,
+    on_error: ErrorPolicy,
+}
+
+/// Reads a file and, depth first, what it includes.
+#[derive(Default)]
+struct Reader {
+    trees: Vec<RawDef>,
+    /// Where each tree name is defined, across files.
+    defined: BTreeMap<String, Pos>,
+    scopes: Vec<Scope>,
+    plugins: Vec<PathBuf>,
+    plugin_ids: BTreeSet<PathBuf>,
+    /// Files read completely, by canonical path: a file included twice (a diamond) is read once.
+    done: BTreeMap<PathBuf, Included>,
+    /// The include chain being read: canonical path, and the path as it was reached (for messages).
+    stack: Vec<(PathBuf, PathBuf)>,
+}
+
+impl Reader {
+    fn file(&mut self, text: &str, path: &Path, root: bool) -> Result<FileHeader, LoadError> {
+        let at = |pos: Pos, message: String| fail(pos, message, path);
+        let ast = syntax::parse_file(text, path).map_err(|e| at(e.pos, e.message))?;
+        let AstKind::Call { name, args } = &ast.kind else {
+            return Err(at(
+                ast.pos,
+                format!(
+                    "expected the tree file's `( main: ..., trees: {{...}} )`, found {}",
+                    ast.kind.describe()
+                ),
+            ));
+        };
+        if !name.is_empty() {
+            return Err(at(
+                ast.pos,
+                format!("expected `(` to open the tree file, found `{name}(`"),
+            ));
+        }
+        let fields = named_args(args, TOP_FIELDS, "the tree file").map_err(|(p, m)| at(p, m))?;
+        // An included file's `main` is what runs it on its own; here it is checked and ignored.
+        let main = match fields.get("main") {
+            Some(v) => Some((expect_str(v).map_err(|(p, m)| at(p, m))?, v.pos)),
+            None if root => {
+                return Err(at(
+                    ast.pos,
+                    "missing field `main`: the name of the tree to run".into(),
+                ))
+            }
+            None => None,
+        };
+        let base = path.parent().unwrap_or(Path::new("."));
+        if let Some(v) = fields.get("plugins") {
+            let AstKind::List(items) = &v.kind else {
+                return Err(at(
+                    v.pos,
+                    format!(
+                        "expected a list of plugin paths, found {}",
+                        v.kind.describe()
+                    ),
+                ));
+            };
+            for item in items {
+                let plugin = base.join(expect_str(item).map_err(|(p, m)| at(p, m))?);
+                // Two files naming one library must not load it twice (its nodes would clash).
+                let id = std::fs::canonicalize(&plugin).unwrap_or_else(|_| plugin.clone());
+                if self.plugin_ids.insert(id) {
+                    self.plugins.push(plugin);
+                }
+            }
+        }
+        // Includes are read before this file's trees, so a name this file redefines is reported here.
+        let mut names = BTreeSet::new();
+        let mut inherited: BTreeMap<String, (Value, Pos)> = BTreeMap::new();
+        let mut has_includes = false;
+        // Keys two includes set differently: an error unless this file sets them itself.
+        let mut clashes: BTreeMap<String, (Pos, Pos)> = BTreeMap::new();
+        if let Some(v) = fields.get("include") {
+            let AstKind::List(items) = &v.kind else {
+                return Err(at(
+                    v.pos,
+                    format!(
+                        "expected a list of tree files to include, found {}",
+                        v.kind.describe()
+                    ),
+                ));
+            };
+            for item in items {
+                let rel = expect_str(item).map_err(|(p, m)| at(p, m))?;
+                let child = self.include(base, &rel, item.pos, path)?;
+                has_includes = true;
+                names.extend(child.names);
+                for (key, (value, pos)) in child.blackboard {
+                    match inherited.get(&key) {
+                        Some((other, other_pos)) if *other != value => {
+                            clashes.entry(key).or_insert((pos, *other_pos));
+                        }
+                        Some(_) => {}
+                        None => {
+                            inherited.insert(key, (value, pos));
+                        }
+                    }
+                }
+            }
+        }
+        let scope = self.scopes.len();
+        match fields.get("trees") {
+            Some(Ast {
+                kind: AstKind::Map(entries),
+                ..
+            }) => {
+                for (key, value) in entries {
+                    let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
+                    if let Some(first) = self.defined.get(&name) {
+                        return Err(at(
+                            key.pos,
+                            format!(
+                                "tree \"{name}\" is defined twice: here and at {}",
+                                place_from(*first, key.pos)
+                            ),
+                        ));
+                    }
+                    self.defined.insert(name.clone(), key.pos);
+                    names.insert(name.clone());
+                    self.trees.push(RawDef {
+                        name,
+                        pos: key.pos,
+                        ast: value.clone(),
+                        scope,
+                    });
+                }
+            }
+            Some(other) => {
+                return Err(at(
+                    other.pos,
+                    format!(
+                        "expected a map of named trees, found {}",
+                        other.kind.describe()
+                    ),
+                ))
+            }
+            None => {
+                return Err(at(
+                    ast.pos,
+                    "missing field `trees`: a map from tree names to trees".into(),
+                ))
+            }
+        }
+        self.scopes.push(Scope {
+            names: names.clone(),
+            has_includes,
+        });
+        // This file's own initial values win over its includes'.
+        let mut own = BTreeMap::new();
+        if let Some(v) = fields.get("blackboard") {
+            let AstKind::Map(entries) = &v.kind else {
+                return Err(at(
+                    v.pos,
+                    format!(
+                        "expected a map of initial blackboard values, found {}",
+                        v.kind.describe()
+                    ),
+                ));
+            };
+            for (key, value) in entries {
+                let name = expect_str(key).map_err(|(p, m)| at(p, m))?;
+                check_key_name(&name).map_err(|m| at(key.pos, m))?;
+                own.insert(name, (literal(value).map_err(|(p, m)| at(p, m))?, key.pos));
+            }
+        }
+        if let Some((key, (pos, other))) = clashes.iter().find(|(k, _)| !own.contains_key(*k)) {
+            return Err(at(
+                *pos,
+                format!(
+                    "blackboard key `{key}` gets two initial values from included files, here and at {}; set it in {} to choose",
+                    place_from(*other, *pos),
+                    path.display()
+                ),
+            ));
+        }
+        let mut blackboard = inherited;
+        blackboard.extend(own);
+        // Checked in every file; only the including (top) file's policy applies.
+        let on_error = match fields.get("on_error") {
+            None => ErrorPolicy::FailNode,
+            Some(v) => match expect_str(v).map_err(|(p, m)| at(p, m))?.as_str() {
+                "fail_node" => ErrorPolicy::FailNode,
+                "abort_tree" => ErrorPolicy::AbortTree,
+                other => {
+                    return Err(at(
+                        v.pos,
+                        format!("on_error is \"fail_node\" or \"abort_tree\", found \"{other}\""),
+                    ))
+                }
+            },
+        };
+        Ok(FileHeader {
+            pos: ast.pos,
+            main,
+            names,
+            blackboard,
+            on_error,
+        })
+    }
+
+    /// Reads the file that the include entry `rel` (at `pos` in `includer`) names.
+    fn include(
+        &mut self,
+        base: &Path,
+        rel: &str,
+        pos: Pos,
+        includer: &Path,
+    ) -> Result<Included, LoadError> {
+        let target = base.join(rel);
+        let unreadable = |reason: String| {
+            fail(
+                pos,
+                format!(
+                    "cannot read included file \"{rel}\" (tried {}): {reason}",
+                    target.display()
+                ),
+                includer,
+            )
+        };
+        let canonical = std::fs::canonicalize(&target).map_err(|e| unreadable(e.to_string()))?;
+        if let Some(start) = self.stack.iter().position(|(c, _)| *c == canonical) {
+            let chain: Vec<String> = self.stack[start..]
+                .iter()
+                .map(|(_, shown)| shown.display().to_string())
+                .chain([target.display().to_string()])
+                .collect();
+            return Err(fail(
+                pos,
+                format!("include cycle: {}", chain.join(" → ")),
+                includer,
+            ));
+        }
+        if let Some(done) = self.done.get(&canonical) {
+            return Ok(done.clone());
+        }
+        if self.stack.len() > MAX_INCLUDE_DEPTH {
+            return Err(fail(
+                pos,
+                format!("includes nested more than {MAX_INCLUDE_DEPTH} deep"),
+                includer,
+            ));
+        }
+        // A device or pipe could block the read forever.
+        match std::fs::metadata(&canonical) {
+            Ok(meta) if meta.is_file() => {}
+            Ok(_) => return Err(unreadable("not a regular file".into())),
+            Err(e) => return Err(unreadable(e.to_string())),
+        }
+        let text = std::fs::read_to_string(&canonical).map_err(|e| unreadable(e.to_string()))?;
+        self.stack.push((canonical.clone(), target.clone()));
+        let header = self.file(&text, &target, false)?;
+        self.stack.pop();
+        let included = Included {
+            names: header.names,
+            blackboard: header.blackboard,
+        };
+        self.done.insert(canonical, included.clone());
+        Ok(included)
+    }
+}
+
+/// Checks every tree of `raw` (its includes' too) against the registry.
+pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadError> {
+    let at = |pos: Pos, message: String| fail(pos, message, &raw.path);
     let mut trees = BTreeMap::new();
-    for (name, _, ast) in &raw.trees {
-        trees.insert(name.clone(), checker.node(ast).map_err(|(p, m)| at(p, m))?);
+    for def in &raw.trees {
+        let Some(scope) = raw.scopes.get(def.scope) else {
+            return Err(at(
+                def.pos,
+                format!("internal: no scope for tree \"{}\"", def.name),
+            ));
+        };
+        let checker = Checker { registry, scope };
+        trees.insert(
+            def.name.clone(),
+            checker.node(&def.ast).map_err(|(p, m)| at(p, m))?,
+        );
     }
     if !trees.contains_key(&raw.main.0) {
         return Err(at(
@@ -185,7 +423,7 @@ pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadErro
             format!(
                 "main tree \"{}\" is not defined; trees: {}",
                 raw.main.0,
-                list(names.iter())
+                list(trees.keys())
             ),
         ));
     }
@@ -210,7 +448,7 @@ type Fail = (Pos, String);
 
 struct Checker<'a> {
     registry: &'a Registry,
-    tree_names: &'a BTreeSet<&'a str>,
+    scope: &'a Scope,
 }
 
 impl Checker<'_> {
@@ -330,12 +568,17 @@ impl Checker<'_> {
         let f = fields(args, &["id", "remap"], "SubTree")?;
         let id_ast = required(&f, "id", pos, "SubTree")?;
         let id = expect_str(id_ast)?;
-        if !self.tree_names.contains(id.as_str()) {
+        if !self.scope.names.contains(&id) {
+            let known = if self.scope.has_includes {
+                "trees in this file and its includes"
+            } else {
+                "trees in this file"
+            };
             return Err((
                 id_ast.pos,
                 format!(
-                    "unknown subtree \"{id}\"; trees in this file: {}",
-                    list(self.tree_names.iter())
+                    "unknown subtree \"{id}\"; {known}: {}",
+                    list(self.scope.names.iter())
                 ),
             ));
         }
@@ -789,9 +1032,9 @@ fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> String 
 }
 
 impl RawTree {
-    /// Positions aren't needed past validation, but tests check the header's pieces.
+    /// Positions aren't needed past validation, but tests check the header's pieces. Included trees count.
     pub fn tree_names(&self) -> Vec<&str> {
-        self.trees.iter().map(|(n, _, _)| n.as_str()).collect()
+        self.trees.iter().map(|d| d.name.as_str()).collect()
     }
 }
 
@@ -923,7 +1166,10 @@ fn check_types(
                     other.pos,
                     format!(
                         "`{{{}}}` is written as {} here but as {} at {}",
-                        other.key, other.ty, first.ty, first.pos
+                        other.key,
+                        other.ty,
+                        first.ty,
+                        place_from(first.pos, other.pos)
                     ),
                 ));
             }
@@ -934,7 +1180,10 @@ fn check_types(
                     reader.pos,
                     format!(
                         "`{{{}}}` is read as {} here but written as {} at {}",
-                        reader.key, reader.ty, w.ty, w.pos
+                        reader.key,
+                        reader.ty,
+                        w.ty,
+                        place_from(w.pos, reader.pos)
                     ),
                 ));
             }

@@ -2,13 +2,44 @@
 //! where it starts, so every later error can point at the exact place in the file. It never panics: any byte
 //! sequence yields a value or a positioned error.
 
+use std::collections::BTreeSet;
 use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
-/// 1-based line and column (in characters).
+/// 1-based line and column (in characters), and the file they are in when the text was read from one.
+/// The file travels with the position (rather than beside the tree) so that anything holding a node of an
+/// included file — the validator's cross-tree checks, the executor — names the right file.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Pos {
     pub line: u32,
     pub col: u32,
+    pub file: Option<&'static Path>,
+}
+
+impl Pos {
+    /// `file:line:col` when the position knows its file, else `line:col`.
+    pub fn place(&self) -> String {
+        match self.file {
+            Some(file) => format!("{}:{self}", file.display()),
+            None => self.to_string(),
+        }
+    }
+}
+
+/// A `'static` copy of `path`, made once per distinct path, so that [`Pos`] can stay `Copy`. The set only
+/// grows by the tree files a process reads, which is few.
+pub fn intern(path: &Path) -> &'static Path {
+    static FILES: Mutex<BTreeSet<&'static Path>> = Mutex::new(BTreeSet::new());
+    let mut files = FILES
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some(known) = files.get(path) {
+        return known;
+    }
+    let leaked: &'static Path = Box::leak(PathBuf::from(path).into_boxed_path());
+    files.insert(leaked);
+    leaked
 }
 
 impl fmt::Display for Pos {
@@ -76,12 +107,22 @@ const MAX_DEPTH: usize = 200;
 
 /// Parses one RON value that fills the whole text (comments and whitespace aside).
 pub fn parse(text: &str) -> Result<Ast, SyntaxError> {
+    parse_with(text, None)
+}
+
+/// [`parse`], with every position (errors' too) naming `file`.
+pub fn parse_file(text: &str, file: &Path) -> Result<Ast, SyntaxError> {
+    parse_with(text, Some(intern(file)))
+}
+
+fn parse_with(text: &str, file: Option<&'static Path>) -> Result<Ast, SyntaxError> {
     let mut p = Parser {
         chars: text.chars().collect(),
         at: 0,
         line: 1,
         col: 1,
         depth: 0,
+        file,
     };
     p.skip_blank()?;
     let value = p.value()?;
@@ -98,6 +139,7 @@ struct Parser {
     line: u32,
     col: u32,
     depth: usize,
+    file: Option<&'static Path>,
 }
 
 impl Parser {
@@ -105,6 +147,7 @@ impl Parser {
         Pos {
             line: self.line,
             col: self.col,
+            file: self.file,
         }
     }
 
@@ -475,7 +518,14 @@ mod tests {
         };
         assert!(name.is_empty());
         assert_eq!(args[0].name.as_ref().unwrap().0, "main");
-        assert_eq!(args[1].value.pos, Pos { line: 3, col: 10 });
+        assert_eq!(
+            args[1].value.pos,
+            Pos {
+                line: 3,
+                col: 10,
+                file: None
+            }
+        );
         let AstKind::Map(entries) = &args[1].value.kind else {
             panic!()
         };
@@ -501,11 +551,19 @@ mod tests {
             ast.kind,
             AstKind::List(vec![
                 Ast {
-                    pos: Pos { line: 2, col: 2 },
+                    pos: Pos {
+                        line: 2,
+                        col: 2,
+                        file: None
+                    },
                     kind: AstKind::Int(1)
                 },
                 Ast {
-                    pos: Pos { line: 2, col: 26 },
+                    pos: Pos {
+                        line: 2,
+                        col: 26,
+                        file: None
+                    },
                     kind: AstKind::Int(2)
                 },
             ])
@@ -520,6 +578,21 @@ mod tests {
         assert_eq!(at("(a: 1) x"), (1, 8));
         assert_eq!(at("12abc"), (1, 3));
         assert_eq!(at("{1 2}"), (1, 4));
+    }
+
+    #[test]
+    fn positions_name_their_file() {
+        let ast = parse_file("[1,\n 2]", Path::new("dir/a.ron")).unwrap();
+        let AstKind::List(items) = &ast.kind else {
+            panic!("{ast:?}")
+        };
+        assert_eq!(items[1].pos.place(), "dir/a.ron:2:2");
+        let e = parse_file("[1 2]", Path::new("dir/b.ron")).unwrap_err();
+        assert_eq!(e.pos.place(), "dir/b.ron:1:4");
+        assert!(std::ptr::eq(
+            intern(Path::new("dir/a.ron")),
+            intern(Path::new("dir/a.ron"))
+        ));
     }
 
     #[test]
