@@ -1,6 +1,6 @@
 //! The `PlanResolution` node: the primitive for one detected interference, as a plan for `Execute`.
 
-use crate::primitives::{resolve, LegPull, PrimitiveParams, View};
+use crate::primitives::{lower_limbs_together, resolve, LegPull, PrimitiveParams, View};
 use tuck_api::{
     Camera, Context, DepthImage, Interference, Keypoints, Manifest, Mask, Node, NodeError,
     NodeResult, NodeType, Params, Plan, Status, Ty, Value, Workspace,
@@ -9,6 +9,7 @@ use tuck_api::{
 pub struct PlanResolution {
     params: PrimitiveParams,
     arms_first: bool,
+    legs_together: bool,
 }
 
 impl NodeType for PlanResolution {
@@ -82,6 +83,11 @@ impl NodeType for PlanResolution {
             true,
             "resolve arms before legs (an arm over the quilt's top edge blocks the spreading most)",
         )
+        .param(
+            "legs_together",
+            true,
+            "legs, auto: when both legs lie on the quilt, one pull clears it from under both",
+        )
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -108,6 +114,7 @@ impl NodeType for PlanResolution {
                 ..PrimitiveParams::default()
             },
             arms_first: p.get("arms_first")?,
+            legs_together: p.get("legs_together")?,
         })
     }
 }
@@ -139,11 +146,29 @@ impl Node for PlanResolution {
             workspace: &workspace,
         };
         let target = &list[0];
-        match resolve(&view, target, &self.params) {
+        let legs: Vec<&Interference> = list.iter().filter(|i| !i.limb.is_upper()).collect();
+        let together = self.legs_together
+            && !target.limb.is_upper()
+            && legs.len() > 1
+            && self.params.pull == LegPull::Auto;
+        let planned = if together {
+            lower_limbs_together(&view, &legs, &self.params)
+        } else {
+            resolve(&view, target, &self.params)
+        };
+        let freed = if together {
+            legs.iter()
+                .map(|l| format!("{:?}", l.limb))
+                .collect::<Vec<_>>()
+                .join("+")
+        } else {
+            format!("{:?}", target.limb)
+        };
+        match planned {
             Ok(steps) => {
-                ctx.log(&format!("{:?}: {} manipulations", target.limb, steps.len()));
+                ctx.log(&format!("{freed}: {} manipulations", steps.len()));
                 ctx.output("plan", Value::Plan(Plan { steps }))?;
-                ctx.output("limb", Value::Text(format!("{:?}", target.limb)))?;
+                ctx.output("limb", Value::Text(freed))?;
                 Ok(Status::Success)
             }
             Err(e) => {

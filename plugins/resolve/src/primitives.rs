@@ -17,6 +17,12 @@
 //!   the bed's foot edge before its top edge clears the foot), toward the head 4 of 12. For a leg near
 //!   the quilt's side edge `auto` pulls across the leg; for a leg lying along the bed with the quilt's
 //!   lower edge close, along it. `toes`, `head` and `outward` keep the fixed directions for comparison.
+//!   No `auto` pull leans toward the head by more than `MAX_HEADWARD`: with both legs planned together
+//!   the shortest way was sometimes up past the face, and 3 of 5 both_feet episodes ended with the quilt
+//!   on it. Quilt running out of the image counts as going on (its edge is unseen), not as ending there.
+//! - Both legs on the quilt (`lower_limbs_together`): one `auto` pull over the union of their pixels.
+//!   One leg at a time pulled the quilt sideways from under the first leg and left it under (or folded
+//!   over, unseen) the second: both_feet × 5 seeds freed 1 that way, 3 together (10 seeds: 5).
 
 use crate::geometry::pixel_to_world;
 use crate::safety::depth_at;
@@ -35,6 +41,10 @@ pub struct View<'a> {
     /// The bed: releases are kept this far inside it (a pull is shortened at the edge).
     pub workspace: &'a Workspace,
 }
+
+/// Leg pulls lean toward the head at most this much (the cosine with the head direction): across the body
+/// is allowed, up it is not.
+const MAX_HEADWARD: f64 = 0.2;
 
 /// Releases stay this far inside the bed's edge.
 const EDGE_MARGIN_M: f64 = 0.02;
@@ -196,14 +206,13 @@ pub fn feet_direction(view: &View, min_score: f32) -> Result<Vector2<f64>, Primi
 fn quilt_near(
     view: &View,
     spot: Vector2<f64>,
-    limb: &Interference,
+    limbs: &[&Interference],
     inset: i64,
 ) -> Option<Vector2<f64>> {
     // Projected at mattress height: the quilt is thin.
     let (u, v, _) =
         crate::geometry::world_to_pixel(view.camera, nalgebra::Point3::new(spot.x, spot.y, 0.0))?;
     let (w, h) = (view.quilt.width as i64, view.quilt.height as i64);
-    let limb_mask = limb.mask.as_ref();
     let usable = |x: i64, y: i64| {
         if x < 0 || y < 0 || x >= w || y >= h {
             return false;
@@ -222,7 +231,9 @@ fn quilt_near(
             .all(|(dx, dy)| quilt_at(x + dx, y + dy))
             && view.quilt.data.get(i) == Some(&1)
             && view.infant.data.get(i) != Some(&1)
-            && limb_mask.is_none_or(|m| m.data.get(i) != Some(&1))
+            && limbs
+                .iter()
+                .all(|l| l.mask.as_ref().is_none_or(|m| m.data.get(i) != Some(&1)))
             && depth_at(view.depth, x as f64 + 0.5, y as f64 + 0.5).is_some()
     };
     let (cx, cy) = (u.floor() as i64, v.floor() as i64);
@@ -278,8 +289,8 @@ pub fn upper_limb(
     let mut out = Vec::new();
     for sign in [-1.0, 1.0] {
         let spot = anchor + side * (sign * p.side_offset_m);
-        let grasp =
-            quilt_near(view, spot, limb, p.inset_px).ok_or(PrimitiveError::NoQuilt(limb.limb))?;
+        let grasp = quilt_near(view, spot, &[limb], p.inset_px)
+            .ok_or(PrimitiveError::NoQuilt(limb.limb))?;
         let to_lowest = (lowest - grasp).dot(&feet).max(0.0);
         let release = clipped(view, grasp, feet, to_lowest + p.overshoot_m);
         out.push(manipulation(grasp, release, p));
@@ -335,7 +346,7 @@ pub fn lower_limb(
         _ => points.iter().sum::<Vector2<f64>>() / points.len() as f64,
     };
     let pull = match p.pull {
-        LegPull::Auto => return pull_clear(view, limb, p, &feet),
+        LegPull::Auto => return pull_clear(view, &[limb], p, &feet),
         LegPull::Toes => along,
         LegPull::Head => -along,
         LegPull::Outward => {
@@ -356,8 +367,8 @@ pub fn lower_limb(
     let mut out = Vec::new();
     for sign in [-1.0, 1.0] {
         let spot = anchor + side * (sign * p.side_offset_m);
-        let grasp =
-            quilt_near(view, spot, limb, p.inset_px).ok_or(PrimitiveError::NoQuilt(limb.limb))?;
+        let grasp = quilt_near(view, spot, &[limb], p.inset_px)
+            .ok_or(PrimitiveError::NoQuilt(limb.limb))?;
         out.push(manipulation(grasp, clipped(view, grasp, pull, p.pull_m), p));
     }
     Ok(out)
@@ -460,8 +471,9 @@ fn quilt_behind_px(view: &View, pixels: &[(i64, i64)], limb_set: &[bool], e: (f6
     let (w, h) = (view.quilt.width as i64, view.quilt.height as i64);
     let on = |x: f64, y: f64| {
         let (x, y) = (x.floor() as i64, y.floor() as i64);
+        // Beyond the image the quilt's edge is unseen: assume it goes on rather than ends there.
         if x < 0 || y < 0 || x >= w || y >= h {
-            return false;
+            return true;
         }
         let i = (y * w + x) as usize;
         view.quilt.data.get(i) == Some(&1) || limb_set[i]
@@ -500,18 +512,21 @@ fn quilt_behind_px(view: &View, pixels: &[(i64, i64)], limb_set: &[bool], e: (f6
 /// it — and each travels the quilt behind the leg plus `margin_m`.
 fn pull_clear(
     view: &View,
-    limb: &Interference,
+    limbs: &[&Interference],
     p: &PrimitiveParams,
     feet: &Vector2<f64>,
 ) -> Result<Vec<Manipulation>, PrimitiveError> {
-    let pixels = limb_pixels(view, limb, p);
+    let Some(first) = limbs.first() else {
+        return Err(PrimitiveError::NoBodyAxis);
+    };
+    let pixels: Vec<(i64, i64)> = limbs.iter().flat_map(|l| limb_pixels(view, l, p)).collect();
     let world: Vec<Vector2<f64>> = pixels
         .iter()
         .step_by(3)
         .filter_map(|&(x, y)| world_of(view, [x as f64 + 0.5, y as f64 + 0.5]).ok())
         .collect();
     if world.is_empty() {
-        return Err(PrimitiveError::NoLimbPoint(limb.limb));
+        return Err(PrimitiveError::NoLimbPoint(first.limb));
     }
     let centre = world.iter().sum::<Vector2<f64>>() / world.len() as f64;
     let ppm = px_per_m(view, centre);
@@ -566,6 +581,10 @@ fn pull_clear(
     for k in 0..16 {
         let angle = f64::from(k) * std::f64::consts::PI / 8.0;
         let d = Vector2::new(angle.cos(), angle.sin());
+        // Never toward the head: the cloth dragged that way ends on the face.
+        if d.dot(feet) < -MAX_HEADWARD {
+            continue;
+        }
         let Some(e) = image_dir(d) else { continue };
         let behind = quilt_behind_px(view, &pixels, &limb_set, e) / ppm;
         let length = behind + p.margin_m;
@@ -589,11 +608,23 @@ fn pull_clear(
     spots(d)
         .iter()
         .map(|&spot| {
-            let grasp = quilt_near(view, spot, limb, p.inset_px)
-                .ok_or(PrimitiveError::NoQuilt(limb.limb))?;
+            let grasp = quilt_near(view, spot, limbs, p.inset_px)
+                .ok_or(PrimitiveError::NoQuilt(first.limb))?;
             Ok(manipulation(grasp, clipped(view, grasp, d, length), p))
         })
         .collect()
+}
+
+/// Both legs at once (`pull: auto`): one pull that clears the quilt from under every leg given, the way
+/// with the least quilt behind all of them. Freeing one leg at a time pulls the quilt sideways from under
+/// the first only to leave it under (or folded over) the second, where it is easily missed.
+pub fn lower_limbs_together(
+    view: &View,
+    legs: &[&Interference],
+    p: &PrimitiveParams,
+) -> Result<Vec<Manipulation>, PrimitiveError> {
+    let feet = feet_direction(view, p.min_score)?;
+    pull_clear(view, legs, p, &feet)
 }
 
 /// The primitive for the limb's class.

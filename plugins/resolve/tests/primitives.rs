@@ -19,9 +19,9 @@ fn resolve(scenario: &str, seed: u64) -> serde_json::Value {
     report.to_json()
 }
 
-fn assert_freed(scenario: &str, seed: u64, limb: &str, max_actions: i64) {
+fn assert_freed(scenario: &str, seed: u64, limbs: &[&str], max_actions: i64) -> serde_json::Value {
     let r = resolve(scenario, seed);
-    assert_eq!(r["interferences_initial"], serde_json::json!([limb]), "{r}");
+    assert_eq!(r["interferences_initial"], serde_json::json!(limbs), "{r}");
     assert_eq!(
         r["interferences_final"],
         serde_json::json!([]),
@@ -33,6 +33,7 @@ fn assert_freed(scenario: &str, seed: u64, limb: &str, max_actions: i64) {
         (1..=max_actions).contains(&actions),
         "{actions} manipulations: {r}"
     );
+    r
 }
 
 #[test]
@@ -40,10 +41,23 @@ fn a_foot_on_the_quilt_is_freed_by_the_pull_with_the_least_quilt_behind_it() {
     // Freed by the first primitive (2 manipulations); the recognition then takes the right leg, lying
     // beside the moved quilt's edge, for an interference and the loop spends 6 more (measured: 8 in all)
     // before it looks clean. The bound is the tree's budget (6 resolutions of 2).
-    assert_freed("left_foot", 3, "left_leg", 12);
+    assert_freed("left_foot", 3, &["left_leg"], 12);
 }
 
 #[test]
 fn an_arm_on_the_quilt_is_freed_by_dragging_both_sides_downward() {
-    assert_freed("right_arm", 0, "right_arm", 2);
+    assert_freed("right_arm", 0, &["right_arm"], 2);
+}
+
+#[test]
+fn both_feet_on_the_quilt_get_one_pull_that_clears_both() {
+    // Measured over both_feet seeds 0–9: 5 freed (this one in two resolutions); one leg at a time, 3.
+    assert_freed("both_feet", 7, &["left_leg", "right_leg"], 4);
+    let dir =
+        std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("runs/resolve-both_feet-7");
+    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    assert!(
+        events.contains("LeftLeg+RightLeg: 2 manipulations"),
+        "the first resolution plans for both legs"
+    );
 }
