@@ -3,7 +3,8 @@
 //! beside it, and `summary.json` at the end.
 //!
 //! Lines: `{"t", "event": "start"|"transition"|"write"|"fault"|"log"|"end", ...}`. A `write` carries `key`
-//! and `type`, and either `value` (small values inline) or `file` (a PNG or JSON file in the folder).
+//! and `type`, and either `value` (small values inline) or `file` (a PNG or JSON file in the folder). In
+//! lists and maps, images are PNG files of their own, written `{"file": name}` where the value would be.
 //! PNG encodings: Rgb as RGB8; Mask as 8-bit gray 0/255; Depth as 16-bit gray in millimetres (0 = none);
 //! Grid as 8-bit gray, level × 8.
 
@@ -95,6 +96,23 @@ impl RunLog {
             Value::Text(t) if t.len() <= INLINE_LIMIT => return Ok(json!({ "value": t })),
             _ => {}
         }
+        if let Some(name) = self.store_png(key, value)? {
+            return Ok(json!({ "file": name }));
+        }
+        let tree = self.json_with_files(key, value)?;
+        let text = serde_json::to_string(&tree).map_err(std::io::Error::other)?;
+        if text.len() <= INLINE_LIMIT {
+            return Ok(json!({ "value": tree }));
+        }
+        let name = format!("{}.json", self.next_stem(key));
+        std::fs::write(self.dir.join(&name), text)?;
+        self.files_written += 1;
+        Ok(json!({ "file": name }))
+    }
+
+    /// The next file's name without extension. Files are numbered in write order, so `ls` shows a run's
+    /// images in sequence.
+    fn next_stem(&self, key: &str) -> String {
         let safe: String = key
             .chars()
             .map(|c| {
@@ -105,9 +123,38 @@ impl RunLog {
                 }
             })
             .collect();
-        // Files are numbered in write order, so `ls` shows a run's images in sequence.
-        let stem = format!("{:05}_{safe}", self.files_written + 1);
-        let png_name = format!("{stem}.png");
+        format!("{:05}_{safe}", self.files_written + 1)
+    }
+
+    /// A value as JSON (serde's form), except that images inside lists and maps go to PNG files of their
+    /// own and appear as `{"file": name}`: a simulator's truth map holds a score of masks, and as JSON
+    /// numbers they made each observation's log 12 MB.
+    fn json_with_files(&mut self, key: &str, value: &Value) -> std::io::Result<Json> {
+        match value {
+            Value::Map(entries) => {
+                let mut out = serde_json::Map::new();
+                for (k, v) in entries {
+                    out.insert(k.clone(), self.json_with_files(&format!("{key}_{k}"), v)?);
+                }
+                Ok(json!({ "Map": out }))
+            }
+            Value::List(items) => {
+                let mut out = Vec::with_capacity(items.len());
+                for (i, v) in items.iter().enumerate() {
+                    out.push(self.json_with_files(&format!("{key}_{i}"), v)?);
+                }
+                Ok(json!({ "List": out }))
+            }
+            _ => match self.store_png(key, value)? {
+                Some(name) => Ok(json!({ "file": name })),
+                None => serde_json::to_value(value).map_err(std::io::Error::other),
+            },
+        }
+    }
+
+    /// Writes an image-like value as a PNG and returns its file name; `None` for other values.
+    fn store_png(&mut self, key: &str, value: &Value) -> std::io::Result<Option<String>> {
+        let png_name = format!("{}.png", self.next_stem(key));
         let png_path = self.dir.join(&png_name);
         let wrote_png = match value {
             Value::Rgb(img) if img.data.len() == (img.width * img.height * 3) as usize => {
@@ -174,18 +221,10 @@ impl RunLog {
         };
         if wrote_png {
             self.files_written += 1;
-            return Ok(json!({ "file": png_name }));
+            Ok(Some(png_name))
+        } else {
+            Ok(None)
         }
-        let text = serde_json::to_string(value).map_err(std::io::Error::other)?;
-        if text.len() <= INLINE_LIMIT {
-            return Ok(
-                json!({ "value": serde_json::from_str::<Json>(&text).unwrap_or(Json::Null) }),
-            );
-        }
-        let name = format!("{stem}.json");
-        std::fs::write(self.dir.join(&name), text)?;
-        self.files_written += 1;
-        Ok(json!({ "file": name }))
     }
 }
 

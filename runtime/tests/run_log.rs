@@ -18,6 +18,7 @@ impl NodeType for MakeImages {
             .output("depth", Ty::Depth, "")
             .output("grid", Ty::Grid, "")
             .output("keypoints", Ty::Keypoints, "")
+            .output("truth", Ty::Map, "")
     }
     fn create(_: &Params) -> Result<Self, NodeError> {
         Ok(MakeImages)
@@ -62,6 +63,28 @@ impl Node for MakeImages {
             WHOLEBODY_KEYPOINTS
         ];
         ctx.output("keypoints", Keypoints { points })?;
+        let big = Mask {
+            width: 640,
+            height: 480,
+            data: (0..640 * 480).map(|i| u8::from(i % 7 == 0)).collect(),
+        };
+        let truth = Value::Map(
+            [
+                ("mask/big".to_string(), Value::Mask(big)),
+                ("score".to_string(), Value::Float(12.5)),
+                (
+                    "masks".to_string(),
+                    Value::List(vec![Value::Mask(Mask {
+                        width: 2,
+                        height: 1,
+                        data: vec![1, 0],
+                    })]),
+                ),
+            ]
+            .into_iter()
+            .collect(),
+        );
+        ctx.output("truth", truth)?;
         Ok(Status::Success)
     }
 }
@@ -84,7 +107,7 @@ fn images_masks_depth_and_grids_are_written_as_png_and_big_values_as_json() {
     let path = common::tree_file(
         "images",
         &common::single(
-            r#"MakeImages(rgb: "{rgb}", mask: "{mask}", depth: "{depth}", grid: "{grid}", keypoints: "{kp}")"#,
+            r#"MakeImages(rgb: "{rgb}", mask: "{mask}", depth: "{depth}", grid: "{grid}", keypoints: "{kp}", truth: "{truth}")"#,
         ),
     );
     let spec = tree::load(&path, &mut registry).unwrap();
@@ -138,4 +161,56 @@ fn images_masks_depth_and_grids_are_written_as_png_and_big_values_as_json() {
     );
     let kp: Value = serde_json::from_str(&std::fs::read_to_string(kp_file).unwrap()).unwrap();
     assert!(matches!(kp, Value::Keypoints(k) if k.points.len() == WHOLEBODY_KEYPOINTS));
+}
+
+#[test]
+fn images_inside_maps_and_lists_are_png_files_of_their_own() {
+    let mut registry = Registry::with_builtins();
+    let mut r = Registrar::new("tests");
+    r.node::<MakeImages>().unwrap();
+    registry.add(r).unwrap();
+    let path = common::tree_file(
+        "nested_images",
+        &common::single(
+            r#"MakeImages(rgb: "{rgb}", mask: "{mask}", depth: "{depth}", grid: "{grid}", keypoints: "{kp}", truth: "{truth}")"#,
+        ),
+    );
+    let spec = tree::load(&path, &mut registry).unwrap();
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("runs/nested_images");
+    let _ = std::fs::remove_dir_all(&dir);
+    let log = RunLog::create(&dir).unwrap();
+    let mut exec = Executor::new(
+        &spec,
+        &registry,
+        ExecOptions {
+            observers: vec![Box::new(log)],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(exec.tick(), Outcome::Success);
+    drop(exec);
+
+    let events: Vec<Json> = std::fs::read_to_string(dir.join("events.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let write = events.iter().find(|e| e["key"] == "truth").unwrap();
+    // Small once the mask is out of it: inline.
+    let truth = &write["value"]["Map"];
+    assert_eq!(
+        truth["score"],
+        serde_json::json!({ "Float": 12.5 }),
+        "{write}"
+    );
+    let big = dir.join(truth["mask/big"]["file"].as_str().expect("a file"));
+    let (info, pixels) = decode(&big);
+    assert_eq!((info.width, info.height), (640, 480));
+    assert!(pixels
+        .iter()
+        .enumerate()
+        .all(|(i, &p)| p == if i % 7 == 0 { 255 } else { 0 }));
+    let small = dir.join(truth["masks"]["List"][0]["file"].as_str().expect("a file"));
+    assert_eq!(decode(&small).1, vec![255, 0]);
 }
