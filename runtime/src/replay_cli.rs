@@ -1,8 +1,9 @@
 //! `tuck replay RUN_DIR`: a run log rendered as annotated frames — the camera image with the infant
 //! (magenta) and quilt (green) masks, the keypoints, the planned grasp → release arrows, and a bar for the score after the
-//! manipulations done so far — showing the log is enough to understand a run afterwards.
+//! manipulations done so far, written out with the action count in a box at the top left — showing
+//! the log is enough to understand a run afterwards.
 
-use crate::overlay::{Canvas, GREEN, MAGENTA, RED, WHITE, YELLOW};
+use crate::overlay::{text_size, Canvas, BLACK, GREEN, MAGENTA, RED, WHITE, YELLOW};
 use serde_json::Value as Json;
 use std::path::{Path, PathBuf};
 use tuck_api::{Camera, Keypoints, Mask, Plan, RgbImage, Target, Value, Workspace};
@@ -92,7 +93,37 @@ fn arrow(c: &mut Canvas, a: [f64; 2], b: [f64; 2]) {
     }
 }
 
-fn render(scene: &Scene, score: Option<f64>) -> Option<Canvas> {
+/// The caption's lines: the score (if known) and the manipulations done so far out of the run's total.
+fn caption(score: Option<f64>, actions: usize, total: Option<usize>) -> String {
+    let score = match score {
+        Some(s) if s.is_finite() => format!("score {s:.1}"),
+        _ => "score n/a".into(),
+    };
+    match total {
+        Some(t) => format!("{score}\naction {actions} / {t}"),
+        None => format!("{score}\naction {actions}"),
+    }
+}
+
+/// `text` in white on a darkened box at the top-left corner, so it reads over any image; returns the
+/// box (x0, y0, x1, y1).
+fn caption_box(c: &mut Canvas, text: &str) -> [i64; 4] {
+    // Doubled font unless the image is too small for it.
+    let scale = if c.width >= 320 { 2 } else { 1 };
+    let pad = 3 * i64::from(scale);
+    let (w, h) = text_size(text, scale);
+    let r = [4, 4, 4 + 2 * pad + i64::from(w), 4 + 2 * pad + i64::from(h)];
+    c.rect(r[0], r[1], r[2], r[3], BLACK, 0.65);
+    c.text(
+        [(r[0] + pad) as f64, (r[1] + pad) as f64],
+        text,
+        WHITE,
+        scale,
+    );
+    r
+}
+
+fn render(scene: &Scene, score: Option<f64>, total: Option<usize>) -> Option<Canvas> {
     let mut c = Canvas::from_image(scene.rgb.as_ref()?);
     if let Some(m) = &scene.infant {
         c.tint(m, MAGENTA, 0.45);
@@ -122,6 +153,7 @@ fn render(scene: &Scene, score: Option<f64>) -> Option<Canvas> {
             c.line([x, top], [x, top + 1.0], RED);
         }
     }
+    caption_box(&mut c, &caption(score, scene.actions, total));
     Some(c)
 }
 
@@ -136,6 +168,11 @@ pub fn run(run_dir: &Path, out: Option<PathBuf>) -> Result<(), String> {
         .as_array()
         .map(|a| a.iter().filter_map(Json::as_f64).collect())
         .unwrap_or_default();
+    // The run's manipulations: the summary's count, else one per score after the first.
+    let total = summary["actions"]
+        .as_u64()
+        .map(|n| n as usize)
+        .or_else(|| history.len().checked_sub(1));
     let out = out.unwrap_or_else(|| run_dir.join("replay"));
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut scene = Scene::default();
@@ -146,7 +183,7 @@ pub fn run(run_dir: &Path, out: Option<PathBuf>) -> Result<(), String> {
             .copied()
     };
     let emit = |scene: &Scene, frames: &mut usize| -> Result<(), String> {
-        if let Some(c) = render(scene, score_now(scene)) {
+        if let Some(c) = render(scene, score_now(scene), total) {
             c.write_png(&out.join(format!("frame_{:03}.png", *frames)))?;
             *frames += 1;
         }
@@ -190,4 +227,68 @@ pub fn run(run_dir: &Path, out: Option<PathBuf>) -> Result<(), String> {
         serde_json::json!({"frames": frames, "out": out, "actions": scene.actions, "score_history": history})
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_caption_writes_the_score_and_the_action_count() {
+        assert_eq!(caption(Some(71.42), 3, Some(6)), "score 71.4\naction 3 / 6");
+        assert_eq!(caption(None, 0, None), "score n/a\naction 0");
+        assert_eq!(
+            caption(Some(f64::NAN), 1, Some(2)),
+            "score n/a\naction 1 / 2"
+        );
+    }
+
+    #[test]
+    fn a_frame_has_the_caption_in_a_dark_box_over_the_image_and_keeps_the_score_bar() {
+        let grey = 200u8;
+        let scene = Scene {
+            rgb: Some(RgbImage {
+                width: 400,
+                height: 300,
+                data: vec![grey; 400 * 300 * 3],
+            }),
+            actions: 3,
+            ..Scene::default()
+        };
+        let c = render(&scene, Some(71.4), Some(6)).expect("a frame");
+        let at = |x: i64, y: i64| {
+            let i = ((y * 400 + x) * 3) as usize;
+            [c.data[i], c.data[i + 1], c.data[i + 2]]
+        };
+        let (w, h) = text_size("score 71.4\naction 3 / 6", 2);
+        let r = caption_box(
+            &mut Canvas::from_image(scene.rgb.as_ref().unwrap()),
+            &caption(Some(71.4), 3, Some(6)),
+        );
+        assert_eq!(r, [4, 4, 4 + 12 + i64::from(w), 4 + 12 + i64::from(h)]);
+        let (mut white, mut dark) = (0, 0);
+        for y in r[1]..r[3] {
+            for x in r[0]..r[2] {
+                match at(x, y) {
+                    p if p == WHITE => white += 1,
+                    p if p[0] < grey / 2 => dark += 1,
+                    p => panic!("({x}, {y}) is {p:?}"),
+                }
+            }
+        }
+        assert!(white > 200 && dark > white, "{white} white, {dark} dark");
+        // Outside the box the image is untouched, and the score bar is still on the right edge.
+        assert_eq!(at(r[2] + 1, 10), [grey; 3]);
+        assert_eq!(at(388, 285), WHITE);
+        // The caption reads the same as the text drawn alone on the same box.
+        let mut alone = Canvas::from_image(scene.rgb.as_ref().unwrap());
+        alone.rect(r[0], r[1], r[2], r[3], BLACK, 0.65);
+        alone.text([10.0, 10.0], "score 71.4\naction 3 / 6", WHITE, 2);
+        for y in r[1]..r[3] {
+            for x in r[0]..r[2] {
+                let i = ((y * 400 + x) * 3) as usize;
+                assert_eq!(&alone.data[i..i + 3], &at(x, y), "({x}, {y})");
+            }
+        }
+    }
 }
