@@ -79,10 +79,11 @@ impl NodeType for PlanResolution {
         .param("speed_mps", d.speed_mps, "gripper speed")
         .range(0.05, 1.0)
         .param(
-            "arms_first",
-            true,
-            "resolve arms before legs (an arm over the quilt's top edge blocks the spreading most)",
+            "first",
+            "legs",
+            "which limbs to free first: legs (an arm's drag toward the feet folds the quilt over a leg still on it, which then goes unseen) or arms",
         )
+        .choices(&["legs", "arms"])
         .param(
             "legs_together",
             true,
@@ -113,7 +114,7 @@ impl NodeType for PlanResolution {
                 speed_mps: p.get("speed_mps")?,
                 ..PrimitiveParams::default()
             },
-            arms_first: p.get("arms_first")?,
+            arms_first: p.get::<String>("first")? == "arms",
             legs_together: p.get("legs_together")?,
         })
     }
@@ -128,6 +129,8 @@ impl Node for PlanResolution {
         }
         if self.arms_first {
             list.sort_by_key(|i| !i.limb.is_upper());
+        } else {
+            list.sort_by_key(|i| i.limb.is_upper());
         }
         let (keypoints, depth, camera, quilt, infant): (Keypoints, DepthImage, Camera, Mask, Mask) = (
             ctx.input("keypoints")?,

@@ -61,3 +61,18 @@ fn both_feet_on_the_quilt_get_one_pull_that_clears_both() {
         "the first resolution plans for both legs"
     );
 }
+
+#[test]
+fn the_leg_is_freed_before_the_arm_so_the_arms_drag_cannot_hide_it() {
+    // right_foot_left_arm × 16 seeds: legs first frees 13, arms first 7 (its drag toward the feet folds
+    // the quilt over the right leg, which then goes unseen — this seed among them).
+    let r = assert_freed("right_foot_left_arm", 0, &["left_arm", "right_leg"], 4);
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("runs/resolve-right_foot_left_arm-0");
+    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let leg = events
+        .find("resolving RightLeg")
+        .expect("the leg is resolved");
+    let arm = events.find("resolving LeftArm").unwrap_or(usize::MAX);
+    assert!(leg < arm, "legs first: {r}");
+}
