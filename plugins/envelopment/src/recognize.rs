@@ -4,7 +4,7 @@
 
 use crate::hull::Point;
 use crate::recognition::{body_axis, check_limbs, inside, quilt_prompt_points, LimbCheck, FACE};
-use tuck_api::{DepthImage, Interference, Keypoints, Mask};
+use tuck_api::{DepthImage, Interference, Keypoints, Limb, Mask};
 use tuck_segment::{Frame, Prompt, SegmentError, Segmenter, SupportPlane};
 
 /// Tuning of [`recognize`]; the node exposes each as a tree parameter.
@@ -26,7 +26,7 @@ pub struct RecognizeParams {
     /// With depth, the hull test is only a gate (this share, lower than `envelopment_threshold`, so a
     /// forearm whose elbow is off the quilt still counts) and depth decides:
     pub depth_envelopment_threshold: f64,
-    /// … a limb lies on the quilt when one of its points stands at least this high above the quilt around
+    /// … a limb lies on the quilt when one of its points (or a place along its bones) stands at least this high above the quilt around
     /// it, metres. In the simulator limbs on the quilt stand 3–8 cm above it; a foot or hand under the
     /// quilt, the quilt draped over it, at most 2.2 cm (a toe through the cloth, an elbow at its edge).
     pub min_lift_m: f64,
@@ -149,6 +149,10 @@ pub fn recognize(
             let (depth, plane) = plane.as_ref()?;
             c.points
                 .iter()
+                .copied()
+                .chain(along_limb(kp, c.limb, &infant, params))
+                .collect::<Vec<Point>>()
+                .iter()
                 .filter_map(|p| {
                     lift_above_quilt(
                         *p,
@@ -195,6 +199,37 @@ pub fn recognize(
         lift,
         interferences,
     })
+}
+
+/// Extra places to measure a limb's lift: along its bones (elbow → wrist → hand, knee → ankle → toes)
+/// every few pixels, where the infant mask says the limb is, using the model's guesses for hidden ends. A
+/// forearm lying on the quilt's edge may show only its wrist as a keypoint, and the quilt bunched against
+/// it there; halfway down the forearm it stands clear.
+fn along_limb(kp: &Keypoints, limb: Limb, infant: &Mask, params: &RecognizeParams) -> Vec<Point> {
+    let bones: &[(usize, usize)] = match limb {
+        Limb::LeftArm => &[(7, 9), (9, 100)],
+        Limb::RightArm => &[(8, 10), (10, 121)],
+        Limb::LeftLeg => &[(13, 15), (15, 17)],
+        Limb::RightLeg => &[(14, 16), (16, 20)],
+    };
+    let step = params.limb_radius_px.max(2.0);
+    let mut out = Vec::new();
+    for &(a, b) in bones {
+        let (Some(a), Some(b)) = (kp.seen(a, f32::MIN_POSITIVE), kp.seen(b, f32::MIN_POSITIVE))
+        else {
+            continue;
+        };
+        let length = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let n = (length / step).ceil().clamp(1.0, 64.0) as usize;
+        for k in 1..n {
+            let t = k as f64 / n as f64;
+            let p = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+            if inside(infant, p) {
+                out.push(p);
+            }
+        }
+    }
+    out
 }
 
 /// The decision per limb: case 1 excludes; then the hull test and the local cue (depth when the frame has

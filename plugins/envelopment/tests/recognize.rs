@@ -39,8 +39,8 @@ fn truth_limbs(o: &Observation) -> Vec<String> {
     }
 }
 
-/// Measured: 9 scenarios × seeds 0..8 give precision 0.95, recall 0.91 with depth (5 false alarms, 10
-/// misses of 112); seeds 0..3 here. The misses are hands resting at the quilt's edge, the false alarms
+/// Measured: 9 scenarios × seeds 0..8 give precision 0.94, recall 0.94 with depth (7 false alarms, 7
+/// misses of 112; before the lift was also measured along the bones: 5 and 10); seeds 0..3 here. The misses are hands resting at the quilt's edge, the false alarms
 /// arms lying along its top edge — cases where the simulator's contact test and the picture disagree.
 #[test]
 fn with_depth_the_recognition_finds_the_limbs_on_the_quilt_with_few_false_alarms() {
@@ -88,6 +88,32 @@ fn with_depth_the_recognition_finds_the_limbs_on_the_quilt_with_few_false_alarms
         precision >= 0.9 && recall >= 0.85,
         "precision {precision:.2}, recall {recall:.2}"
     );
+}
+
+/// left_arm seed 2: only the wrist of the forearm on the quilt's edge is a keypoint there, and the quilt
+/// bunched against it stands nearly as high (lift 4 mm); halfway up the forearm it stands clear.
+#[test]
+fn a_forearm_on_the_quilts_edge_is_found_by_its_lift_along_the_bone() {
+    let o = observe("left_arm", 2);
+    assert_eq!(truth_limbs(&o), vec!["LeftArm".to_string()]);
+    let frame = Frame {
+        rgb: &o.rgb,
+        depth: Some(&o.depth),
+        truth: Some(&o.ground_truth),
+    };
+    let r = recognize(
+        &frame,
+        &keypoints(&o),
+        &mut Segmenter::Sim,
+        &RecognizeParams::default(),
+    )
+    .unwrap();
+    let found: Vec<String> = r
+        .interferences
+        .iter()
+        .map(|i| format!("{:?}", i.limb))
+        .collect();
+    assert_eq!(found, vec!["LeftArm".to_string()], "lift {:?}", r.lift);
 }
 
 #[test]
