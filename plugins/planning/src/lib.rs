@@ -2,6 +2,8 @@
 //! search method, so every planner plugin — GA, PSO, CEM, gradient, random, a third party's — optimises
 //! the same objective under the same pruning and the same safety rule.
 //!
+//! - [`cover`] — the body parts to cover, from the keypoints, and the score a predicted grid gives them:
+//!   the objective (eq. 5 against [`desired`] breaks ties, or is the objective alone with `objective: "mse"`).
 //! - [`desired`] — the goal grid — the quilt flat over the body from below the neck to past the feet.
 //! - [`pruning`] — grasps only inside the quilt's contour (the contour test below) and away from the face; releases drawn
 //!   mostly in the least-covered quadrant (Fig. 6).
@@ -11,6 +13,7 @@
 //!
 //! Grasps must satisfy F(g) ≤ 0, the paper's contour test: a cell the quilt occupies.
 
+pub mod cover;
 pub mod desired;
 pub mod node;
 pub mod pruning;

@@ -57,6 +57,7 @@ pub struct PlanSpreading {
     neck_gap_m: f64,
     face_keep_out_m: f64,
     release_keep_out_m: f64,
+    cover_body: bool,
     options: BTreeMap<String, Value>,
     runs: u64,
 }
@@ -81,9 +82,15 @@ impl NodeType for PlanSpreading {
         .output("plan", Ty::Plan, "the actions, grid coordinates")
         .output("desired", Ty::Grid, "the goal grid")
         .output("predicted", Ty::Grid, "the model's prediction after the plan")
-        .output("loss", Ty::Float, "the plan's objective (eq. 5)")
+        .output("loss", Ty::Float, "the plan's objective (coverage: the score missed, plus half of eq. 5; mse: eq. 5)")
         .output("plan_s", Ty::Float, "seconds spent planning")
         .param("planner", "ga", "planner: ga, pso, cem, gradient, random, oracle, or a plugin's")
+        .param(
+            "objective",
+            "coverage",
+            "coverage: the score the predicted quilt gives the body parts seen (eq. 5 breaks ties); mse: eq. 5 alone, the paper's",
+        )
+        .choices(&["coverage", "mse"])
         .param("model", "emd.depth", "forward model (`backend`: the backend's own; the oracle uses it always)")
         .param("steps", 1, "actions per plan, chained through the model")
         .range(1.0, 3.0)
@@ -149,6 +156,7 @@ impl NodeType for PlanSpreading {
             neck_gap_m: p.get("neck_gap_m")?,
             face_keep_out_m: p.get("face_keep_out_m")?,
             release_keep_out_m: p.get("release_keep_out_m")?,
+            cover_body: p.get::<String>("objective")? == "coverage",
             options,
             runs: 0,
         })
@@ -255,7 +263,13 @@ impl PlanSpreading {
                     .collect()
             })
             .unwrap_or_default();
+        let cover = if self.cover_body {
+            crate::cover::cover_parts(at, cell, &face_cells)
+        } else {
+            Vec::new()
+        };
         Ok(Some(SpreadingProblem {
+            cover,
             grasp_allowed: grasp_allowed(&state, &face_cells),
             release_weight: release_weight(&state, &desired, &release_keep_out, 3.0, 0.25),
             state,

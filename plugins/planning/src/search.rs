@@ -21,6 +21,22 @@ pub fn mse(predicted: &[f32], desired: &[f32]) -> f32 {
         / n as f32
 }
 
+/// Weight of the squared difference to the desired grid when the objective is the cover score: enough
+/// to break ties between plans that cover the body equally (prefer the quilt flat and in place), too
+/// little to outweigh a part covered.
+pub const TIE_BREAK_MSE: f32 = 0.5;
+
+/// What every planner minimises: with body parts to cover, the score they would miss (100 − the
+/// predicted score) plus a tie-breaking share of eq. 5; without, eq. 5 alone.
+pub fn objective(predicted: &[f32], problem: &SpreadingProblem) -> f32 {
+    let mse = mse(predicted, &problem.desired);
+    if problem.cover.is_empty() {
+        mse
+    } else {
+        100.0 - crate::cover::predicted_score(predicted, &problem.cover) + TIE_BREAK_MSE * mse
+    }
+}
+
 /// Whether a predicted grid puts quilt on the face.
 pub fn covers_face(predicted: &[f32], problem: &SpreadingProblem) -> bool {
     problem.face_cells.iter().any(|&k| {
@@ -210,7 +226,7 @@ impl<'a> Evaluator<'a> {
             if covers_face(pred, self.problem) {
                 continue;
             }
-            let loss = mse(pred, &self.problem.desired);
+            let loss = objective(pred, self.problem);
             if !loss.is_finite() {
                 continue;
             }
@@ -430,6 +446,7 @@ pub fn block_problem(
         face_cells: Vec::new(),
         face_max_level: 0.5,
         quilt_points: Vec::new(),
+        cover: Vec::new(),
         seed,
         options: Default::default(),
     }
@@ -463,6 +480,38 @@ mod tests {
         let l = ev.losses(&[vec![[20.0, 20.0, 40.0, 44.0]]]).unwrap();
         assert_eq!(l[0], f32::INFINITY);
         assert!(ev.finish().is_err());
+    }
+
+    #[test]
+    fn with_parts_to_cover_the_plan_that_covers_them_wins_over_the_one_that_matches_the_goal() {
+        // The goal grid wants the block at (40, 44); a body part lies at (30, 30). Covering the part scores
+        // 100 (a miss of 0 plus half the squared difference); landing on the goal covers nothing.
+        let mut problem = block_problem([20, 20], [40, 44], 1, 1);
+        problem.cover = vec![tuck_api::CoverPart {
+            name: "torso".into(),
+            weight: 1.0,
+            cells: crate::pruning::cells_near(&[[30.0, 30.0]], 2.0),
+        }];
+        let mut model = BlockMover { radius: 3 };
+        let mut ev = Evaluator::new(&problem, &mut model).unwrap();
+        let l = ev
+            .losses(&[
+                vec![[20.0, 20.0, 40.0, 44.0]],
+                vec![[20.0, 20.0, 30.0, 30.0]],
+            ])
+            .unwrap();
+        assert!(l[0] >= 100.0, "the goal covers no part: {l:?}");
+        assert!(l[1] < 10.0, "{l:?}");
+        assert_eq!(ev.finish().unwrap().actions, vec![[20.0, 20.0, 30.0, 30.0]]);
+        // Without parts the same two plans rank the other way (eq. 5 alone).
+        problem.cover.clear();
+        let mut ev = Evaluator::new(&problem, &mut model).unwrap();
+        ev.losses(&[
+            vec![[20.0, 20.0, 40.0, 44.0]],
+            vec![[20.0, 20.0, 30.0, 30.0]],
+        ])
+        .unwrap();
+        assert_eq!(ev.finish().unwrap().actions, vec![[20.0, 20.0, 40.0, 44.0]]);
     }
 
     #[test]

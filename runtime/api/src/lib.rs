@@ -17,7 +17,7 @@ pub use error::{BackendError, ModelError, NodeError, RegisterError};
 pub use manifest::{Manifest, NodeKind, ParamSpec, Params, PortSpec};
 pub use model::{ForwardModel, GridAction, Latent, LevelMap};
 pub use node::{Context, Node, NodeResult, NodeType, Status};
-pub use planner::{Planner, SpreadingPlan, SpreadingProblem};
+pub use planner::{CoverPart, Planner, SpreadingPlan, SpreadingProblem};
 pub use plugin::{PluginHeader, Registrar};
 pub use value::*;
 

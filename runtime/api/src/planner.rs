@@ -31,10 +31,24 @@ pub struct SpreadingProblem {
     /// Where the whole quilt lies, grid coordinates (x = column, y = row), including any part off the
     /// grid; empty: the state's occupied cells stand for it. The model-free face rule drags these.
     pub quilt_points: Vec<[f32; 2]>,
+    /// The body parts the quilt should cover, seen from above (from the keypoints): when not empty the
+    /// objective is the score they would give — each part's covered share of its cells, full marks from
+    /// 90% — with the squared difference to `desired` only breaking ties; empty: `desired` alone (the
+    /// paper's eq. 5).
+    pub cover: Vec<CoverPart>,
     /// Seed for the planner's random numbers (reproducible plans).
     pub seed: u64,
     /// Planner-specific settings from the tree (`population`, `iterations`, …).
     pub options: BTreeMap<String, Value>,
+}
+
+/// One body part the quilt should cover: its grid cells (row-major) and its share of the score.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoverPart {
+    pub name: String,
+    /// Share of the score, the parts' weights summing to 1.
+    pub weight: f32,
+    pub cells: Vec<usize>,
 }
 
 impl SpreadingProblem {

@@ -18,7 +18,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// First bytes of every tuck plugin header.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"TUCKPLG\0";
 /// Bumped on every change to the Rust types that cross the plugin boundary.
-pub const API_VERSION: u32 = 4;
+pub const API_VERSION: u32 = 5;
 /// The compiler that built this copy of tuck-api (host and plugin must agree: Rust has no stable ABI).
 pub const RUSTC_VERSION: &str = env!("TUCK_RUSTC_VERSION");
 /// This crate's version.

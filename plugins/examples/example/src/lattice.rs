@@ -46,7 +46,7 @@ impl Planner for Lattice {
             for (plan, pred) in chunk.iter().zip(predicted) {
                 let candidate = SpreadingPlan {
                     actions: plan.clone(),
-                    loss: tuck_planning::search::mse(&pred, &problem.desired),
+                    loss: tuck_planning::search::objective(&pred, problem),
                     predicted: pred,
                     evaluations: plans.len(),
                 };
