@@ -2,7 +2,7 @@
 
 use crate::primitives::{lower_limbs_together, resolve, LegPull, PrimitiveParams, View};
 use tuck_api::{
-    Camera, Context, DepthImage, Interference, Keypoints, Manifest, Mask, Node, NodeError,
+    Camera, Context, DepthImage, Interference, Keypoints, Limb, Manifest, Mask, Node, NodeError,
     NodeResult, NodeType, Params, Plan, Status, Ty, Value, Workspace,
 };
 
@@ -10,6 +10,9 @@ pub struct PlanResolution {
     params: PrimitiveParams,
     arms_first: bool,
     legs_together: bool,
+    max_tries: usize,
+    /// Resolutions planned per limb so far in this run.
+    tries: Vec<(Limb, usize)>,
 }
 
 impl NodeType for PlanResolution {
@@ -85,6 +88,12 @@ impl NodeType for PlanResolution {
         )
         .choices(&["legs", "arms"])
         .param(
+            "max_tries",
+            2i64,
+            "resolutions planned for one limb before it is given up (a limb still seen after two is mostly a false alarm beside the moved quilt, or held by a fold no pull has freed)",
+        )
+        .range(1.0, 10.0)
+        .param(
             "legs_together",
             true,
             "legs, auto: when both legs lie on the quilt, one pull clears it from under both",
@@ -116,6 +125,8 @@ impl NodeType for PlanResolution {
             },
             arms_first: p.get::<String>("first")? == "arms",
             legs_together: p.get("legs_together")?,
+            max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
+            tries: Vec::new(),
         })
     }
 }
@@ -125,6 +136,23 @@ impl Node for PlanResolution {
         let mut list: Vec<Interference> = ctx.input("interferences")?;
         if list.is_empty() {
             ctx.log("no interference to resolve");
+            return Ok(Status::Failure);
+        }
+        let tried = |tries: &[(Limb, usize)], limb: Limb| {
+            tries.iter().find(|t| t.0 == limb).map_or(0, |t| t.1)
+        };
+        let spent: Vec<String> = list
+            .iter()
+            .filter(|i| tried(&self.tries, i.limb) >= self.max_tries)
+            .map(|i| format!("{:?}", i.limb))
+            .collect();
+        list.retain(|i| tried(&self.tries, i.limb) < self.max_tries);
+        if list.is_empty() {
+            ctx.log(&format!(
+                "giving up on {} after {} resolutions each",
+                spent.join(", "),
+                self.max_tries
+            ));
             return Ok(Status::Failure);
         }
         if self.arms_first {
@@ -167,6 +195,17 @@ impl Node for PlanResolution {
         } else {
             format!("{:?}", target.limb)
         };
+        let planned_for: Vec<Limb> = if together {
+            legs.iter().map(|l| l.limb).collect()
+        } else {
+            vec![target.limb]
+        };
+        for limb in planned_for {
+            match self.tries.iter_mut().find(|t| t.0 == limb) {
+                Some(t) => t.1 += 1,
+                None => self.tries.push((limb, 1)),
+            }
+        }
         match planned {
             Ok(steps) => {
                 ctx.log(&format!("{freed}: {} manipulations", steps.len()));
