@@ -174,6 +174,16 @@ impl Backend for SimBackend {
             .map(|l| Value::Text(format!("{l:?}")))
             .collect();
         truth_map.insert("limbs_on_quilt".into(), Value::List(limbs));
+        truth_map.insert(
+            "quilt_under_parts".into(),
+            Value::Map(
+                self.world
+                    .quilt_under_parts()
+                    .into_iter()
+                    .map(|(part, n)| (part.name().to_string(), Value::Int(n as i64)))
+                    .collect(),
+            ),
+        );
         for (k, v) in self.episode_report() {
             truth_map.insert(k, v);
         }

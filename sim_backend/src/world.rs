@@ -290,6 +290,22 @@ impl World {
         }
     }
 
+    /// How many quilt particles each resting part lies on (parts on none left out): how deep an
+    /// interference is — one particle under a heel, or the whole shin.
+    pub fn quilt_under_parts(&self) -> Vec<(Part, usize)> {
+        self.resting
+            .iter()
+            .map(|&part| {
+                let shape = self.body.shape(part);
+                (
+                    part,
+                    self.cloth.pos.iter().filter(|q| under(shape, **q)).count(),
+                )
+            })
+            .filter(|&(_, n)| n > 0)
+            .collect()
+    }
+
     /// The limbs that lie on the quilt right now: a resting part still pressing some of it.
     pub fn limbs_on_quilt(&self) -> Vec<Limb> {
         let mut limbs: Vec<Limb> = Vec::new();
