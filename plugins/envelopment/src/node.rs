@@ -187,6 +187,11 @@ impl NodeType for HasInterferences {
             Ty::Interferences,
             "RecognizeState's interferences",
         )
+        .optional_input(
+            "except",
+            Ty::List,
+            "limbs (names, as PlanResolution's `given_up`) not to count",
+        )
         .param("min_count", 1, "how many count as yes")
         .range(1.0, 4.0)
     }
@@ -200,7 +205,9 @@ impl NodeType for HasInterferences {
 
 impl Node for HasInterferences {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        let list: Vec<Interference> = ctx.input("interferences")?;
+        let mut list: Vec<Interference> = ctx.input("interferences")?;
+        let except: Vec<Value> = ctx.optional_input("except")?.unwrap_or_default();
+        list.retain(|i| !except.contains(&Value::Text(format!("{:?}", i.limb))));
         Ok(if list.len() >= self.min_count {
             Status::Success
         } else {

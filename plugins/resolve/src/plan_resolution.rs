@@ -31,6 +31,11 @@ impl NodeType for PlanResolution {
         .input("workspace", Ty::Workspace, "the bed (releases stay on it)")
         .output("plan", Ty::Plan, "the manipulations, world coordinates")
         .output("limb", Ty::Text, "the limb the plan frees")
+        .output(
+            "given_up",
+            Ty::List,
+            "the limbs given up after `max_tries` resolutions (names); HasInterferences(except:) skips them",
+        )
         .param(
             "side_offset_m",
             d.side_offset_m,
@@ -147,6 +152,16 @@ impl Node for PlanResolution {
             .map(|i| format!("{:?}", i.limb))
             .collect();
         list.retain(|i| tried(&self.tries, i.limb) < self.max_tries);
+        // Written every time, so the loop's condition sees the limbs this plan uses up.
+        let given_up = |tries: &[(Limb, usize)], max: usize| {
+            Value::List(
+                tries
+                    .iter()
+                    .filter(|t| t.1 >= max)
+                    .map(|t| Value::Text(format!("{:?}", t.0)))
+                    .collect(),
+            )
+        };
         if list.is_empty() {
             ctx.log(&format!(
                 "giving up on {} after {} resolutions each",
@@ -206,6 +221,7 @@ impl Node for PlanResolution {
                 None => self.tries.push((limb, 1)),
             }
         }
+        ctx.output("given_up", given_up(&self.tries, self.max_tries))?;
         match planned {
             Ok(steps) => {
                 ctx.log(&format!("{freed}: {} manipulations", steps.len()));

@@ -39,9 +39,9 @@ fn assert_freed(scenario: &str, seed: u64, limbs: &[&str], max_actions: i64) -> 
 #[test]
 fn a_foot_on_the_quilt_is_freed_by_the_pull_with_the_least_quilt_behind_it() {
     // Freed by the first primitive (2 manipulations); the recognition then takes the right leg, lying
-    // beside the moved quilt's edge, for an interference and the loop spends 6 more (measured: 8 in all)
-    // before it looks clean. The bound is the tree's budget (6 resolutions of 2).
-    assert_freed("left_foot", 3, &["left_leg"], 12);
+    // beside the moved quilt's edge, for an interference, and the loop spends its 2 tries on it
+    // (measured: 6 in all; 8 before `max_tries`).
+    assert_freed("left_foot", 3, &["left_leg"], 6);
 }
 
 #[test]
@@ -75,4 +75,22 @@ fn the_leg_is_freed_before_the_arm_so_the_arms_drag_cannot_hide_it() {
         .expect("the leg is resolved");
     let arm = events.find("resolving LeftArm").unwrap_or(usize::MAX);
     assert!(leg < arm, "legs first: {r}");
+}
+
+#[test]
+fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
+    // both_feet seed 2: one pull for both legs, one more for the left leg, which is still seen (held by a
+    // fold); with max_tries 2 the loop stops there instead of spending its budget of 6 on it.
+    let r = resolve("both_feet", 2);
+    assert_eq!(r["status"], serde_json::json!("success"), "{r}");
+    assert_eq!(r["actions"], serde_json::json!(4), "{r}");
+    let dir =
+        std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("runs/resolve-both_feet-2");
+    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let given_up = events
+        .lines()
+        .filter(|l| l.contains(r#""key":"given_up""#))
+        .next_back()
+        .expect("PlanResolution writes given_up");
+    assert!(given_up.contains("LeftLeg"), "{given_up}");
 }
