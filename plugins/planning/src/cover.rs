@@ -7,7 +7,7 @@
 //! capsule between its keypoints (the torso the quadrilateral of shoulders and hips), a cell covered when
 //! the predicted quilt lies on it.
 
-use tuck_api::{CoverPart, LevelMap, GRID_SIZE};
+use tuck_api::{CoverPart, GRID_SIZE};
 
 /// A part counts as covered from this share of its cells on (the simulator's score uses the same).
 pub const COVERED_FRACTION: f32 = 0.9;
@@ -104,13 +104,21 @@ const CHEST_ABOVE_SHOULDERS: f64 = 0.2;
 const TORSO: [usize; 4] = [5, 6, 12, 11];
 
 /// The parts, from keypoints already in grid coordinates (`at(k)`: column, row; `None` when unknown), with
-/// `cell_m` metres per cell. Cells in `exclude` (the face) are left out; a part with no cell is dropped and
-/// the weights of the rest renormalised, so they always sum to 1.
+/// `cell_m` metres per cell and `covered_levels` the level of a quilt covering each cell (at least 1 is
+/// used). Cells in `exclude` (the face) are left out; a part with no cell is dropped and the weights of
+/// the rest renormalised, so they always sum to 1.
 pub fn cover_parts(
     at: impl Fn(usize) -> Option<[f64; 2]>,
     cell_m: f64,
+    covered_levels: &[f32],
     exclude: &[usize],
 ) -> Vec<CoverPart> {
+    let levels_of = |cells: &[usize]| -> Vec<f32> {
+        cells
+            .iter()
+            .map(|&c| covered_levels.get(c).copied().unwrap_or(1.0).max(1.0))
+            .collect()
+    };
     let mut parts = Vec::new();
     let keep = |cells: Vec<usize>| -> Vec<usize> {
         cells.into_iter().filter(|c| !exclude.contains(c)).collect()
@@ -131,6 +139,7 @@ pub fn cover_parts(
             parts.push(CoverPart {
                 name: "torso".into(),
                 weight: TORSO_WEIGHT,
+                levels: levels_of(&cells),
                 cells,
             });
         }
@@ -149,6 +158,7 @@ pub fn cover_parts(
             parts.push(CoverPart {
                 name: shape.name.into(),
                 weight: shape.weight,
+                levels: levels_of(&cells),
                 cells,
             });
         }
@@ -162,9 +172,9 @@ pub fn cover_parts(
     parts
 }
 
-/// The score (0..=100) a grid would give the parts: a cell counts as far as quilt lies on it (level 0 none,
-/// 1 and up fully — fractional predictions in between count partly, which gives gradient-based planners a
-/// slope), a part fully covered from [`COVERED_FRACTION`] of its cells.
+/// The score (0..=100) a grid would give the parts: a cell counts as far as the quilt there reaches its
+/// covering level (none: 0; as high as the body plus the cloth: fully — partly in between, which also
+/// gives gradient-based planners a slope), a part fully covered from [`COVERED_FRACTION`] of its cells.
 pub fn predicted_score(grid: &[f32], parts: &[CoverPart]) -> f32 {
     100.0
         * parts
@@ -173,7 +183,8 @@ pub fn predicted_score(grid: &[f32], parts: &[CoverPart]) -> f32 {
                 let on: f32 = p
                     .cells
                     .iter()
-                    .map(|&c| grid.get(c).map_or(0.0, |l| l.clamp(0.0, 1.0)))
+                    .zip(&p.levels)
+                    .map(|(&c, &full)| grid.get(c).map_or(0.0, |l| (l / full).clamp(0.0, 1.0)))
                     .sum();
                 let share = on / p.cells.len().max(1) as f32;
                 p.weight * (share / COVERED_FRACTION).min(1.0)
@@ -181,15 +192,16 @@ pub fn predicted_score(grid: &[f32], parts: &[CoverPart]) -> f32 {
             .sum::<f32>()
 }
 
-/// The cells a predicted grid leaves the parts short of full marks — for logs and plots.
-pub fn uncovered(grid: &LevelMap, parts: &[CoverPart]) -> Vec<(String, f32)> {
+/// The parts a grid leaves short of full marks, with the share covered — for logs.
+pub fn uncovered(grid: &[f32], parts: &[CoverPart]) -> Vec<(String, f32)> {
     parts
         .iter()
         .filter_map(|p| {
             let on = p
                 .cells
                 .iter()
-                .filter(|&&c| grid.get(c).is_some_and(|&l| l >= 0.5))
+                .zip(&p.levels)
+                .filter(|(&c, &full)| grid.get(c).is_some_and(|&l| l >= 0.5 * full))
                 .count();
             let share = on as f32 / p.cells.len().max(1) as f32;
             (share < COVERED_FRACTION).then(|| (p.name.clone(), share))
@@ -303,7 +315,7 @@ mod tests {
 
     #[test]
     fn every_part_has_cells_and_the_weights_sum_to_one() {
-        let parts = cover_parts(lying, 0.014, &[]);
+        let parts = cover_parts(lying, 0.014, &[], &[]);
         assert_eq!(parts.len(), 13, "{parts:?}");
         let total: f32 = parts.iter().map(|p| p.weight).sum();
         assert!((total - 1.0).abs() < 1e-5);
@@ -327,7 +339,7 @@ mod tests {
 
     #[test]
     fn a_quilt_over_everything_scores_100_and_none_0() {
-        let parts = cover_parts(lying, 0.014, &[]);
+        let parts = cover_parts(lying, 0.014, &[], &[]);
         assert_eq!(
             predicted_score(&vec![0.0; GRID_SIZE * GRID_SIZE], &parts),
             0.0
@@ -339,7 +351,7 @@ mod tests {
 
     #[test]
     fn a_quilt_up_to_the_hips_scores_the_legs_only() {
-        let parts = cover_parts(lying, 0.014, &[]);
+        let parts = cover_parts(lying, 0.014, &[], &[]);
         let mut grid = vec![0.0; GRID_SIZE * GRID_SIZE];
         for row in 36..GRID_SIZE {
             for col in 0..GRID_SIZE {
@@ -355,12 +367,27 @@ mod tests {
     }
 
     #[test]
+    fn a_low_blur_over_a_high_body_covers_it_only_partly() {
+        let body = vec![12.0; GRID_SIZE * GRID_SIZE];
+        let parts = cover_parts(lying, 0.014, &body, &[]);
+        assert!(parts.iter().all(|p| p.levels.iter().all(|&l| l == 12.0)));
+        let blur = vec![3.0; GRID_SIZE * GRID_SIZE];
+        let score = predicted_score(&blur, &parts);
+        assert!(
+            (score - 100.0 * 0.25 / COVERED_FRACTION).abs() < 0.1,
+            "{score}"
+        );
+        assert_eq!(uncovered(&blur, &parts).len(), parts.len());
+        assert!((predicted_score(&body, &parts) - 100.0).abs() < 1e-3);
+    }
+
+    #[test]
     fn excluded_cells_and_unknown_keypoints_leave_parts_out() {
         let face: Vec<usize> = (0..GRID_SIZE * GRID_SIZE)
             .filter(|c| c / GRID_SIZE < 30)
             .collect();
         let no_right_hand = |k| if k == 121 { None } else { lying(k) };
-        let parts = cover_parts(no_right_hand, 0.014, &face);
+        let parts = cover_parts(no_right_hand, 0.014, &[], &face);
         assert!(parts
             .iter()
             .all(|p| p.cells.iter().all(|c| c / GRID_SIZE >= 30)));

@@ -264,7 +264,7 @@ impl PlanSpreading {
             })
             .unwrap_or_default();
         let cover = if self.cover_body {
-            crate::cover::cover_parts(at, cell, &face_cells)
+            crate::cover::cover_parts(at, cell, &desired, &face_cells)
         } else {
             Vec::new()
         };
@@ -323,7 +323,7 @@ impl Node for PlanSpreading {
         // Doing nothing is always a candidate: a plan predicted to end farther from the goal than the quilt
         // is now is not worth executing (the tree decides what next — usually: done spreading).
         let levels: Vec<f32> = problem.state.levels.iter().map(|&l| f32::from(l)).collect();
-        let now = crate::search::mse(&levels, &problem.desired);
+        let now = crate::search::objective(&levels, &problem);
         ctx.output("plan_s", Value::Float(plan_s))?;
         if plan.loss >= now {
             ctx.log(&format!(
@@ -333,7 +333,7 @@ impl Node for PlanSpreading {
             return Ok(Status::Failure);
         }
         ctx.log(&format!(
-            "{} planned {} step(s) in {plan_s:.3} s: loss {:.3}, {} predictions ({} face cells, {} grasp cells)",
+            "{} planned {} step(s) in {plan_s:.3} s: loss {:.3} (now {now:.3}), {} predictions ({} face cells, {} grasp cells)",
             self.planner,
             plan.actions.len(),
             plan.loss,
@@ -341,6 +341,22 @@ impl Node for PlanSpreading {
             problem.face_cells.len(),
             problem.grasp_allowed.iter().filter(|&&a| a).count()
         ));
+        if !problem.cover.is_empty() {
+            let short = |grid: &[f32]| {
+                crate::cover::uncovered(grid, &problem.cover)
+                    .iter()
+                    .map(|(name, share)| format!("{name} {:.0}%", 100.0 * share))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            ctx.log(&format!(
+                "cover score seen {:.1}, predicted {:.1}; short now: [{}], predicted: [{}]",
+                crate::cover::predicted_score(&levels, &problem.cover),
+                crate::cover::predicted_score(&plan.predicted, &problem.cover),
+                short(&levels),
+                short(&plan.predicted)
+            ));
+        }
         let steps = plan
             .actions
             .iter()

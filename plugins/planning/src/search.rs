@@ -491,6 +491,7 @@ mod tests {
             name: "torso".into(),
             weight: 1.0,
             cells: crate::pruning::cells_near(&[[30.0, 30.0]], 2.0),
+            levels: vec![2.0; crate::pruning::cells_near(&[[30.0, 30.0]], 2.0).len()],
         }];
         let mut model = BlockMover { radius: 3 };
         let mut ev = Evaluator::new(&problem, &mut model).unwrap();

@@ -49,6 +49,10 @@ pub struct CoverPart {
     /// Share of the score, the parts' weights summing to 1.
     pub weight: f32,
     pub cells: Vec<usize>,
+    /// The level the quilt has on each cell once it covers it (the body's surface plus the cloth), in
+    /// the order of `cells`: a prediction counts the cell covered in proportion, up to 1 — a blurred
+    /// prediction a few levels high over an arm does not count as covering it.
+    pub levels: Vec<f32>,
 }
 
 impl SpreadingProblem {
