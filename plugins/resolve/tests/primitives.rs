@@ -89,8 +89,7 @@ fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
     let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
     let given_up = events
         .lines()
-        .filter(|l| l.contains(r#""key":"given_up""#))
-        .next_back()
+        .rfind(|l| l.contains(r#""key":"given_up""#))
         .expect("PlanResolution writes given_up");
     assert!(given_up.contains("LeftLeg"), "{given_up}");
 }
