@@ -15,6 +15,7 @@
 //! [`ForwardModel`]: tuck_api::ForwardModel
 
 pub mod bench;
+pub mod cautious;
 pub mod data;
 pub mod eval;
 pub mod model;
@@ -27,7 +28,7 @@ pub use predict_plan::{grid_action, PredictPlan};
 
 use tuck_api::{RegisterError, Registrar};
 
-/// Registers `emd.depth` and `emd.voxel` (loaded on first use from [`model::models_dir`]: the committed
+/// Registers `emd.depth`, `emd.voxel` and `emd.cautious` (both, the lower prediction per cell; loaded on first use from [`model::models_dir`]: the committed
 /// `plugins/emd/models`, or `$TUCK_EMD_MODELS`) and the `PredictPlan` node.
 pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
     r.forward_model(
@@ -40,6 +41,11 @@ pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
         "EM*D forward model trained with the original voxel loss (32-level one-hot, cross-entropy); \
          predicts the expected level",
         || Emd::load_default(Kind::Voxel),
+    )?;
+    r.forward_model(
+        "emd.cautious",
+        "emd.depth and emd.voxel together, each cell the lower of their two predictions (a planner cannot exploit one model's optimism)",
+        cautious::Cautious::load_default,
     )?;
     r.node::<PredictPlan>()?;
     Ok(())

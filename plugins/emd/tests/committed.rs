@@ -76,3 +76,31 @@ fn committed_models_predict_alike_in_a_batch_and_alone_and_chain() {
         assert!(one.iter().zip(&batch).any(|(a, b)| a != b));
     }
 }
+
+#[test]
+fn the_cautious_model_predicts_the_lower_of_the_two_per_cell() {
+    if !runtime_or_skip("the_cautious_model_predicts_the_lower_of_the_two_per_cell") {
+        return;
+    }
+    let state = tuck_emd::bench::sim_state(4).unwrap();
+    let plans = tuck_emd::bench::random_plans(4, 7, 2);
+    let mut predictions = Vec::new();
+    for kind in [Kind::Depth, Kind::Voxel] {
+        let mut m = Emd::load_default(kind).unwrap();
+        let z = m.encode(&state).unwrap();
+        predictions.push(m.predict(&z, &plans).unwrap());
+    }
+    let mut cautious = tuck_emd::cautious::Cautious::load_default().unwrap();
+    let z = cautious.encode(&state).unwrap();
+    let got = cautious.predict(&z, &plans).unwrap();
+    assert_eq!(got.len(), plans.len());
+    let mut lower_than_depth = 0;
+    for (i, grid) in got.iter().enumerate() {
+        for (k, &l) in grid.iter().enumerate() {
+            let (d, v) = (predictions[0][i][k], predictions[1][i][k]);
+            assert!((l - d.min(v)).abs() < 1e-3, "plan {i} cell {k}: {l} vs {d}, {v}");
+            lower_than_depth += usize::from(l < d - 1e-3);
+        }
+    }
+    assert!(lower_than_depth > 0, "the voxel model is lower somewhere");
+}
