@@ -20,6 +20,9 @@ struct Scene {
     plan: Option<Plan>,
     /// Manipulations started so far (Execute's "step k of n" lines).
     actions: usize,
+    /// Manipulations done when this frame's image was taken: its score and caption are those of that
+    /// moment, not of the plan drawn on it (whose steps are logged before the next image).
+    observed_after: usize,
 }
 
 fn read_png(path: &Path) -> Result<(u32, u32, png::ColorType, Vec<u8>), String> {
@@ -153,7 +156,7 @@ fn render(scene: &Scene, score: Option<f64>, total: Option<usize>) -> Option<Can
             c.line([x, top], [x, top + 1.0], RED);
         }
     }
-    caption_box(&mut c, &caption(score, scene.actions, total));
+    caption_box(&mut c, &caption(score, scene.observed_after, total));
     Some(c)
 }
 
@@ -179,13 +182,16 @@ pub fn run(run_dir: &Path, out: Option<PathBuf>) -> Result<(), String> {
     let mut frames = 0usize;
     let score_now = |s: &Scene| {
         history
-            .get(s.actions.min(history.len().saturating_sub(1)))
+            .get(s.observed_after.min(history.len().saturating_sub(1)))
             .copied()
     };
-    let emit = |scene: &Scene, frames: &mut usize| -> Result<(), String> {
+    // Per frame: the manipulations done when its image was taken.
+    let mut frame_actions: Vec<usize> = Vec::new();
+    let mut emit = |scene: &Scene, frames: &mut usize| -> Result<(), String> {
         if let Some(c) = render(scene, score_now(scene), total) {
             c.write_png(&out.join(format!("frame_{:03}.png", *frames)))?;
             *frames += 1;
+            frame_actions.push(scene.observed_after);
         }
         Ok(())
     };
@@ -208,6 +214,7 @@ pub fn run(run_dir: &Path, out: Option<PathBuf>) -> Result<(), String> {
                         emit(&scene, &mut frames)?;
                         scene.rgb = Some(img);
                         scene.plan = None;
+                        scene.observed_after = scene.actions;
                     }
                     Some(Value::Mask(m)) if key.contains("infant") => scene.infant = Some(m),
                     Some(Value::Mask(m)) if key.contains("quilt") => scene.quilt = Some(m),
@@ -224,7 +231,7 @@ pub fn run(run_dir: &Path, out: Option<PathBuf>) -> Result<(), String> {
     emit(&scene, &mut frames)?;
     println!(
         "{}",
-        serde_json::json!({"frames": frames, "out": out, "actions": scene.actions, "score_history": history})
+        serde_json::json!({"frames": frames, "out": out, "actions": scene.actions, "score_history": history, "frame_actions": frame_actions})
     );
     Ok(())
 }
@@ -253,6 +260,7 @@ mod tests {
                 data: vec![grey; 400 * 300 * 3],
             }),
             actions: 3,
+            observed_after: 3,
             ..Scene::default()
         };
         let c = render(&scene, Some(71.4), Some(6)).expect("a frame");

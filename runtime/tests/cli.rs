@@ -556,6 +556,17 @@ fn replay_renders_a_run_log_into_frames() {
         "an observation before and after resolving: {j}"
     );
     assert!(out.join("frame_000.png").exists());
+    // Each frame is captioned with the moment its image was taken: the first before any manipulation.
+    let at: Vec<u64> = j["frame_actions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(at.len() as u64, frames, "{j}");
+    assert_eq!(at[0], 0, "{j}");
+    assert!(at.windows(2).all(|w| w[0] <= w[1]), "{j}");
+    assert_eq!(at.last().copied(), j["actions"].as_u64(), "{j}");
     let missing = tuck(&["replay", "/nowhere/run"]);
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nowhere/run"));
