@@ -27,6 +27,7 @@ struct Limits {
     grasp_keep_out_m: f64,
     release_keep_out_m: f64,
     drag_keep_out_m: f64,
+    face_min_score: f32,
 }
 
 impl Execute {
@@ -102,6 +103,12 @@ impl NodeType for Execute {
             "grasp and release this far inside the workspace's edge",
         )
         .range(0.0, 0.5)
+        .param(
+            "face_min_score",
+            0.3,
+            "face keypoints scored at least this place the face; lower it to keep the keep-outs around a pose model's guesses where the quilt hides the face (guard_face does: otherwise a covered face refuses the very pull that uncovers it)",
+        )
+        .range(0.0, 1.0)
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {
@@ -115,6 +122,7 @@ impl NodeType for Execute {
                 grasp_keep_out_m: params.get("grasp_keep_out_m")?,
                 release_keep_out_m: params.get("release_keep_out_m")?,
                 drag_keep_out_m: params.get("drag_keep_out_m")?,
+                face_min_score: params.get::<f64>("face_min_score")? as f32,
             },
             steps: Vec::new(),
             next: 0,
@@ -151,7 +159,13 @@ impl Execute {
             grasp_keep_out_m: l.grasp_keep_out_m,
             release_keep_out_m: l.release_keep_out_m,
         };
-        let face = FaceRegion::from_keypoints(&keypoints, &depth, &camera, 0.3);
+        // Never zero: a keypoint the model does not place at all (score 0) says nothing of the face.
+        let face = FaceRegion::from_keypoints(
+            &keypoints,
+            &depth,
+            &camera,
+            l.face_min_score.max(f32::MIN_POSITIVE),
+        );
         let quilt: Option<tuck_api::Mask> = ctx.optional_input("quilt_mask")?;
         self.quilt = quilt.map(|m| QuiltFootprint::from_mask(&m, &depth, &camera, 6));
         Ok((envelope, face))
