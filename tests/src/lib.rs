@@ -12,11 +12,43 @@ pub const ACTION_BUDGET: i64 = 6 * 2 + 3;
 /// The episode's summary (its run log under `logs`); `None` when ONNX Runtime is missing (the test says so and passes, as every model
 /// test does; CI fetches it).
 pub fn recover(scenario: &str, seed: u64, logs: &std::path::Path) -> Option<serde_json::Value> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    run(&root.join("trees/recover.ron"), scenario, seed, logs)
+}
+
+/// The same with another planner: `recover.ron` with its `planner:` word swapped (the one-word edit a
+/// user makes), written under `logs` with its include pointing back at `trees/`.
+pub fn recover_with_planner(
+    planner: &str,
+    scenario: &str,
+    seed: u64,
+    logs: &std::path::Path,
+) -> Option<serde_json::Value> {
+    let trees = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../trees");
+    let text = std::fs::read_to_string(trees.join("recover.ron")).ok()?;
+    let edited = text
+        .replace(r#"planner: "ga""#, &format!(r#"planner: "{planner}""#))
+        .replace(
+            r#"include: ["resolve.ron"]"#,
+            &format!(r#"include: [{:?}]"#, trees.join("resolve.ron")),
+        );
+    assert_ne!(text, edited, "recover.ron no longer says planner: \"ga\"");
+    std::fs::create_dir_all(logs).ok()?;
+    let tree = logs.join(format!("recover-{planner}.ron"));
+    std::fs::write(&tree, edited).ok()?;
+    run(&tree, scenario, seed, &logs.join(planner))
+}
+
+fn run(
+    tree: &std::path::Path,
+    scenario: &str,
+    seed: u64,
+    logs: &std::path::Path,
+) -> Option<serde_json::Value> {
     if !tuck_onnx::runtime_or_skip(&format!("recover {scenario}")).ok()? {
         return None;
     }
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mut c = RunConfig::new(root.join("trees/recover.ron"));
+    let mut c = RunConfig::new(tree);
     c.backend = Some("sim".into());
     c.scenario = Some(scenario.into());
     c.seed = seed;

@@ -4,7 +4,7 @@
 //! left_arm 79.1, both_arms 74.2, right_foot_left_arm 71.4, both_feet 69.9, right_arm 69.0, left_foot 59.6,
 //! right_foot 38.4, all_limbs 30.2); `--nocapture` prints each episode's summary.
 
-use tuck_scenarios::{recover, ACTION_BUDGET};
+use tuck_scenarios::{recover, recover_with_planner, ACTION_BUDGET};
 
 fn check(scenario: &str) {
     let logs = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("scenarios");
@@ -56,4 +56,23 @@ fn right_foot_left_arm() {
 #[test]
 fn all_limbs() {
     check("all_limbs");
+}
+
+/// right_foot seed 1 with PSO: the classical segmenter takes most of a pink quilt spread over the body for
+/// the suit, the planner, seeing the body bare, pulls the quilt over the head, and the recognition that
+/// follows fails for want of a visible face point. The guard must still run — hidden nose and eyes are a
+/// covered face — and pull the quilt off with the keep-outs around the pose model's guesses.
+#[test]
+fn a_face_the_planner_covered_is_uncovered_even_when_the_recognition_fails() {
+    let logs = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("guard");
+    let Some(r) = recover_with_planner("pso", "right_foot", 1, &logs) else {
+        return;
+    };
+    assert_eq!(r["status"], "success", "{r}");
+    assert_eq!(r["face_covered"], false, "{r}");
+    let events = std::fs::read_to_string(logs.join("pso/right_foot-1/events.jsonl")).unwrap();
+    assert!(
+        events.contains("face covered: the nose and eyes are hidden"),
+        "the path under test was not taken (the planner no longer covers the face here?)"
+    );
 }
