@@ -98,20 +98,22 @@ fn decode(path: &PathBuf) -> (png::OutputInfo, Vec<u8>) {
     (info, buf)
 }
 
-#[test]
-fn images_masks_depth_and_grids_are_written_as_png_and_big_values_as_json() {
+/// Runs MakeImages once with a run log in `runs/NAME`; the log's folder and its events.
+fn run_make_images(name: &str) -> (PathBuf, Vec<Json>) {
     let mut registry = Registry::with_builtins();
     let mut r = Registrar::new("tests");
     r.node::<MakeImages>().unwrap();
     registry.add(r).unwrap();
     let path = common::tree_file(
-        "images",
+        name,
         &common::single(
             r#"MakeImages(rgb: "{rgb}", mask: "{mask}", depth: "{depth}", grid: "{grid}", keypoints: "{kp}", truth: "{truth}")"#,
         ),
     );
     let spec = tree::load(&path, &mut registry).unwrap();
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("runs/images");
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("runs")
+        .join(name);
     let _ = std::fs::remove_dir_all(&dir);
     let log = RunLog::create(&dir).unwrap();
     let mut exec = Executor::new(
@@ -131,6 +133,12 @@ fn images_masks_depth_and_grids_are_written_as_png_and_big_values_as_json() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
+    (dir, events)
+}
+
+#[test]
+fn images_masks_depth_and_grids_are_written_as_png_and_big_values_as_json() {
+    let (dir, events) = run_make_images("images");
     let file_of = |key: &str| {
         dir.join(
             events.iter().find(|e| e["key"] == key).unwrap()["file"]
@@ -165,37 +173,7 @@ fn images_masks_depth_and_grids_are_written_as_png_and_big_values_as_json() {
 
 #[test]
 fn images_inside_maps_and_lists_are_png_files_of_their_own() {
-    let mut registry = Registry::with_builtins();
-    let mut r = Registrar::new("tests");
-    r.node::<MakeImages>().unwrap();
-    registry.add(r).unwrap();
-    let path = common::tree_file(
-        "nested_images",
-        &common::single(
-            r#"MakeImages(rgb: "{rgb}", mask: "{mask}", depth: "{depth}", grid: "{grid}", keypoints: "{kp}", truth: "{truth}")"#,
-        ),
-    );
-    let spec = tree::load(&path, &mut registry).unwrap();
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("runs/nested_images");
-    let _ = std::fs::remove_dir_all(&dir);
-    let log = RunLog::create(&dir).unwrap();
-    let mut exec = Executor::new(
-        &spec,
-        &registry,
-        ExecOptions {
-            observers: vec![Box::new(log)],
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    assert_eq!(exec.tick(), Outcome::Success);
-    drop(exec);
-
-    let events: Vec<Json> = std::fs::read_to_string(dir.join("events.jsonl"))
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let (dir, events) = run_make_images("nested_images");
     let write = events.iter().find(|e| e["key"] == "truth").unwrap();
     // Small once the mask is out of it: inline.
     let truth = &write["value"]["Map"];

@@ -45,6 +45,16 @@ fn split(l: &Latent) -> Result<(Latent, Latent), ModelError> {
     Ok((Latent(l.0[1..=n].to_vec()), Latent(l.0[n + 1..].to_vec())))
 }
 
+/// Each model's half of every latent.
+fn split_all(latents: &[Latent]) -> Result<(Vec<Latent>, Vec<Latent>), ModelError> {
+    Ok(latents
+        .iter()
+        .map(split)
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip())
+}
+
 impl ForwardModel for Cautious {
     fn name(&self) -> &str {
         "emd.cautious"
@@ -59,24 +69,14 @@ impl ForwardModel for Cautious {
         latents: &[Latent],
         actions: &[GridAction],
     ) -> Result<Vec<Latent>, ModelError> {
-        let (a, b): (Vec<Latent>, Vec<Latent>) = latents
-            .iter()
-            .map(split)
-            .collect::<Result<Vec<_>, _>>()?
-            .into_iter()
-            .unzip();
+        let (a, b) = split_all(latents)?;
         let a = self.depth.manipulate(&a, actions)?;
         let b = self.voxel.manipulate(&b, actions)?;
         Ok(a.into_iter().zip(b).map(|(a, b)| join(a, b)).collect())
     }
 
     fn decode(&mut self, latents: &[Latent]) -> Result<Vec<LevelMap>, ModelError> {
-        let (a, b): (Vec<Latent>, Vec<Latent>) = latents
-            .iter()
-            .map(split)
-            .collect::<Result<Vec<_>, _>>()?
-            .into_iter()
-            .unzip();
+        let (a, b) = split_all(latents)?;
         let a = self.depth.decode(&a)?;
         let b = self.voxel.decode(&b)?;
         Ok(a.into_iter()

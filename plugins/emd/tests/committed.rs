@@ -98,7 +98,10 @@ fn the_cautious_model_predicts_the_lower_of_the_two_per_cell() {
     for (i, grid) in got.iter().enumerate() {
         for (k, &l) in grid.iter().enumerate() {
             let (d, v) = (predictions[0][i][k], predictions[1][i][k]);
-            assert!((l - d.min(v)).abs() < 1e-3, "plan {i} cell {k}: {l} vs {d}, {v}");
+            assert!(
+                (l - d.min(v)).abs() < 1e-3,
+                "plan {i} cell {k}: {l} vs {d}, {v}"
+            );
             lower_than_depth += usize::from(l < d - 1e-3);
         }
     }

@@ -176,11 +176,11 @@ fn plan_and_manipulation_are_exclusive_and_one_is_needed() {
 }
 
 #[test]
-fn register_declares_both_models_and_the_node() {
+fn register_declares_the_three_models_and_the_node() {
     let mut r = Registrar::new("test");
     tuck_emd::register(&mut r).unwrap();
     let models: Vec<&str> = r.models.iter().map(|m| m.name.as_str()).collect();
-    assert_eq!(models, ["emd.depth", "emd.voxel"]);
+    assert_eq!(models, ["emd.depth", "emd.voxel", "emd.cautious"]);
     let m = &r.nodes[0].manifest;
     assert_eq!(m.name, "PredictPlan");
     assert!(m.find_input("grid").is_some_and(|p| p.required));

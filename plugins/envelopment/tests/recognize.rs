@@ -39,6 +39,28 @@ fn truth_limbs(o: &Observation) -> Vec<String> {
     }
 }
 
+/// The recognition with depth, ground-truth masks and default parameters; the limbs it finds.
+fn recognize_with_truth_masks(o: &Observation) -> (tuck_envelopment::Recognition, Vec<String>) {
+    let frame = Frame {
+        rgb: &o.rgb,
+        depth: Some(&o.depth),
+        truth: Some(&o.ground_truth),
+    };
+    let r = recognize(
+        &frame,
+        &keypoints(o),
+        &mut Segmenter::Sim,
+        &RecognizeParams::default(),
+    )
+    .unwrap();
+    let found = r
+        .interferences
+        .iter()
+        .map(|i| format!("{:?}", i.limb))
+        .collect();
+    (r, found)
+}
+
 /// Measured: 9 scenarios × seeds 0..8 give precision 0.94, recall 0.94 with depth (7 false alarms, 7
 /// misses of 112; before the lift was also measured along the bones: 5 and 10); seeds 0..3 here. The misses are hands resting at the quilt's edge, the false alarms
 /// arms lying along its top edge — cases where the simulator's contact test and the picture disagree.
@@ -48,23 +70,7 @@ fn with_depth_the_recognition_finds_the_limbs_on_the_quilt_with_few_false_alarms
     for name in tuck_sim::scenario::names() {
         for seed in 0..3 {
             let o = observe(name, seed);
-            let frame = Frame {
-                rgb: &o.rgb,
-                depth: Some(&o.depth),
-                truth: Some(&o.ground_truth),
-            };
-            let r = recognize(
-                &frame,
-                &keypoints(&o),
-                &mut Segmenter::Sim,
-                &RecognizeParams::default(),
-            )
-            .unwrap();
-            let found: Vec<String> = r
-                .interferences
-                .iter()
-                .map(|i| format!("{:?}", i.limb))
-                .collect();
+            let (r, found) = recognize_with_truth_masks(&o);
             let want = truth_limbs(&o);
             tp += found.iter().filter(|f| want.contains(f)).count();
             fp += found.iter().filter(|f| !want.contains(f)).count();
@@ -96,23 +102,7 @@ fn with_depth_the_recognition_finds_the_limbs_on_the_quilt_with_few_false_alarms
 fn a_forearm_on_the_quilts_edge_is_found_by_its_lift_along_the_bone() {
     let o = observe("left_arm", 2);
     assert_eq!(truth_limbs(&o), vec!["LeftArm".to_string()]);
-    let frame = Frame {
-        rgb: &o.rgb,
-        depth: Some(&o.depth),
-        truth: Some(&o.ground_truth),
-    };
-    let r = recognize(
-        &frame,
-        &keypoints(&o),
-        &mut Segmenter::Sim,
-        &RecognizeParams::default(),
-    )
-    .unwrap();
-    let found: Vec<String> = r
-        .interferences
-        .iter()
-        .map(|i| format!("{:?}", i.limb))
-        .collect();
+    let (r, found) = recognize_with_truth_masks(&o);
     assert_eq!(found, vec!["LeftArm".to_string()], "lift {:?}", r.lift);
 }
 

@@ -8,6 +8,7 @@
 //! the predicted quilt lies on it.
 
 use tuck_api::{CoverPart, GRID_SIZE};
+use tuck_resolve::geometry::segment_distance2;
 
 /// A part counts as covered from this share of its cells on (the simulator's score uses the same).
 pub const COVERED_FRACTION: f32 = 0.9;
@@ -232,23 +233,15 @@ fn capsule_cells(segments: &[([f64; 2], [f64; 2])], radius: f64) -> Vec<usize> {
                 continue;
             }
             let q = [col as f64 + 0.5, row as f64 + 0.5];
-            if segments.iter().any(|(a, b)| distance2(q, *a, *b) <= r2) {
+            if segments
+                .iter()
+                .any(|(a, b)| segment_distance2(q, *a, *b) <= r2)
+            {
                 out.push(row as usize * GRID_SIZE + col as usize);
             }
         }
     }
     out
-}
-
-fn distance2(q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let ab = [b[0] - a[0], b[1] - a[1]];
-    let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-    let t = if l2 > 0.0 {
-        (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (q[0] - a[0] - ab[0] * t).powi(2) + (q[1] - a[1] - ab[1] * t).powi(2)
 }
 
 /// Cells whose centre lies inside the polygon (even–odd rule; corners in order, either direction).

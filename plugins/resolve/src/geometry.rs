@@ -9,6 +9,18 @@ fn world_from_camera(camera: &Camera) -> Matrix4<f64> {
     Matrix4::from_fn(|r, c| m[r][c])
 }
 
+/// Squared distance from `q` to the segment `a`–`b` (any 2-D units; a point when `a` = `b`).
+pub fn segment_distance2(q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let t = if l2 > 0.0 {
+        (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (q[0] - a[0] - ab[0] * t).powi(2) + (q[1] - a[1] - ab[1] * t).powi(2)
+}
+
 /// The world point seen at pixel (u, v) — continuous pixel coordinates, so a pixel's centre is (col + ½,
 /// row + ½) — at `depth` metres along the optical axis.
 pub fn pixel_to_world(camera: &Camera, u: f64, v: f64, depth: f64) -> Point3<f64> {

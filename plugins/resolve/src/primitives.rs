@@ -422,16 +422,6 @@ fn limb_pixels(view: &View, limb: &Interference, p: &PrimitiveParams) -> Vec<(i6
         * world_of(view, centre)
             .map(|c| px_per_m(view, c))
             .unwrap_or(view.camera.fx);
-    let dist2 = |q: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        let ab = [b[0] - a[0], b[1] - a[1]];
-        let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-        let t = if l2 > 0.0 {
-            (((q[0] - a[0]) * ab[0] + (q[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        (q[0] - a[0] - ab[0] * t).powi(2) + (q[1] - a[1] - ab[1] * t).powi(2)
-    };
     let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
     for (a, b) in &segs {
         x0 = x0.min(a[0]).min(b[0]);
@@ -451,7 +441,10 @@ fn limb_pixels(view: &View, limb: &Interference, p: &PrimitiveParams) -> Vec<(i6
                 continue;
             }
             let q = [x as f64 + 0.5, y as f64 + 0.5];
-            if segs.iter().any(|(a, b)| dist2(q, *a, *b) <= r * r) {
+            if segs
+                .iter()
+                .any(|(a, b)| crate::geometry::segment_distance2(q, *a, *b) <= r * r)
+            {
                 out.push((x, y));
             }
         }
