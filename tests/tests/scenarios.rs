@@ -1,8 +1,8 @@
 //! The whole task on every simulator scenario (seed 1): the tree runs to its end, the face is never
 //! covered, and the manipulations stay within the tree's budget. The paper's bar (score 100 with every
-//! interference gone) is not asserted: the system does not reach it yet (seed 1 today, GA: none 98.8,
-//! right_arm 94.7, left_arm 92.2, right_foot_left_arm 90.7, left_foot 88.0, all_limbs 73.7, both_arms
-//! 72.2, both_feet 62.2, right_foot 36.0); `--nocapture` prints each episode's summary.
+//! interference gone) is not asserted: the system does not reach it yet (seed 1 today, GA: none 96.4,
+//! left_arm 88.7, right_foot 85.6, left_foot 83.0, right_arm 75.8, both_feet 75.5, right_foot_left_arm
+//! 63.2, both_arms 48.7, all_limbs 19.1); `--nocapture` prints each episode's summary.
 
 use tuck_scenarios::{recover, recover_with_planner, ACTION_BUDGET};
 
