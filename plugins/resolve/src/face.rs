@@ -98,6 +98,42 @@ impl Node for FaceCovered {
     }
 }
 
+/// The quilt pixel, lifted to the world, nearest to `nose` among those at least `min_m` from it and not
+/// toward the head (along `feet`, from the nose); `None` when no quilt lies within 0.25 m.
+fn nearest_quilt(
+    quilt: &Mask,
+    depth: &DepthImage,
+    camera: &Camera,
+    nose: [f64; 2],
+    feet: [f64; 2],
+    min_m: f64,
+) -> Option<(f64, f64)> {
+    let mut best: Option<(f64, (f64, f64))> = None;
+    let w = quilt.width as usize;
+    for (i, _) in quilt
+        .data
+        .iter()
+        .enumerate()
+        .filter(|(_, &m)| m == 1)
+        .step_by(3)
+    {
+        let (u, v) = ((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+        let Some(d) = depth_at(depth, u, v) else {
+            continue;
+        };
+        let p = pixel_to_world(camera, u, v, d);
+        let (dx, dy) = (p.x - nose[0], p.y - nose[1]);
+        let r = (dx * dx + dy * dy).sqrt();
+        if r < min_m || r > 0.25 || dx * feet[0] + dy * feet[1] < 0.0 {
+            continue;
+        }
+        if best.is_none_or(|b| r < b.0) {
+            best = Some((r, (p.x, p.y)));
+        }
+    }
+    best.map(|b| b.1)
+}
+
 /// A plan that pulls the quilt off the face toward the feet.
 pub struct UncoverFace {
     below_m: f64,
@@ -166,7 +202,18 @@ impl Node for UncoverFace {
         let (u, v) = (f64::from(nose.x), f64::from(nose.y));
         let d = depth_at(&depth, u, v).unwrap_or(1.0);
         let n = pixel_to_world(&camera, u, v, d);
-        let grasp = (n.x + feet.x * self.below_m, n.y + feet.y * self.below_m);
+        // The quilt nearest the face that is at least `below_m` from the nose and not above it: where the
+        // gripper finds cloth to pull (a fixed spot below the face may be bare while the quilt lies beside
+        // the head). Else the spot `below_m` down the body.
+        let nearest = nearest_quilt(
+            &quilt,
+            &depth,
+            &camera,
+            [n.x, n.y],
+            [feet.x, feet.y],
+            self.below_m,
+        );
+        let grasp = nearest.unwrap_or((n.x + feet.x * self.below_m, n.y + feet.y * self.below_m));
         let release = (
             grasp.0 + feet.x * self.pull_m,
             grasp.1 + feet.y * self.pull_m,
@@ -277,5 +324,57 @@ mod tests {
             Status::Success,
             "nose and eyes hidden"
         );
+    }
+
+    #[test]
+    fn the_uncover_grasp_is_the_quilt_nearest_the_face_outside_the_keep_out_and_never_above_it() {
+        let camera = Camera {
+            width: 640,
+            height: 480,
+            fx: 520.0,
+            fy: 520.0,
+            cx: 320.0,
+            cy: 240.0,
+            world_from_camera: [
+                [1.0, 0.0, 0.0, 0.0],
+                [0.0, -1.0, 0.0, 0.0],
+                [0.0, 0.0, -1.0, 1.15],
+                [0.0, 0.0, 0.0, 1.0],
+            ],
+        };
+        let depth = DepthImage {
+            width: 640,
+            height: 480,
+            data: vec![1.15; 640 * 480],
+        };
+        // World (x, y) → pixel at mattress height: u = 320 + 520 x / 1.15, v = 240 − 520 y / 1.15.
+        let px = |x: f64, y: f64| (320.0 + 520.0 * x / 1.15, 240.0 - 520.0 * y / 1.15);
+        let mut quilt = Mask {
+            width: 640,
+            height: 480,
+            data: vec![0; 640 * 480],
+        };
+        let mut paint = |x0: f64, y0: f64, x1: f64, y1: f64| {
+            let ((u0, v0), (u1, v1)) = (px(x0, y1), px(x1, y0));
+            for v in v0 as usize..v1 as usize {
+                for u in u0 as usize..u1 as usize {
+                    quilt.data[v * 640 + u] = 1;
+                }
+            }
+        };
+        paint(-0.05, 0.28, 0.05, 0.33); // above the head: never pulled toward the feet from there
+        paint(0.08, 0.10, 0.16, 0.20); // beside the chest
+        let nose = [0.0, 0.25];
+        let (x, y) = nearest_quilt(&quilt, &depth, &camera, nose, [0.0, -1.0], 0.07).unwrap();
+        let r = ((x - nose[0]).powi(2) + (y - nose[1]).powi(2)).sqrt();
+        assert!((0.07..0.12).contains(&r), "({x:.3}, {y:.3}) at {r:.3} m");
+        assert!(y <= nose[1] && x >= 0.079, "({x:.3}, {y:.3})");
+        // Nothing within reach: the caller falls back to the spot below the face.
+        let bare = Mask {
+            width: 640,
+            height: 480,
+            data: vec![0; 640 * 480],
+        };
+        assert!(nearest_quilt(&bare, &depth, &camera, nose, [0.0, -1.0], 0.07).is_none());
     }
 }

@@ -11,6 +11,9 @@ pub struct PlanResolution {
     arms_first: bool,
     legs_together: bool,
     max_tries: usize,
+    max_tries_new: usize,
+    /// The limbs of the first list this node was given: the interferences the episode began with.
+    first_seen: Option<Vec<Limb>>,
     /// Resolutions planned per limb so far in this run.
     tries: Vec<(Limb, usize)>,
 }
@@ -99,6 +102,12 @@ impl NodeType for PlanResolution {
         )
         .range(1.0, 10.0)
         .param(
+            "max_tries_new",
+            1i64,
+            "the same for a limb first seen on the quilt after a resolution moved it: mostly a leg the moved quilt now lies beside (measured: the single-foot scenarios spent their second try on it)",
+        )
+        .range(1.0, 10.0)
+        .param(
             "legs_together",
             true,
             "legs, auto: when both legs lie on the quilt, one pull clears it from under both",
@@ -131,6 +140,8 @@ impl NodeType for PlanResolution {
             arms_first: p.get::<String>("first")? == "arms",
             legs_together: p.get("legs_together")?,
             max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
+            max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
+            first_seen: None,
             tries: Vec::new(),
         })
     }
@@ -143,30 +154,41 @@ impl Node for PlanResolution {
             ctx.log("no interference to resolve");
             return Ok(Status::Failure);
         }
+        let first_seen = self
+            .first_seen
+            .get_or_insert_with(|| list.iter().map(|i| i.limb).collect())
+            .clone();
+        let (max, max_new) = (self.max_tries, self.max_tries_new);
+        let allowed = move |limb: Limb| {
+            if first_seen.contains(&limb) {
+                max
+            } else {
+                max_new
+            }
+        };
         let tried = |tries: &[(Limb, usize)], limb: Limb| {
             tries.iter().find(|t| t.0 == limb).map_or(0, |t| t.1)
         };
         let spent: Vec<String> = list
             .iter()
-            .filter(|i| tried(&self.tries, i.limb) >= self.max_tries)
+            .filter(|i| tried(&self.tries, i.limb) >= allowed(i.limb))
             .map(|i| format!("{:?}", i.limb))
             .collect();
-        list.retain(|i| tried(&self.tries, i.limb) < self.max_tries);
+        list.retain(|i| tried(&self.tries, i.limb) < allowed(i.limb));
         // Written every time, so the loop's condition sees the limbs this plan uses up.
-        let given_up = |tries: &[(Limb, usize)], max: usize| {
+        let given_up = |tries: &[(Limb, usize)]| {
             Value::List(
                 tries
                     .iter()
-                    .filter(|t| t.1 >= max)
+                    .filter(|t| t.1 >= allowed(t.0))
                     .map(|t| Value::Text(format!("{:?}", t.0)))
                     .collect(),
             )
         };
         if list.is_empty() {
             ctx.log(&format!(
-                "giving up on {} after {} resolutions each",
-                spent.join(", "),
-                self.max_tries
+                "giving up on {}: its resolutions are spent",
+                spent.join(", ")
             ));
             return Ok(Status::Failure);
         }
@@ -221,7 +243,7 @@ impl Node for PlanResolution {
                 None => self.tries.push((limb, 1)),
             }
         }
-        ctx.output("given_up", given_up(&self.tries, self.max_tries))?;
+        ctx.output("given_up", given_up(&self.tries))?;
         match planned {
             Ok(steps) => {
                 ctx.log(&format!("{freed}: {} manipulations", steps.len()));

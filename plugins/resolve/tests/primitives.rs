@@ -19,6 +19,17 @@ fn resolve(scenario: &str, seed: u64) -> serde_json::Value {
     report.to_json()
 }
 
+/// The events of the last run logged in `runs/NAME` (the folder is reused between test runs, and a run
+/// log appends).
+fn last_run_events(name: &str) -> String {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("runs")
+        .join(name);
+    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let start = events.rfind(r#""event":"start""#).unwrap_or(0);
+    events[start..].to_string()
+}
+
 fn assert_freed(scenario: &str, seed: u64, limbs: &[&str], max_actions: i64) -> serde_json::Value {
     let r = resolve(scenario, seed);
     assert_eq!(r["interferences_initial"], serde_json::json!(limbs), "{r}");
@@ -39,9 +50,19 @@ fn assert_freed(scenario: &str, seed: u64, limbs: &[&str], max_actions: i64) -> 
 #[test]
 fn a_foot_on_the_quilt_is_freed_by_the_pull_with_the_least_quilt_behind_it() {
     // Freed by the first primitive (2 manipulations); the recognition then takes the right leg, lying
-    // beside the moved quilt's edge, for an interference, and the loop spends its 2 tries on it
-    // (measured: 6 in all; 8 before `max_tries`).
-    assert_freed("left_foot", 3, &["left_leg"], 6);
+    // beside the moved quilt's edge, for an interference. A limb first seen after a resolution gets one
+    // try (`max_tries_new`): 4 in all (6 with two tries, 8 before `max_tries`).
+    assert_freed("left_foot", 3, &["left_leg"], 4);
+    let events = last_run_events("resolve-left_foot-3");
+    // The log folder is reused between test runs: this run's events follow its start line.
+    let this_run = &events[events.rfind(r#""event":"start""#).unwrap_or(0)..];
+    assert_eq!(
+        this_run
+            .matches(r#""message":"resolving RightLeg""#)
+            .count(),
+        1,
+        "one try"
+    );
 }
 
 #[test]
@@ -53,9 +74,7 @@ fn an_arm_on_the_quilt_is_freed_by_dragging_both_sides_downward() {
 fn both_feet_on_the_quilt_get_one_pull_that_clears_both() {
     // Measured over both_feet seeds 0–9: 5 freed (this one in two resolutions); one leg at a time, 3.
     assert_freed("both_feet", 7, &["left_leg", "right_leg"], 4);
-    let dir =
-        std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("runs/resolve-both_feet-7");
-    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let events = last_run_events("resolve-both_feet-7");
     assert!(
         events.contains("LeftLeg+RightLeg: 2 manipulations"),
         "the first resolution plans for both legs"
@@ -67,9 +86,7 @@ fn the_leg_is_freed_before_the_arm_so_the_arms_drag_cannot_hide_it() {
     // right_foot_left_arm × 16 seeds: legs first frees 13, arms first 7 (its drag toward the feet folds
     // the quilt over the right leg, which then goes unseen — this seed among them).
     let r = assert_freed("right_foot_left_arm", 0, &["left_arm", "right_leg"], 4);
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join("runs/resolve-right_foot_left_arm-0");
-    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let events = last_run_events("resolve-right_foot_left_arm-0");
     let leg = events
         .find("resolving RightLeg")
         .expect("the leg is resolved");
@@ -84,9 +101,7 @@ fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
     let r = resolve("both_feet", 2);
     assert_eq!(r["status"], serde_json::json!("success"), "{r}");
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
-    let dir =
-        std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("runs/resolve-both_feet-2");
-    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let events = last_run_events("resolve-both_feet-2");
     let given_up = events
         .lines()
         .rfind(|l| l.contains(r#""key":"given_up""#))
