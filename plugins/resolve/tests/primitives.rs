@@ -8,13 +8,23 @@ use tuck_runtime::Registry;
 
 fn resolve(scenario: &str, seed: u64) -> serde_json::Value {
     let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../../trees/resolve.ron");
+    run(
+        std::path::Path::new(tree),
+        scenario,
+        seed,
+        &format!("resolve-{scenario}-{seed}"),
+    )
+}
+
+/// One episode of `tree`, logged in `runs/LOG`.
+fn run(tree: &std::path::Path, scenario: &str, seed: u64, log: &str) -> serde_json::Value {
     let mut c = RunConfig::new(tree);
     c.backend = Some("sim".into());
     c.scenario = Some(scenario.into());
     c.seed = seed;
     c.tick_period = std::time::Duration::ZERO;
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
-    c.log_dir = Some(dir.join("runs").join(format!("resolve-{scenario}-{seed}")));
+    c.log_dir = Some(dir.join("runs").join(log));
     let report = run_episode(&c, Registry::with_builtins(), &AtomicBool::new(false));
     report.to_json()
 }
@@ -50,16 +60,33 @@ fn assert_freed(scenario: &str, seed: u64, limbs: &[&str], max_actions: i64) -> 
 #[test]
 fn a_foot_on_the_quilt_is_freed_by_the_pull_with_the_least_quilt_behind_it() {
     // Freed by the first primitive (2 manipulations); the recognition then takes the right leg, lying
-    // beside the moved quilt's edge, for an interference. A limb first seen after a resolution gets one
-    // try (`max_tries_new`): 4 in all (6 with two tries, 8 before `max_tries`).
-    assert_freed("left_foot", 3, &["left_leg"], 4);
-    let events = last_run_events("resolve-left_foot-3");
-    // The log folder is reused between test runs: this run's events follow its start line.
-    let this_run = &events[events.rfind(r#""event":"start""#).unwrap_or(0)..];
+    // beside the moved quilt's edge, for an interference, and the loop spends its 2 tries on it
+    // (measured: 6 in all; 8 before `max_tries`).
+    assert_freed("left_foot", 3, &["left_leg"], 6);
+}
+
+#[test]
+fn a_limb_first_seen_after_a_resolution_gets_max_tries_new() {
+    // resolve.ron with `max_tries_new: 1`: the right leg, flagged only once the quilt was pulled next to
+    // it, gets one resolution instead of two.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../trees/resolve.ron"
+    ))
+    .unwrap();
+    let edited = text.replace(
+        "head_penalty_m: 0.5,",
+        "head_penalty_m: 0.5, max_tries_new: 1,",
+    );
+    assert_ne!(text, edited);
+    let tree = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("resolve-new1.ron");
+    std::fs::write(&tree, edited).unwrap();
+    let r = run(&tree, "left_foot", 3, "resolve-new1-left_foot-3");
+    assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
+    assert_eq!(r["actions"], serde_json::json!(4), "{r}");
+    let events = last_run_events("resolve-new1-left_foot-3");
     assert_eq!(
-        this_run
-            .matches(r#""message":"resolving RightLeg""#)
-            .count(),
+        events.matches(r#""message":"resolving RightLeg""#).count(),
         1,
         "one try"
     );
