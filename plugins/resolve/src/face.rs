@@ -98,6 +98,20 @@ impl Node for FaceCovered {
     }
 }
 
+/// How far from a grasp point the gripper still finds cloth (the simulator's and the twin's reach).
+const GRASP_REACH_M: f64 = 0.03;
+
+/// Whether the quilt mask has a pixel within `reach` metres of world point `at` (projected at mattress
+/// height: the quilt is thin).
+fn quilt_within(quilt: &Mask, camera: &Camera, at: (f64, f64), reach: f64) -> bool {
+    let Some((u, v, depth)) =
+        crate::geometry::world_to_pixel(camera, nalgebra::Point3::new(at.0, at.1, 0.0))
+    else {
+        return false;
+    };
+    near_mask(quilt, u, v, reach * camera.fx / depth.max(0.1))
+}
+
 /// The quilt pixel, lifted to the world, nearest to `nose` among those at least `min_m` from it and not
 /// toward the head (along `feet`, from the nose); `None` when no quilt lies within 0.25 m.
 fn nearest_quilt(
@@ -202,18 +216,23 @@ impl Node for UncoverFace {
         let (u, v) = (f64::from(nose.x), f64::from(nose.y));
         let d = depth_at(&depth, u, v).unwrap_or(1.0);
         let n = pixel_to_world(&camera, u, v, d);
-        // The quilt nearest the face that is at least `below_m` from the nose and not above it: where the
-        // gripper finds cloth to pull (a fixed spot below the face may be bare while the quilt lies beside
-        // the head). Else the spot `below_m` down the body.
-        let nearest = nearest_quilt(
-            &quilt,
-            &depth,
-            &camera,
-            [n.x, n.y],
-            [feet.x, feet.y],
-            self.below_m,
-        );
-        let grasp = nearest.unwrap_or((n.x + feet.x * self.below_m, n.y + feet.y * self.below_m));
+        // The spot `below_m` down the body from the nose, where the quilt's top edge usually is; when the
+        // quilt is not there (it lies beside the head), the quilt nearest the face at least `below_m` from
+        // the nose and not above it — grasping bare mattress would leave the face as it is.
+        let below = (n.x + feet.x * self.below_m, n.y + feet.y * self.below_m);
+        let grasp = if quilt_within(&quilt, &camera, below, GRASP_REACH_M) {
+            below
+        } else {
+            nearest_quilt(
+                &quilt,
+                &depth,
+                &camera,
+                [n.x, n.y],
+                [feet.x, feet.y],
+                self.below_m,
+            )
+            .unwrap_or(below)
+        };
         let release = (
             grasp.0 + feet.x * self.pull_m,
             grasp.1 + feet.y * self.pull_m,
