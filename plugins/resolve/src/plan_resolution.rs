@@ -104,7 +104,7 @@ impl NodeType for PlanResolution {
         .param(
             "max_tries_new",
             2i64,
-            "the same for a limb first seen on the quilt after a resolution moved it, mostly a leg the moved quilt now lies beside (1: resolution alone frees 47 of 64 at 1.89 actions per limb instead of 48 at 2.11, but recover.ron's mean score falls from 78.7 to 73.8, the quilt left pinned more often)",
+            "the same for a limb first seen on the quilt after a resolution moved it, mostly a leg the moved quilt now lies beside (1: resolution alone frees 47 of 64 at 1.89 actions per limb instead of 48 at 2.11)",
         )
         .range(1.0, 10.0)
         .param(
