@@ -52,24 +52,6 @@ struct Episode {
     summary: Json,
 }
 
-/// The tree text with every `planner: "…"` set to `planner`.
-fn with_planner(text: &str, planner: &str) -> String {
-    let mut out = String::new();
-    let mut rest = text;
-    while let Some(i) = rest.find("planner: \"") {
-        out.push_str(&rest[..i]);
-        let after = &rest[i + "planner: \"".len()..];
-        let Some(end) = after.find('"') else {
-            out.push_str(&rest[i..]);
-            return out;
-        };
-        let _ = write!(out, "planner: {planner:?}");
-        rest = &after[end + 1..];
-    }
-    out.push_str(rest);
-    out
-}
-
 fn strategies(args: &EvalArgs) -> Result<Vec<Strategy>, String> {
     let trees = if args.trees.is_empty() {
         vec![PathBuf::from("trees/recover.ron")]
@@ -92,7 +74,7 @@ fn strategies(args: &EvalArgs) -> Result<Vec<Strategy>, String> {
             // Written next to the original so relative plugin paths keep working.
             let dir = tree.parent().unwrap_or(Path::new("."));
             let path = dir.join(format!(".eval-{stem}-{p}.ron"));
-            std::fs::write(&path, with_planner(&text, p))
+            std::fs::write(&path, tuck_runtime::tree::with_planner(&text, p))
                 .map_err(|e| format!("{}: {e}", path.display()))?;
             out.push(Strategy {
                 name: format!("{stem}/{p}"),

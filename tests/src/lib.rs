@@ -26,13 +26,14 @@ pub fn recover_with_planner(
 ) -> Option<serde_json::Value> {
     let trees = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../trees");
     let text = std::fs::read_to_string(trees.join("recover.ron")).ok()?;
-    let edited = text
-        .replace(r#"planner: "ga""#, &format!(r#"planner: "{planner}""#))
-        .replace(
-            r#"include: ["resolve.ron"]"#,
-            &format!(r#"include: [{:?}]"#, trees.join("resolve.ron")),
-        );
-    assert_ne!(text, edited, "recover.ron no longer says planner: \"ga\"");
+    let edited = tuck_runtime::tree::with_planner(&text, planner).replace(
+        r#"include: ["resolve.ron"]"#,
+        &format!(r#"include: [{:?}]"#, trees.join("resolve.ron")),
+    );
+    assert!(
+        edited.contains(&format!("planner: {planner:?}")),
+        "recover.ron names no planner to swap"
+    );
     std::fs::create_dir_all(logs).ok()?;
     let tree = logs.join(format!("recover-{planner}.ron"));
     std::fs::write(&tree, edited).ok()?;

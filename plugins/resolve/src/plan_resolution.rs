@@ -149,7 +149,7 @@ impl NodeType for PlanResolution {
 
 impl Node for PlanResolution {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        let mut list: Vec<Interference> = ctx.input("interferences")?;
+        let list: Vec<Interference> = ctx.input("interferences")?;
         if list.is_empty() {
             ctx.log("no interference to resolve");
             return Ok(Status::Failure);
@@ -169,12 +169,9 @@ impl Node for PlanResolution {
         let tried = |tries: &[(Limb, usize)], limb: Limb| {
             tries.iter().find(|t| t.0 == limb).map_or(0, |t| t.1)
         };
-        let spent: Vec<String> = list
-            .iter()
-            .filter(|i| tried(&self.tries, i.limb) >= allowed(i.limb))
-            .map(|i| format!("{:?}", i.limb))
-            .collect();
-        list.retain(|i| tried(&self.tries, i.limb) < allowed(i.limb));
+        let (mut list, spent): (Vec<Interference>, Vec<Interference>) = list
+            .into_iter()
+            .partition(|i| tried(&self.tries, i.limb) < allowed(i.limb));
         // Written every time, so the loop's condition sees the limbs this plan uses up.
         let given_up = |tries: &[(Limb, usize)]| {
             Value::List(
@@ -186,6 +183,7 @@ impl Node for PlanResolution {
             )
         };
         if list.is_empty() {
+            let spent: Vec<String> = spent.iter().map(|i| format!("{:?}", i.limb)).collect();
             ctx.log(&format!(
                 "giving up on {}: its resolutions are spent",
                 spent.join(", ")
@@ -224,19 +222,16 @@ impl Node for PlanResolution {
         } else {
             resolve(&view, target, &self.params)
         };
-        let freed = if together {
-            legs.iter()
-                .map(|l| format!("{:?}", l.limb))
-                .collect::<Vec<_>>()
-                .join("+")
-        } else {
-            format!("{:?}", target.limb)
-        };
         let planned_for: Vec<Limb> = if together {
             legs.iter().map(|l| l.limb).collect()
         } else {
             vec![target.limb]
         };
+        let freed = planned_for
+            .iter()
+            .map(|l| format!("{l:?}"))
+            .collect::<Vec<_>>()
+            .join("+");
         for limb in planned_for {
             match self.tries.iter_mut().find(|t| t.0 == limb) {
                 Some(t) => t.1 += 1,

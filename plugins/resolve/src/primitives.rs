@@ -581,14 +581,18 @@ fn pull_clear(
         let Some(e) = image_dir(d) else { continue };
         let behind = quilt_behind_px(view, &pixels, &limb_set, e) / ppm;
         let length = behind + p.margin_m;
-        let short: f64 = spots(d)
+        // Each grasp spot with its release, clipped to the bed.
+        let moves: Vec<(Vector2<f64>, Vector2<f64>)> = spots(d)
+            .into_iter()
+            .map(|s| (s, clipped(view, s, d, length)))
+            .collect();
+        let short: f64 = moves
             .iter()
-            .map(|&s| length - (clipped(view, s, d, length) - s).norm())
+            .map(|(s, r)| length - (r - s).norm())
             .fold(0.0, f64::max);
-        let near_face = spots(d).iter().any(|&s| {
-            let r = clipped(view, s, d, length);
-            face.iter().any(|f| (r - f).norm() < p.face_clear_m)
-        });
+        let near_face = moves
+            .iter()
+            .any(|(_, r)| face.iter().any(|f| (r - f).norm() < p.face_clear_m));
         let cost = behind
             + p.head_penalty_m * (-d.dot(feet)).max(0.0)
             + 3.0 * short

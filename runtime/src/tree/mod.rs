@@ -7,6 +7,7 @@ pub mod syntax;
 pub use load::{load, parse_header, read_header, validate, RawTree};
 
 use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use syntax::Pos;
 use tuck_api::{Params, Value};
@@ -135,4 +136,23 @@ pub struct LeafSpec {
     pub inputs: BTreeMap<String, Binding>,
     /// Output port → blackboard key.
     pub outputs: BTreeMap<String, String>,
+}
+
+/// Tree-file text with every `planner: "…"` set to `planner`: the one-word edit that swaps a planner,
+/// as `tuck eval --planner` and the scenario tests make it.
+pub fn with_planner(text: &str, planner: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(i) = rest.find("planner: \"") {
+        out.push_str(&rest[..i]);
+        let after = &rest[i + "planner: \"".len()..];
+        let Some(end) = after.find('"') else {
+            out.push_str(&rest[i..]);
+            return out;
+        };
+        let _ = write!(out, "planner: {planner:?}");
+        rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    out
 }
