@@ -167,7 +167,7 @@ fn episode(args: &PerceiveArgs, scenario: &str, seed: u64) -> Result<Outcome, St
     };
     let r = recognize(&frame, &kp, &mut seg, &params).map_err(|e| e.to_string())?;
     let seconds = start.elapsed().as_secs_f64();
-    if std::env::var_os("TUCK_PERCEIVE_DEBUG").is_some() {
+    if args.verbose {
         for ((c, s), l) in r.checks.iter().zip(&r.support).zip(&r.lift) {
             eprintln!(
                 "  {scenario} {seed} {:?} inside {} env {:.2} support {:.2} lift {:?} points {:?}",

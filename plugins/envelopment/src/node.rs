@@ -117,6 +117,16 @@ impl NodeType for RecognizeState {
             "with depth: share of quilt around a limb (not counting the infant) for it to lie on the quilt",
         )
         .range(0.0, 1.0)
+        .param(
+            "both_sides",
+            d.both_sides,
+            "with depth: a limb lies on the quilt only with quilt on two opposite sides of it somewhere along it",
+        )
+        .param(
+            "depth_overrides_inside",
+            d.depth_overrides_inside,
+            "with depth: a limb whose points all lie inside the quilt mask is still checked (depth decides)",
+        )
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -132,6 +142,8 @@ impl NodeType for RecognizeState {
                 min_lift_m: p.get("min_lift_m")?,
                 min_quilt_height_m: p.get("min_quilt_height_m")?,
                 depth_min_support: p.get("depth_min_support")?,
+                both_sides: p.get("both_sides")?,
+                depth_overrides_inside: p.get("depth_overrides_inside")?,
             },
         })
     }

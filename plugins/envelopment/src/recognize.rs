@@ -36,6 +36,14 @@ pub struct RecognizeParams {
     /// With depth, also this share of quilt around the limb: a limb beside the quilt stands as high above
     /// it as one lying on it, but has bed, not quilt, around it.
     pub depth_min_support: f64,
+    /// With depth, also quilt on two opposite sides of the limb somewhere along it (a pair of ring samples
+    /// at twice the limb radius, both quilt). A leg beside the quilt after a sideways pull has quilt on
+    /// one side only, and stands as high above that cloth as a leg lying on it.
+    pub both_sides: bool,
+    /// With depth, case 1 (every point inside the quilt mask) does not exclude a limb: depth tells a limb
+    /// under the quilt (the cloth draped over it, little lift) from one on it whose colours the segmenter
+    /// took for the quilt's.
+    pub depth_overrides_inside: bool,
 }
 
 impl Default for RecognizeParams {
@@ -50,6 +58,8 @@ impl Default for RecognizeParams {
             min_lift_m: 0.027,
             min_quilt_height_m: 0.003,
             depth_min_support: 0.3,
+            both_sides: true,
+            depth_overrides_inside: true,
         }
     }
 }
@@ -143,15 +153,25 @@ pub fn recognize(
                 .fold(0.0, f64::max)
         })
         .collect();
-    let lift: Vec<Option<f64>> = checks
+    let limb_points: Vec<Vec<Point>> = checks
         .iter()
         .map(|c| {
-            let (depth, plane) = plane.as_ref()?;
             c.points
                 .iter()
                 .copied()
                 .chain(along_limb(kp, c.limb, &infant, params))
-                .collect::<Vec<Point>>()
+                .collect()
+        })
+        .collect();
+    let flanked: Vec<bool> = limb_points
+        .iter()
+        .map(|points| quilt_on_both_sides(points, &infant, &quilt, 2.0 * params.limb_radius_px))
+        .collect();
+    let lift: Vec<Option<f64>> = limb_points
+        .iter()
+        .map(|points| {
+            let (depth, plane) = plane.as_ref()?;
+            points
                 .iter()
                 .filter_map(|p| {
                     lift_above_quilt(
@@ -170,7 +190,12 @@ pub fn recognize(
     let negatives: Vec<[f32; 2]> = to_f32(&p_out).into_iter().chain(to_f32(&p_in)).collect();
     let mut interferences = Vec::new();
     for (i, (check, &s)) in checks.iter().zip(&support).enumerate() {
-        if !interferes(check, s, lift[i], plane.is_some(), params) {
+        if !interferes(check, s, lift[i], plane.is_some(), params)
+            || (plane.is_some()
+                && params.both_sides
+                && matches!(check.limb, Limb::LeftLeg | Limb::RightLeg)
+                && !flanked[i])
+        {
             continue;
         }
         let mask = segmenter.segment(
@@ -241,7 +266,7 @@ fn interferes(
     has_depth: bool,
     params: &RecognizeParams,
 ) -> bool {
-    if check.inside_quilt {
+    if check.inside_quilt && !(has_depth && params.depth_overrides_inside) {
         return false;
     }
     if has_depth {
@@ -376,6 +401,26 @@ pub fn quilt_support(points: &[Point], infant: &Mask, quilt: &Mask, radius: f64)
     }
 }
 
+/// Whether some point has quilt on two opposite sides of it: samples at `radius` in opposite directions,
+/// both off the infant and both quilt.
+pub fn quilt_on_both_sides(points: &[Point], infant: &Mask, quilt: &Mask, radius: f64) -> bool {
+    let quilt_at = |q: Point| {
+        q[0] >= 0.0
+            && q[1] >= 0.0
+            && q[0] < f64::from(quilt.width)
+            && q[1] < f64::from(quilt.height)
+            && !inside(infant, q)
+            && inside(quilt, q)
+    };
+    points.iter().any(|p| {
+        (0..12).any(|k| {
+            let a = std::f64::consts::PI * k as f64 / 12.0;
+            let (dx, dy) = (radius * a.cos(), radius * a.sin());
+            quilt_at([p[0] + dx, p[1] + dy]) && quilt_at([p[0] - dx, p[1] - dy])
+        })
+    })
+}
+
 /// The limb's point farthest toward the feet: among its keypoints and the pixels of its mask within
 /// `reach` of them (a mask that leaked onto the body does not count).
 pub fn lowest_point(points: &[Point], mask: &Mask, feet: Point, reach: f64) -> Point {
@@ -429,6 +474,41 @@ mod tests {
             quilt_support(&[[50.0, 50.0]], &everywhere_infant, &left_half, 10.0),
             1.0
         );
+    }
+
+    #[test]
+    fn with_depth_a_limb_inside_the_quilt_mask_that_stands_above_the_quilt_still_interferes() {
+        // The segmenter took the suit for the quilt (case 1), but the limb stands 5 cm above the cloth.
+        let check = LimbCheck {
+            limb: Limb::RightArm,
+            points: vec![[10.0, 10.0]],
+            inside_quilt: true,
+            envelopment: 1.0,
+            interferes: false,
+        };
+        let on = RecognizeParams::default();
+        assert!(interferes(&check, 0.8, Some(0.05), true, &on));
+        assert!(!interferes(&check, 0.8, Some(0.01), true, &on), "draped");
+        assert!(
+            !interferes(&check, 0.8, None, false, &on),
+            "no depth: case 1"
+        );
+        let off = RecognizeParams {
+            depth_overrides_inside: false,
+            ..on
+        };
+        assert!(!interferes(&check, 0.8, Some(0.05), true, &off));
+    }
+
+    #[test]
+    fn a_limb_flanked_by_quilt_on_one_side_only_is_not_on_both_sides() {
+        // A vertical limb at x = 20; the quilt fills the image (left case) or only x > 20 (right case).
+        let infant = mask(40, 40, |x, _| (18..23).contains(&x));
+        let all_quilt = mask(40, 40, |x, _| !(18..23).contains(&x));
+        let right_only = mask(40, 40, |x, _| x >= 23);
+        let limb = [[20.5, 20.5]];
+        assert!(quilt_on_both_sides(&limb, &infant, &all_quilt, 8.0));
+        assert!(!quilt_on_both_sides(&limb, &infant, &right_only, 8.0));
     }
 
     #[test]

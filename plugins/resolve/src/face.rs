@@ -22,7 +22,7 @@ impl NodeType for FaceCovered {
     fn manifest() -> Manifest {
         Manifest::condition(
             "FaceCovered",
-            "Success when quilt lies on the head (within `head_scale` × the nose-to-ear distance of the nose) or the nose and eyes are no longer seen",
+            "Success when quilt lies on the head (within `head_scale` × the nose-to-ear distance of the nose) or the nose is no longer seen",
         )
         .input("keypoints", Ty::Keypoints, "the infant's keypoints (this observation)")
         .input("quilt_mask", Ty::Mask, "the quilt (this observation)")
@@ -67,10 +67,9 @@ impl Node for FaceCovered {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let kp: Keypoints = ctx.input("keypoints")?;
         let quilt: Mask = ctx.input("quilt_mask")?;
-        // Nose and eyes: the quilt hides them first.
-        let hidden = FACE_KEYPOINTS[..3]
-            .iter()
-            .all(|&k| kp.points.get(k).is_none_or(|p| p.score < self.min_score));
+        // The nose is the face's middle: hidden, the quilt is on it (an eye or an ear still showing beside
+        // a fold does not make the face clear).
+        let hidden = kp.points.first().is_none_or(|p| p.score < self.min_score);
         // The head's extent in the image: the farthest face keypoint from the nose (an ear, seen from above).
         let seen: Vec<[f64; 2]> = FACE_KEYPOINTS
             .iter()
@@ -88,7 +87,7 @@ impl Node for FaceCovered {
         };
         if hidden || touching {
             ctx.log(if hidden {
-                "face covered: the nose and eyes are hidden"
+                "face covered: the nose is hidden"
             } else {
                 "face covered: the quilt is on the head"
             });
@@ -342,6 +341,13 @@ mod tests {
             covered(face(0.1), quilt_below(90)),
             Status::Success,
             "nose and eyes hidden"
+        );
+        let mut eye_beside_a_fold = face(1.0);
+        eye_beside_a_fold.points[0].score = 0.1;
+        assert_eq!(
+            covered(eye_beside_a_fold, quilt_below(90)),
+            Status::Success,
+            "the nose hidden, an eye still seen"
         );
     }
 

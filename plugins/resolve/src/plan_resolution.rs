@@ -85,7 +85,9 @@ impl NodeType for PlanResolution {
         .range(1.0, 2.0)
         .param("inset_px", d.inset_px, "grasps this far inside the quilt mask's edge, pixels")
         .range(0.0, 20.0)
-        .param("lift_m", d.lift_m, "gripper altitude while moving")
+        .param("lift_m", d.lift_m, "arms: gripper altitude while moving, metres")
+        .range(0.02, 0.4)
+        .param("leg_lift_m", d.leg_lift_m, "legs: gripper altitude while moving, metres")
         .range(0.02, 0.4)
         .param("speed_mps", d.speed_mps, "gripper speed")
         .range(0.05, 1.0)
@@ -128,6 +130,7 @@ impl NodeType for PlanResolution {
                     _ => LegPull::Toes,
                 },
                 lift_m: p.get("lift_m")?,
+                leg_lift_m: p.get("leg_lift_m")?,
                 margin_m: p.get("margin_m")?,
                 head_penalty_m: p.get("head_penalty_m")?,
                 face_clear_m: p.get("face_clear_m")?,

@@ -79,7 +79,11 @@ pub struct PrimitiveParams {
     pub pull_m: f64,
     /// Lower limb: which way along the leg.
     pub pull: LegPull,
+    /// Upper limb: gripper altitude while moving, metres.
     pub lift_m: f64,
+    /// Lower limb: gripper altitude while moving, metres. Higher than an arm's: a leg presses more cloth
+    /// and a high lift peels the quilt out from under it where a low drag only bunches it.
+    pub leg_lift_m: f64,
     pub speed_mps: f64,
     pub min_score: f32,
     /// Lower limb, `Auto`: the pull goes this far past the quilt that lies behind the leg, metres.
@@ -108,6 +112,7 @@ impl Default for PrimitiveParams {
             pull_m: 0.3,
             pull: LegPull::Auto,
             lift_m: 0.15,
+            leg_lift_m: 0.15,
             speed_mps: 0.3,
             min_score: 0.5,
             margin_m: 0.08,
@@ -258,7 +263,12 @@ fn quilt_near(
     None
 }
 
-fn manipulation(grasp: Vector2<f64>, release: Vector2<f64>, p: &PrimitiveParams) -> Manipulation {
+fn manipulation(
+    grasp: Vector2<f64>,
+    release: Vector2<f64>,
+    lift_m: f64,
+    p: &PrimitiveParams,
+) -> Manipulation {
     Manipulation {
         grasp: Target::World {
             x: grasp.x,
@@ -270,7 +280,7 @@ fn manipulation(grasp: Vector2<f64>, release: Vector2<f64>, p: &PrimitiveParams)
             y: release.y,
             z: 0.0,
         },
-        lift_m: p.lift_m,
+        lift_m,
         speed_mps: p.speed_mps,
     }
 }
@@ -293,7 +303,7 @@ pub fn upper_limb(
             .ok_or(PrimitiveError::NoQuilt(limb.limb))?;
         let to_lowest = (lowest - grasp).dot(&feet).max(0.0);
         let release = clipped(view, grasp, feet, to_lowest + p.overshoot_m);
-        out.push(manipulation(grasp, release, p));
+        out.push(manipulation(grasp, release, p.lift_m, p));
     }
     Ok(out)
 }
@@ -369,7 +379,12 @@ pub fn lower_limb(
         let spot = anchor + side * (sign * p.side_offset_m);
         let grasp = quilt_near(view, spot, &[limb], p.inset_px)
             .ok_or(PrimitiveError::NoQuilt(limb.limb))?;
-        out.push(manipulation(grasp, clipped(view, grasp, pull, p.pull_m), p));
+        out.push(manipulation(
+            grasp,
+            clipped(view, grasp, pull, p.pull_m),
+            p.leg_lift_m,
+            p,
+        ));
     }
     Ok(out)
 }
@@ -607,7 +622,12 @@ fn pull_clear(
         .map(|&spot| {
             let grasp = quilt_near(view, spot, limbs, p.inset_px)
                 .ok_or(PrimitiveError::NoQuilt(first.limb))?;
-            Ok(manipulation(grasp, clipped(view, grasp, d, length), p))
+            Ok(manipulation(
+                grasp,
+                clipped(view, grasp, d, length),
+                p.leg_lift_m,
+                p,
+            ))
         })
         .collect()
 }

@@ -135,3 +135,30 @@ fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
         .expect("PlanResolution writes given_up");
     assert!(given_up.contains("LeftLeg"), "{given_up}");
 }
+
+#[test]
+fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation() {
+    // both_feet seed 0: resolve.ron's 15 cm, two-grasp pull leaves the left leg on the quilt; lifted 40 cm
+    // with one grasp, the quilt comes out from under both legs (9 scenarios × 8 seeds: 56 of 64 freed at
+    // 1.03 manipulations per limb, against 49 at 2.04).
+    let tree = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../trees/resolve_high_lift.ron"
+    );
+    let r = run(
+        std::path::Path::new(tree),
+        "both_feet",
+        0,
+        "resolve_high_lift-both_feet-0",
+    );
+    assert_eq!(
+        r["interferences_initial"],
+        serde_json::json!(["left_leg", "right_leg"]),
+        "{r}"
+    );
+    assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
+    assert_eq!(r["actions"], serde_json::json!(1), "{r}");
+    assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
+    let events = last_run_events("resolve_high_lift-both_feet-0");
+    assert!(events.contains(r#""lift_m":0.4"#), "the legs' lift");
+}

@@ -1,0 +1,100 @@
+//! Which single pick-and-place frees the legs? A random search over grasps near the resting legs,
+//! directions, lengths and lift heights, judged by the simulator's ground truth (no perception).
+//! `cargo run --release -p tuck-sim --example leg_search -- both_feet 0 200`
+use rand::{Rng, SeedableRng};
+use tuck_api::Limb;
+use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
+use tuck_sim::body::Part;
+use tuck_sim::world::World;
+
+fn centre(world: &World, part: Part) -> [f32; 2] {
+    let (lo, hi) = world.body.shape(part).aabb();
+    [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let scenario = args.get(1).map_or("both_feet", |s| s.as_str());
+    let seed: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let candidates: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(200);
+    let sc = tuck_sim::scenario::load(scenario).unwrap();
+    let world = World::from_scenario(&sc, seed, Default::default()).unwrap();
+    let head = centre(&world, Part::Head);
+    let torso = centre(&world, Part::Torso);
+    let feet = {
+        let d = [torso[0] - head[0], torso[1] - head[1]];
+        let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        [d[0] / n, d[1] / n]
+    };
+    let legs: Vec<[f32; 2]> = [
+        Part::LeftShin,
+        Part::RightShin,
+        Part::LeftFoot,
+        Part::RightFoot,
+    ]
+    .iter()
+    .map(|&p| centre(&world, p))
+    .collect();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let n = world.cloth.pos.len();
+    let near: Vec<usize> = (0..n)
+        .filter(|&k| {
+            let p = world.cloth.pos[k];
+            legs.iter()
+                .any(|l| ((p[0] - l[0]).powi(2) + (p[1] - l[1]).powi(2)).sqrt() < 0.25)
+        })
+        .collect();
+    let actions: Vec<(usize, f32, f32, f32)> = (0..candidates)
+        .map(|_| {
+            (
+                near[rng.random_range(0..near.len())],
+                rng.random_range(0.0..std::f32::consts::TAU),
+                rng.random_range(0.1..0.5f32),
+                [0.03f32, 0.15, 0.3][rng.random_range(0..3)],
+            )
+        })
+        .collect();
+    let run = |part: &[(usize, f32, f32, f32)]| -> Vec<(bool, f32, bool, String)> {
+        part.iter()
+            .map(|&(k, a, len, lift)| {
+                let mut w = world.clone();
+                let p = w.cloth.pos[k];
+                let rel = [p[0] + len * a.cos(), p[1] + len * a.sin()];
+                if let Some(g) = w.grasp(p[0], p[1], GRASP_RADIUS_M) {
+                    w.run(pick_place(g, rel, lift, 0.3));
+                }
+                let on = w.limbs_on_quilt();
+                let freed = !on.contains(&Limb::LeftLeg) && !on.contains(&Limb::RightLeg);
+                let c = w.coverage();
+                // Direction relative to the body: along = toward the feet, across = to the infant's side.
+                let along = a.cos() * feet[0] + a.sin() * feet[1];
+                let across = -a.cos() * feet[1] + a.sin() * feet[0];
+                let rel_grasp = [p[0] - torso[0], p[1] - torso[1]];
+                let ga = rel_grasp[0] * feet[0] + rel_grasp[1] * feet[1];
+                let gx = -rel_grasp[0] * feet[1] + rel_grasp[1] * feet[0];
+                let desc = format!(
+                    "grasp (along {ga:+.2}, across {gx:+.2}) dir (along {along:+.2}, across {across:+.2}) len {len:.2} lift {lift:.2}"
+                );
+                (freed, c.score, c.face_covered, desc)
+            })
+            .collect()
+    };
+    let half = actions.len() / 2;
+    let (a, b) = actions.split_at(half);
+    let mut results = std::thread::scope(|s| {
+        let h = s.spawn(|| run(a));
+        let mut r = run(b);
+        r.extend(h.join().unwrap());
+        r
+    });
+    let freed = results.iter().filter(|r| r.0 && !r.2).count();
+    println!(
+        "{scenario} {seed}: start {:.1}, {freed}/{candidates} single actions free both legs",
+        world.coverage().score
+    );
+    results.retain(|r| r.0 && !r.2);
+    results.sort_by(|x, y| y.1.total_cmp(&x.1));
+    for r in results.iter().take(6) {
+        println!("  {:.1} {}", r.1, r.3);
+    }
+}
