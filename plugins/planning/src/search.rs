@@ -82,7 +82,7 @@ pub fn grasps_allowed(plan: &[GridAction], problem: &SpreadingProblem) -> bool {
 }
 
 /// The geometric face rule, independent of any model: every step's displacement (release − grasp, summed
-/// over the plan) applied to the whole quilt as it lies now must leave it off the face cells. A dragged
+/// over the plan) applied to the whole quilt as it lies now must leave it off the face cells, all the way. A dragged
 /// quilt's parts move by at most about the grasp's displacement, so a plan that passes cannot pull cloth
 /// over the face however wrong the model's prediction is; it forbids some safe plans, never an unsafe
 /// rigid pull. (Measured before this rule: GA and PSO plans whose prediction kept the face clear covered it
@@ -108,14 +108,21 @@ pub fn shift_keeps_face_clear(plan: &[GridAction], problem: &SpreadingProblem) -
     };
     let (mut dx, mut dy) = (0.0f32, 0.0f32);
     for a in plan {
-        dx += a[2] - a[0];
-        dy += a[3] - a[1];
-        for q in &quilt {
-            let (c, r) = ((q[0] + dx).round() as i64, (q[1] + dy).round() as i64);
-            if (0..n).contains(&r) && (0..n).contains(&c) && face[(r * n + c) as usize] {
-                return false;
+        let (sx, sy) = (a[2] - a[0], a[3] - a[1]);
+        // The whole way, a cell at a time: cloth beside the face pulled past it sweeps over it.
+        let cells = sx.abs().max(sy.abs()).ceil().max(1.0) as usize;
+        for k in 1..=cells {
+            let t = k as f32 / cells as f32;
+            let (x, y) = (dx + t * sx, dy + t * sy);
+            for q in &quilt {
+                let (c, r) = ((q[0] + x).round() as i64, (q[1] + y).round() as i64);
+                if (0..n).contains(&r) && (0..n).contains(&c) && face[(r * n + c) as usize] {
+                    return false;
+                }
             }
         }
+        dx += sx;
+        dy += sy;
     }
     true
 }
@@ -527,6 +534,11 @@ mod tests {
         ));
         assert!(shift_keeps_face_clear(
             &[[20.0, 40.0, 20.0, 32.0]],
+            &problem
+        ));
+        // A pull that carries the block clear past the face (rows 37..43 → 2..8) sweeps over it.
+        assert!(!shift_keeps_face_clear(
+            &[[20.0, 40.0, 20.0, 5.0]],
             &problem
         ));
         // The evaluator applies it: the unsafe pull scores infinite, the safe one does not.

@@ -94,7 +94,7 @@ impl NodeType for Execute {
         .param(
             "drag_keep_out_m",
             0.03,
-            "with quilt_mask: the quilt moved by a step's displacement stays this far from the face",
+            "with quilt_mask: the quilt moved by a step's displacement stays this far from the face all the way",
         )
         .range(0.0, 0.5)
         .param(

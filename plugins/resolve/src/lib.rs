@@ -8,11 +8,13 @@ mod observe;
 mod plan_resolution;
 pub mod primitives;
 pub mod safety;
+mod tuck_up;
 
 pub use execute::Execute;
 pub use face::{FaceCovered, UncoverFace};
 pub use observe::Observe;
 pub use plan_resolution::PlanResolution;
+pub use tuck_up::TuckUp;
 
 use tuck_api::{RegisterError, Registrar};
 
@@ -22,5 +24,6 @@ pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
     r.node::<PlanResolution>()?;
     r.node::<FaceCovered>()?;
     r.node::<UncoverFace>()?;
+    r.node::<TuckUp>()?;
     Ok(())
 }

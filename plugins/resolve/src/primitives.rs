@@ -171,7 +171,7 @@ fn depth_near(depth: &DepthImage, u: f64, v: f64) -> Option<f64> {
     })
 }
 
-fn world_of(view: &View, p: [f64; 2]) -> Result<Vector2<f64>, PrimitiveError> {
+pub(crate) fn world_of(view: &View, p: [f64; 2]) -> Result<Vector2<f64>, PrimitiveError> {
     let d = depth_near(view.depth, p[0], p[1]).ok_or(PrimitiveError::NoDepth(p[0], p[1]))?;
     let w = pixel_to_world(view.camera, p[0], p[1], d);
     Ok(Vector2::new(w.x, w.y))

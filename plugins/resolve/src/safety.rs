@@ -107,7 +107,7 @@ impl QuiltFootprint {
 }
 
 /// The model-free drag rule: the whole quilt moved rigidly by the manipulation's displacement must stay
-/// `keep_out` from the face. A dragged quilt's parts move by about the grasp's displacement at most, so a
+/// `keep_out` from the face, all the way (see [`drag_clearance`]). A dragged quilt's parts move by about the grasp's displacement at most, so a
 /// pull toward the head that passes this cannot put cloth on the face.
 pub fn check_drag(
     envelope: &SafetyEnvelope,
@@ -121,11 +121,7 @@ pub fn check_drag(
         target_xy(&m.release, &envelope.workspace),
     );
     let (dx, dy) = (r.0 - g.0, r.1 - g.1);
-    let distance = quilt
-        .points
-        .iter()
-        .map(|p| face.distance(p[0] + dx, p[1] + dy))
-        .fold(f64::INFINITY, f64::min);
+    let distance = drag_clearance(quilt, face, dx, dy);
     if distance < keep_out {
         return Err(Violation::DragsQuiltOverFace {
             dx,
@@ -135,6 +131,24 @@ pub fn check_drag(
         });
     }
     Ok(())
+}
+
+/// How close the quilt, moved rigidly by (dx, dy), comes to the face on the way: the least distance over
+/// the quilt's points, centimetre by centimetre along the displacement (cloth beside the nose pulled past
+/// the head sweeps over the face even though it ends clear of it).
+pub fn drag_clearance(quilt: &QuiltFootprint, face: &FaceRegion, dx: f64, dy: f64) -> f64 {
+    let steps = ((dx * dx + dy * dy).sqrt() / 0.01)
+        .ceil()
+        .clamp(1.0, 1000.0) as u32;
+    (1..=steps)
+        .map(|k| f64::from(k) / f64::from(steps))
+        .flat_map(|t| {
+            quilt
+                .points
+                .iter()
+                .map(move |p| face.distance(p[0] + t * dx, p[1] + t * dy))
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Where a target lies in the world, (x, y) metres.
@@ -361,6 +375,11 @@ mod tests {
         let e = check_drag(&env, &pull(0.13), &quilt, &face, 0.03).unwrap_err();
         assert!(e.to_string().contains("would drag the quilt"), "{e}");
         assert!(check_drag(&env, &pull(-0.3), &quilt, &face, 0.03).is_ok());
+        // Ending 18 cm beyond the face does not make a pull safe: the quilt sweeps over it on the way.
+        assert!(
+            check_drag(&env, &pull(0.5), &quilt, &face, 0.03).is_err(),
+            "swept over the face"
+        );
     }
 
     #[test]
