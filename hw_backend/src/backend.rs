@@ -501,7 +501,9 @@ impl ZenohBackend {
             .get(self.keys.twin_truth())
             .payload(protocol::encode(&TruthRequest { seq }))
             .consolidation(ConsolidationMode::None)
-            .timeout(self.settings.frame_timeout)
+            // Ground truth is the twin's, for reports and tests, and no safety hangs on it: a twin busy
+            // rendering gets at least 2 s, whatever a short camera timeout says.
+            .timeout(self.settings.frame_timeout.max(Duration::from_secs(2)))
             .wait()
             .map_err(|e| BackendError::LinkDown(format!("cannot ask for ground truth: {e}")))?;
         let Ok(reply) = replies.recv() else {
