@@ -36,9 +36,10 @@ pub struct RecognizeParams {
     /// With depth, also this share of quilt around the limb: a limb beside the quilt stands as high above
     /// it as one lying on it, but has bed, not quilt, around it.
     pub depth_min_support: f64,
-    /// With depth, also quilt on two opposite sides of the limb somewhere along it (a pair of ring samples
-    /// at twice the limb radius, both quilt). A leg beside the quilt after a sideways pull has quilt on
-    /// one side only, and stands as high above that cloth as a leg lying on it.
+    /// With depth, a leg also needs quilt on two opposite sides of it somewhere along it (a pair of ring
+    /// samples at twice the limb radius, both quilt). A leg beside the quilt after a sideways pull has
+    /// quilt on one side only, and stands as high above that cloth as a leg lying on it. Not for arms:
+    /// an arm on the quilt beside the torso has the infant on one side, and recall fell.
     pub both_sides: bool,
     /// With depth, case 1 (every point inside the quilt mask) does not exclude a limb: depth tells a limb
     /// under the quilt (the cloth draped over it, little lift) from one on it whose colours the segmenter
@@ -190,12 +191,7 @@ pub fn recognize(
     let negatives: Vec<[f32; 2]> = to_f32(&p_out).into_iter().chain(to_f32(&p_in)).collect();
     let mut interferences = Vec::new();
     for (i, (check, &s)) in checks.iter().zip(&support).enumerate() {
-        if !interferes(check, s, lift[i], plane.is_some(), params)
-            || (plane.is_some()
-                && params.both_sides
-                && matches!(check.limb, Limb::LeftLeg | Limb::RightLeg)
-                && !flanked[i])
-        {
+        if !interferes(check, s, lift[i], flanked[i], plane.is_some(), params) {
             continue;
         }
         let mask = segmenter.segment(
@@ -258,11 +254,13 @@ fn along_limb(kp: &Keypoints, limb: Limb, infant: &Mask, params: &RecognizeParam
 }
 
 /// The decision per limb: case 1 excludes; then the hull test and the local cue (depth when the frame has
-/// it, else the quilt around the limb).
+/// it, else the quilt around the limb). `flanked`: quilt on two opposite sides of the limb (see
+/// [`RecognizeParams::both_sides`]).
 fn interferes(
     check: &LimbCheck,
     support: f64,
     lift: Option<f64>,
+    flanked: bool,
     has_depth: bool,
     params: &RecognizeParams,
 ) -> bool {
@@ -270,9 +268,11 @@ fn interferes(
         return false;
     }
     if has_depth {
+        let leg = matches!(check.limb, Limb::LeftLeg | Limb::RightLeg);
         check.envelopment >= params.depth_envelopment_threshold
             && lift.is_some_and(|l| l >= params.min_lift_m)
             && support >= params.depth_min_support
+            && (flanked || !(params.both_sides && leg))
     } else {
         check.envelopment >= params.envelopment_threshold && support >= params.min_support
     }
@@ -487,17 +487,20 @@ mod tests {
             interferes: false,
         };
         let on = RecognizeParams::default();
-        assert!(interferes(&check, 0.8, Some(0.05), true, &on));
-        assert!(!interferes(&check, 0.8, Some(0.01), true, &on), "draped");
+        assert!(interferes(&check, 0.8, Some(0.05), true, true, &on));
         assert!(
-            !interferes(&check, 0.8, None, false, &on),
+            !interferes(&check, 0.8, Some(0.01), true, true, &on),
+            "draped"
+        );
+        assert!(
+            !interferes(&check, 0.8, None, true, false, &on),
             "no depth: case 1"
         );
         let off = RecognizeParams {
             depth_overrides_inside: false,
             ..on
         };
-        assert!(!interferes(&check, 0.8, Some(0.05), true, &off));
+        assert!(!interferes(&check, 0.8, Some(0.05), true, true, &off));
     }
 
     #[test]

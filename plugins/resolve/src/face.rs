@@ -5,11 +5,12 @@
 
 use crate::geometry::pixel_to_world;
 use crate::primitives::feet_direction;
-use crate::primitives::View;
+use crate::primitives::{world_move, Scene};
 use crate::safety::{depth_at, FACE_KEYPOINTS};
+use nalgebra::Vector2;
 use tuck_api::{
-    Camera, Context, DepthImage, Keypoints, Manifest, Manipulation, Mask, Node, NodeError,
-    NodeResult, NodeType, Params, Plan, Status, Target, Ty, Value, Workspace,
+    Camera, Context, DepthImage, Keypoints, Manifest, Mask, Node, NodeError, NodeResult, NodeType,
+    Params, Plan, Status, Ty, Value,
 };
 
 /// Success when the face is covered or about to be.
@@ -102,7 +103,7 @@ const GRASP_REACH_M: f64 = 0.03;
 
 /// Whether the quilt mask has a pixel within `reach` metres of world point `at` (projected at mattress
 /// height: the quilt is thin).
-fn quilt_within(quilt: &Mask, camera: &Camera, at: (f64, f64), reach: f64) -> bool {
+pub(crate) fn quilt_within(quilt: &Mask, camera: &Camera, at: (f64, f64), reach: f64) -> bool {
     let Some((u, v, depth)) =
         crate::geometry::world_to_pixel(camera, nalgebra::Point3::new(at.0, at.1, 0.0))
     else {
@@ -185,20 +186,10 @@ impl NodeType for UncoverFace {
 
 impl Node for UncoverFace {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        let kp: Keypoints = ctx.input("keypoints")?;
-        let depth: DepthImage = ctx.input("depth")?;
-        let camera: Camera = ctx.input("camera")?;
-        let quilt: Mask = ctx.input("quilt_mask")?;
-        let infant: Mask = ctx.input("infant_mask")?;
-        let workspace: Workspace = ctx.input("workspace")?;
-        let view = View {
-            camera: &camera,
-            depth: &depth,
-            keypoints: &kp,
-            quilt: &quilt,
-            infant: &infant,
-            workspace: &workspace,
-        };
+        let scene = Scene::read(ctx)?;
+        let view = scene.view();
+        let (kp, depth, camera, quilt) =
+            (&scene.keypoints, &scene.depth, &scene.camera, &scene.quilt);
         let Ok(feet) = feet_direction(&view, 0.3) else {
             ctx.log("no body axis: cannot tell which way is off the face");
             return Ok(Status::Failure);
@@ -213,19 +204,19 @@ impl Node for UncoverFace {
             return Ok(Status::Failure);
         };
         let (u, v) = (f64::from(nose.x), f64::from(nose.y));
-        let d = depth_at(&depth, u, v).unwrap_or(1.0);
-        let n = pixel_to_world(&camera, u, v, d);
+        let d = depth_at(depth, u, v).unwrap_or(1.0);
+        let n = pixel_to_world(camera, u, v, d);
         // The spot `below_m` down the body from the nose, where the quilt's top edge usually is; when the
         // quilt is not there (it lies beside the head), the quilt nearest the face at least `below_m` from
         // the nose and not above it — grasping bare mattress would leave the face as it is.
         let below = (n.x + feet.x * self.below_m, n.y + feet.y * self.below_m);
-        let grasp = if quilt_within(&quilt, &camera, below, GRASP_REACH_M) {
+        let grasp = if quilt_within(quilt, camera, below, GRASP_REACH_M) {
             below
         } else {
             nearest_quilt(
-                &quilt,
-                &depth,
-                &camera,
+                quilt,
+                depth,
+                camera,
                 [n.x, n.y],
                 [feet.x, feet.y],
                 self.below_m,
@@ -239,20 +230,12 @@ impl Node for UncoverFace {
         ctx.output(
             "plan",
             Value::Plan(Plan {
-                steps: vec![Manipulation {
-                    grasp: Target::World {
-                        x: grasp.0,
-                        y: grasp.1,
-                        z: 0.0,
-                    },
-                    release: Target::World {
-                        x: release.0,
-                        y: release.1,
-                        z: 0.0,
-                    },
-                    lift_m: self.lift_m,
-                    speed_mps: 0.2,
-                }],
+                steps: vec![world_move(
+                    Vector2::new(grasp.0, grasp.1),
+                    Vector2::new(release.0, release.1),
+                    self.lift_m,
+                    0.2,
+                )],
             }),
         )?;
         Ok(Status::Success)
@@ -262,6 +245,7 @@ impl Node for UncoverFace {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_scene::{camera, flat_depth, quilt};
     use std::collections::BTreeMap;
     use tuck_api::{Backend, ForwardModel, Keypoint};
 
@@ -353,53 +337,18 @@ mod tests {
 
     #[test]
     fn the_uncover_grasp_is_the_quilt_nearest_the_face_outside_the_keep_out_and_never_above_it() {
-        let camera = Camera {
-            width: 640,
-            height: 480,
-            fx: 520.0,
-            fy: 520.0,
-            cx: 320.0,
-            cy: 240.0,
-            world_from_camera: [
-                [1.0, 0.0, 0.0, 0.0],
-                [0.0, -1.0, 0.0, 0.0],
-                [0.0, 0.0, -1.0, 1.15],
-                [0.0, 0.0, 0.0, 1.0],
-            ],
-        };
-        let depth = DepthImage {
-            width: 640,
-            height: 480,
-            data: vec![1.15; 640 * 480],
-        };
-        // World (x, y) → pixel at mattress height: u = 320 + 520 x / 1.15, v = 240 − 520 y / 1.15.
-        let px = |x: f64, y: f64| (320.0 + 520.0 * x / 1.15, 240.0 - 520.0 * y / 1.15);
-        let mut quilt = Mask {
-            width: 640,
-            height: 480,
-            data: vec![0; 640 * 480],
-        };
-        let mut paint = |x0: f64, y0: f64, x1: f64, y1: f64| {
-            let ((u0, v0), (u1, v1)) = (px(x0, y1), px(x1, y0));
-            for v in v0 as usize..v1 as usize {
-                for u in u0 as usize..u1 as usize {
-                    quilt.data[v * 640 + u] = 1;
-                }
-            }
-        };
-        paint(-0.05, 0.28, 0.05, 0.33); // above the head: never pulled toward the feet from there
-        paint(0.08, 0.10, 0.16, 0.20); // beside the chest
+        let (camera, depth) = (camera(), flat_depth());
+        let quilt = quilt(&[
+            (-0.05, 0.28, 0.05, 0.33), // above the head: never pulled toward the feet from there
+            (0.08, 0.10, 0.16, 0.20),  // beside the chest
+        ]);
         let nose = [0.0, 0.25];
         let (x, y) = nearest_quilt(&quilt, &depth, &camera, nose, [0.0, -1.0], 0.07).unwrap();
         let r = ((x - nose[0]).powi(2) + (y - nose[1]).powi(2)).sqrt();
         assert!((0.07..0.12).contains(&r), "({x:.3}, {y:.3}) at {r:.3} m");
         assert!(y <= nose[1] && x >= 0.079, "({x:.3}, {y:.3})");
         // Nothing within reach: the caller falls back to the spot below the face.
-        let bare = Mask {
-            width: 640,
-            height: 480,
-            data: vec![0; 640 * 480],
-        };
+        let bare = crate::test_scene::quilt(&[]);
         assert!(nearest_quilt(&bare, &depth, &camera, nose, [0.0, -1.0], 0.07).is_none());
     }
 }

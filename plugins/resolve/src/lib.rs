@@ -8,6 +8,8 @@ mod observe;
 mod plan_resolution;
 pub mod primitives;
 pub mod safety;
+#[cfg(test)]
+mod test_scene;
 mod tuck_up;
 
 pub use execute::Execute;

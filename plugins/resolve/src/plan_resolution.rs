@@ -1,9 +1,9 @@
 //! The `PlanResolution` node: the primitive for one detected interference, as a plan for `Execute`.
 
-use crate::primitives::{lower_limbs_together, resolve, LegPull, PrimitiveParams, View};
+use crate::primitives::{lower_limbs_together, resolve, LegPull, PrimitiveParams, Scene};
 use tuck_api::{
-    Camera, Context, DepthImage, Interference, Keypoints, Limb, Manifest, Mask, Node, NodeError,
-    NodeResult, NodeType, Params, Plan, Status, Ty, Value, Workspace,
+    Context, Interference, Limb, Manifest, Node, NodeError, NodeResult, NodeType, Params, Plan,
+    Status, Ty, Value,
 };
 
 pub struct PlanResolution {
@@ -198,22 +198,8 @@ impl Node for PlanResolution {
         } else {
             list.sort_by_key(|i| i.limb.is_upper());
         }
-        let (keypoints, depth, camera, quilt, infant): (Keypoints, DepthImage, Camera, Mask, Mask) = (
-            ctx.input("keypoints")?,
-            ctx.input("depth")?,
-            ctx.input("camera")?,
-            ctx.input("quilt_mask")?,
-            ctx.input("infant_mask")?,
-        );
-        let workspace: Workspace = ctx.input("workspace")?;
-        let view = View {
-            camera: &camera,
-            depth: &depth,
-            keypoints: &keypoints,
-            quilt: &quilt,
-            infant: &infant,
-            workspace: &workspace,
-        };
+        let scene = Scene::read(ctx)?;
+        let view = scene.view();
         let target = &list[0];
         let legs: Vec<&Interference> = list.iter().filter(|i| !i.limb.is_upper()).collect();
         let together = self.legs_together

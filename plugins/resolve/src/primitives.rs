@@ -28,7 +28,8 @@ use crate::geometry::pixel_to_world;
 use crate::safety::depth_at;
 use nalgebra::Vector2;
 use tuck_api::{
-    Camera, DepthImage, Interference, Keypoints, Limb, Manipulation, Mask, Target, Workspace,
+    Camera, Context, DepthImage, Interference, Keypoints, Limb, Manipulation, Mask, NodeError,
+    Target, Workspace,
 };
 
 /// What the primitives look at.
@@ -40,6 +41,64 @@ pub struct View<'a> {
     pub infant: &'a Mask,
     /// The bed: releases are kept this far inside it (a pull is shortened at the edge).
     pub workspace: &'a Workspace,
+}
+
+/// One observation as the world-action nodes read it from their ports (`keypoints`, `depth`, `camera`,
+/// `quilt_mask`, `infant_mask`, `workspace`); [`Scene::view`] lends it to the primitives.
+pub struct Scene {
+    pub keypoints: Keypoints,
+    pub depth: DepthImage,
+    pub camera: Camera,
+    pub quilt: Mask,
+    pub infant: Mask,
+    pub workspace: Workspace,
+}
+
+impl Scene {
+    pub fn read(ctx: &dyn Context) -> Result<Scene, NodeError> {
+        Ok(Scene {
+            keypoints: ctx.input("keypoints")?,
+            depth: ctx.input("depth")?,
+            camera: ctx.input("camera")?,
+            quilt: ctx.input("quilt_mask")?,
+            infant: ctx.input("infant_mask")?,
+            workspace: ctx.input("workspace")?,
+        })
+    }
+
+    pub fn view(&self) -> View<'_> {
+        View {
+            camera: &self.camera,
+            depth: &self.depth,
+            keypoints: &self.keypoints,
+            quilt: &self.quilt,
+            infant: &self.infant,
+            workspace: &self.workspace,
+        }
+    }
+}
+
+/// A pick-and-place between two world points on the mattress.
+pub fn world_move(
+    grasp: Vector2<f64>,
+    release: Vector2<f64>,
+    lift_m: f64,
+    speed_mps: f64,
+) -> Manipulation {
+    Manipulation {
+        grasp: Target::World {
+            x: grasp.x,
+            y: grasp.y,
+            z: 0.0,
+        },
+        release: Target::World {
+            x: release.x,
+            y: release.y,
+            z: 0.0,
+        },
+        lift_m,
+        speed_mps,
+    }
 }
 
 /// Leg pulls lean toward the head at most this much (the cosine with the head direction): across the body
@@ -269,20 +328,7 @@ fn manipulation(
     lift_m: f64,
     p: &PrimitiveParams,
 ) -> Manipulation {
-    Manipulation {
-        grasp: Target::World {
-            x: grasp.x,
-            y: grasp.y,
-            z: 0.0,
-        },
-        release: Target::World {
-            x: release.x,
-            y: release.y,
-            z: 0.0,
-        },
-        lift_m,
-        speed_mps: p.speed_mps,
-    }
+    world_move(grasp, release, lift_m, p.speed_mps)
 }
 
 /// The upper-limb primitive: two drags, one on each side of the arm, from beside its lower end to past its

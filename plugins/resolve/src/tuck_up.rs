@@ -2,13 +2,12 @@
 //! notes that its randomly collected transitions never hold this fine phase, and the EM*D predictions are
 //! least reliable there; a pull from the edge itself needs no model.
 
-use crate::geometry::world_to_pixel;
-use crate::primitives::{feet_direction, world_of, View};
+use crate::face::quilt_within;
+use crate::primitives::{feet_direction, world_move, world_of, Scene, View};
 use crate::safety::{drag_clearance, FaceRegion, QuiltFootprint};
-use nalgebra::{Point3, Vector2};
+use nalgebra::Vector2;
 use tuck_api::{
-    Camera, Context, DepthImage, Keypoints, Manifest, Manipulation, Mask, Node, NodeResult,
-    NodeType, Params, Plan, Status, Target, Ty, Value, Workspace,
+    Camera, Context, Manifest, Mask, Node, NodeResult, NodeType, Params, Plan, Status, Ty, Value,
 };
 
 pub struct TuckUp {
@@ -68,16 +67,7 @@ impl NodeType for TuckUp {
 
 /// Whether the quilt mask holds the pixel under world spot `q` (at mattress height: the quilt is thin).
 fn quilt_at(quilt: &Mask, camera: &Camera, q: Vector2<f64>) -> bool {
-    let Some((u, v, _)) = world_to_pixel(camera, Point3::new(q.x, q.y, 0.0)) else {
-        return false;
-    };
-    if u < 0.0 || v < 0.0 || u >= f64::from(quilt.width) || v >= f64::from(quilt.height) {
-        return false;
-    }
-    quilt
-        .data
-        .get(v as usize * quilt.width as usize + u as usize)
-        == Some(&1)
+    quilt_within(quilt, camera, (q.x, q.y), 0.0)
 }
 
 /// The pull that brings the top edge up to its line, or why there is none.
@@ -168,22 +158,9 @@ pub fn tuck_up(
 
 impl Node for TuckUp {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        let kp: Keypoints = ctx.input("keypoints")?;
-        let depth: DepthImage = ctx.input("depth")?;
-        let camera: Camera = ctx.input("camera")?;
-        let quilt: Mask = ctx.input("quilt_mask")?;
-        let infant: Mask = ctx.input("infant_mask")?;
-        let workspace: Workspace = ctx.input("workspace")?;
-        let view = View {
-            camera: &camera,
-            depth: &depth,
-            keypoints: &kp,
-            quilt: &quilt,
-            infant: &infant,
-            workspace: &workspace,
-        };
+        let scene = Scene::read(ctx)?;
         match tuck_up(
-            &view,
+            &scene.view(),
             self.below_shoulders_m,
             self.min_gap_m,
             self.grip_m,
@@ -197,20 +174,7 @@ impl Node for TuckUp {
                 ctx.output(
                     "plan",
                     Value::Plan(Plan {
-                        steps: vec![Manipulation {
-                            grasp: Target::World {
-                                x: grasp.x,
-                                y: grasp.y,
-                                z: 0.0,
-                            },
-                            release: Target::World {
-                                x: release.x,
-                                y: release.y,
-                                z: 0.0,
-                            },
-                            lift_m: self.lift_m,
-                            speed_mps: 0.2,
-                        }],
+                        steps: vec![world_move(grasp, release, self.lift_m, 0.2)],
                     }),
                 )?;
                 Ok(Status::Success)
@@ -226,48 +190,8 @@ impl Node for TuckUp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tuck_api::Keypoint;
-
-    /// A camera 1.15 m above the mattress looking down: world (x, y) → pixel (320 + 520 x / 1.15,
-    /// 240 − 520 y / 1.15).
-    fn camera() -> Camera {
-        Camera {
-            width: 640,
-            height: 480,
-            fx: 520.0,
-            fy: 520.0,
-            cx: 320.0,
-            cy: 240.0,
-            world_from_camera: [
-                [1.0, 0.0, 0.0, 0.0],
-                [0.0, -1.0, 0.0, 0.0],
-                [0.0, 0.0, -1.0, 1.15],
-                [0.0, 0.0, 0.0, 1.0],
-            ],
-        }
-    }
-
-    fn px(x: f64, y: f64) -> (f64, f64) {
-        (320.0 + 520.0 * x / 1.15, 240.0 - 520.0 * y / 1.15)
-    }
-
-    /// Quilt over the world rectangles given as (x0, y0, x1, y1).
-    fn quilt(rects: &[(f64, f64, f64, f64)]) -> Mask {
-        let mut m = Mask {
-            width: 640,
-            height: 480,
-            data: vec![0; 640 * 480],
-        };
-        for &(x0, y0, x1, y1) in rects {
-            let ((u0, v0), (u1, v1)) = (px(x0, y1), px(x1, y0));
-            for v in v0 as usize..v1 as usize {
-                for u in u0 as usize..u1 as usize {
-                    m.data[v * 640 + u] = 1;
-                }
-            }
-        }
-        m
-    }
+    use crate::test_scene::{camera, flat_depth, px, quilt};
+    use tuck_api::{Keypoint, Keypoints, Workspace};
 
     /// Head up (+y): nose at y 0.25, shoulders at 0.15, hips at −0.05.
     fn infant() -> Keypoints {
@@ -300,11 +224,7 @@ mod tests {
 
     fn plan(quilt_mask: &Mask) -> Result<(Vector2<f64>, Vector2<f64>), String> {
         let (cam, kp) = (camera(), infant());
-        let depth = DepthImage {
-            width: 640,
-            height: 480,
-            data: vec![1.15; 640 * 480],
-        };
+        let depth = flat_depth();
         let infant_mask = quilt(&[]);
         let workspace = Workspace {
             center_x: 0.0,
