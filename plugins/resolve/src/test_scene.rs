@@ -1,0 +1,54 @@
+//! Test fixtures: a camera 1.15 m above a flat mattress looking straight down, and quilt masks painted
+//! in world coordinates.
+
+use tuck_api::{Camera, DepthImage, Mask};
+
+/// World (x, y) → pixel (320 + 520 x / 1.15, 240 − 520 y / 1.15) at mattress height.
+pub fn camera() -> Camera {
+    Camera {
+        width: 640,
+        height: 480,
+        fx: 520.0,
+        fy: 520.0,
+        cx: 320.0,
+        cy: 240.0,
+        world_from_camera: [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0, 1.15],
+            [0.0, 0.0, 0.0, 1.0],
+        ],
+    }
+}
+
+/// The bare mattress everywhere.
+pub fn flat_depth() -> DepthImage {
+    DepthImage {
+        width: 640,
+        height: 480,
+        data: vec![1.15; 640 * 480],
+    }
+}
+
+/// The pixel world (x, y) at mattress height projects to.
+pub fn px(x: f64, y: f64) -> (f64, f64) {
+    (320.0 + 520.0 * x / 1.15, 240.0 - 520.0 * y / 1.15)
+}
+
+/// Quilt over the world rectangles given as (x0, y0, x1, y1).
+pub fn quilt(rects: &[(f64, f64, f64, f64)]) -> Mask {
+    let mut m = Mask {
+        width: 640,
+        height: 480,
+        data: vec![0; 640 * 480],
+    };
+    for &(x0, y0, x1, y1) in rects {
+        let ((u0, v0), (u1, v1)) = (px(x0, y1), px(x1, y0));
+        for v in v0 as usize..v1 as usize {
+            for u in u0 as usize..u1 as usize {
+                m.data[v * 640 + u] = 1;
+            }
+        }
+    }
+    m
+}
