@@ -21,9 +21,12 @@ pub struct EvalArgs {
     /// `all` or a comma-separated list of scenarios.
     #[arg(long, default_value = "all")]
     scenarios: String,
-    /// Seeds 0..N per scenario.
+    /// Seeds per scenario: FIRST..FIRST+N.
     #[arg(long, default_value_t = 3)]
     seeds: u64,
+    /// The first seed (held-out seeds for settings tuned on 0..N).
+    #[arg(long, default_value_t = 0)]
+    first_seed: u64,
     /// Planners to compare (repeatable): each replaces every `planner: "…"` of the tree.
     #[arg(long = "planner")]
     planners: Vec<String>,
@@ -373,7 +376,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     let mut jobs = Vec::new();
     for st in &strategies {
         for sc in &scenarios {
-            for seed in 0..args.seeds.max(1) {
+            for seed in args.first_seed..args.first_seed.saturating_add(args.seeds.max(1)) {
                 jobs.push((st.clone(), sc.clone(), seed));
             }
         }

@@ -51,6 +51,13 @@ pub struct PerceiveArgs {
     /// Without depth: quilt support a limb needs (0: the hull test alone, as in the paper).
     #[arg(long, default_value_t = RecognizeParams::default().min_support)]
     min_support: f64,
+    /// With depth: quilt flat against a limb's outline (at most this high, metres) counts as tucked
+    /// under its side (0: off).
+    #[arg(long, default_value_t = RecognizeParams::default().edge_contact_m)]
+    edge_contact: f64,
+    /// Places along the limb that must show such a touch.
+    #[arg(long, default_value_t = RecognizeParams::default().edge_contact_samples)]
+    edge_contact_samples: usize,
     /// Without the depth image (colour only).
     #[arg(long)]
     no_depth: bool,
@@ -163,14 +170,22 @@ fn episode(args: &PerceiveArgs, scenario: &str, seed: u64) -> Result<Outcome, St
         envelopment_threshold: args.threshold,
         min_support: args.min_support,
         min_lift_m: args.min_lift,
+        edge_contact_m: args.edge_contact,
+        edge_contact_samples: args.edge_contact_samples,
         ..RecognizeParams::default()
     };
     let r = recognize(&frame, &kp, &mut seg, &params).map_err(|e| e.to_string())?;
     let seconds = start.elapsed().as_secs_f64();
     if args.verbose {
-        for ((c, s), l) in r.checks.iter().zip(&r.support).zip(&r.lift) {
+        for (((c, s), l), e) in r
+            .checks
+            .iter()
+            .zip(&r.support)
+            .zip(&r.lift)
+            .zip(&r.edge_contacts)
+        {
             eprintln!(
-                "  {scenario} {seed} {:?} inside {} env {:.2} support {:.2} lift {:?} points {:?}",
+                "  {scenario} {seed} {:?} inside {} env {:.2} support {:.2} lift {:?} edge contacts {e} points {:?}",
                 c.limb, c.inside_quilt, c.envelopment, s, l, c.points
             );
         }

@@ -127,6 +127,18 @@ impl NodeType for RecognizeState {
             d.depth_overrides_inside,
             "with depth: a limb whose points all lie inside the quilt mask is still checked (depth decides)",
         )
+        .param(
+            "edge_contact_m",
+            d.edge_contact_m,
+            "with depth: a limb also interferes where the quilt touches its outline at most this high above the mattress (its edge tucked under the limb's side); 0 turns it off",
+        )
+        .range(0.0, 0.1)
+        .param(
+            "edge_contact_samples",
+            d.edge_contact_samples as i64,
+            "with depth: places along the limb (every limb_radius_px) that must show such a touch",
+        )
+        .range(1.0, 64.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -144,6 +156,8 @@ impl NodeType for RecognizeState {
                 depth_min_support: p.get("depth_min_support")?,
                 both_sides: p.get("both_sides")?,
                 depth_overrides_inside: p.get("depth_overrides_inside")?,
+                edge_contact_m: p.get("edge_contact_m")?,
+                edge_contact_samples: p.get::<i64>("edge_contact_samples")?.max(1) as usize,
             },
         })
     }

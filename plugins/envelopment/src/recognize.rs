@@ -45,6 +45,13 @@ pub struct RecognizeParams {
     /// under the quilt (the cloth draped over it, little lift) from one on it whose colours the segmenter
     /// took for the quilt's.
     pub depth_overrides_inside: bool,
+    /// With depth, a limb also interferes when the quilt touches its visible outline at mattress level
+    /// (at most this high above the mattress, metres) in at least `edge_contact_samples` places along
+    /// its bones: the quilt's edge tucked under the limb's side. The camera cannot see under the limb,
+    /// but cloth flat on the mattress right against it runs under it. 0 turns it off.
+    pub edge_contact_m: f64,
+    /// See `edge_contact_m`.
+    pub edge_contact_samples: usize,
 }
 
 impl Default for RecognizeParams {
@@ -61,6 +68,8 @@ impl Default for RecognizeParams {
             depth_min_support: 0.3,
             both_sides: true,
             depth_overrides_inside: true,
+            edge_contact_m: 0.0,
+            edge_contact_samples: 2,
         }
     }
 }
@@ -78,6 +87,9 @@ pub struct Recognition {
     pub support: Vec<f64>,
     /// Per check, how far the limb stands above the quilt around it, metres (`None` without depth).
     pub lift: Vec<Option<f64>>,
+    /// Per check, the places along the limb where the quilt touches its outline at mattress level (see
+    /// [`RecognizeParams::edge_contact_m`]; 0 without depth).
+    pub edge_contacts: Vec<usize>,
     pub interferences: Vec<Interference>,
 }
 
@@ -187,11 +199,22 @@ pub fn recognize(
                 .reduce(f64::max)
         })
         .collect();
+    let edge_contacts: Vec<usize> = checks
+        .iter()
+        .map(|c| match &plane {
+            Some((depth, plane)) if params.edge_contact_m > 0.0 => {
+                edge_contacts(kp, c.limb, &infant, &quilt, depth, plane, params)
+            }
+            _ => 0,
+        })
+        .collect();
     let (_, feet) = body_axis(kp, params.min_score).ok_or(RecognizeError::NoBodyAxis)?;
     let negatives: Vec<[f32; 2]> = to_f32(&p_out).into_iter().chain(to_f32(&p_in)).collect();
     let mut interferences = Vec::new();
     for (i, (check, &s)) in checks.iter().zip(&support).enumerate() {
-        if !interferes(check, s, lift[i], flanked[i], plane.is_some(), params) {
+        let touched =
+            params.edge_contact_m > 0.0 && edge_contacts[i] >= params.edge_contact_samples.max(1);
+        if !touched && !interferes(check, s, lift[i], flanked[i], plane.is_some(), params) {
             continue;
         }
         let mask = segmenter.segment(
@@ -218,8 +241,71 @@ pub fn recognize(
         checks,
         support,
         lift,
+        edge_contacts,
         interferences,
     })
+}
+
+/// The bones a limb's side is walked along: upper arm, forearm, hand; thigh, shin, foot (hidden ends at
+/// the model's guesses).
+fn limb_bones(limb: Limb) -> &'static [(usize, usize)] {
+    match limb {
+        Limb::LeftArm => &[(5, 7), (7, 9), (9, 100)],
+        Limb::RightArm => &[(6, 8), (8, 10), (10, 121)],
+        Limb::LeftLeg => &[(11, 13), (13, 15), (15, 17)],
+        Limb::RightLeg => &[(12, 14), (14, 16), (16, 20)],
+    }
+}
+
+/// How many places along the limb's bones (every `limb_radius_px`, where the limb itself is seen) have
+/// the quilt against the limb's outline on either side, lying flat on the mattress (at most
+/// `edge_contact_m` high). Walks out from the bone, square to it, to the first pixel off the infant; the
+/// quilt must be there or within two pixels beyond (the masks' edges need not meet).
+fn edge_contacts(
+    kp: &Keypoints,
+    limb: Limb,
+    infant: &Mask,
+    quilt: &Mask,
+    depth: &DepthImage,
+    plane: &SupportPlane,
+    params: &RecognizeParams,
+) -> usize {
+    let step = params.limb_radius_px.max(2.0);
+    let reach = (2.0 * params.limb_radius_px).ceil() as usize;
+    let low_quilt = |q: Point| {
+        inside(quilt, q)
+            && !inside(infant, q)
+            && height_at(depth, plane, q).is_some_and(|h| h <= params.edge_contact_m)
+    };
+    let mut count = 0;
+    for &(a, b) in limb_bones(limb) {
+        let (Some(a), Some(b)) = (kp.seen(a, f32::MIN_POSITIVE), kp.seen(b, f32::MIN_POSITIVE))
+        else {
+            continue;
+        };
+        let length = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        if length < 1.0 {
+            continue;
+        }
+        let normal = [-(b[1] - a[1]) / length, (b[0] - a[0]) / length];
+        let n = (length / step).ceil().clamp(1.0, 64.0) as usize;
+        for k in 0..n {
+            let t = (k as f64 + 0.5) / n as f64;
+            let p = [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t];
+            if !inside(infant, p) || inside(quilt, p) {
+                continue;
+            }
+            let touched = [1.0, -1.0].iter().any(|&side| {
+                let at = |d: f64| [p[0] + side * normal[0] * d, p[1] + side * normal[1] * d];
+                let Some(edge) = (1..=reach).find(|&d| !inside(infant, at(d as f64))) else {
+                    return false;
+                };
+                (edge..edge + 3).any(|d| low_quilt(at(d as f64)))
+            });
+            count += usize::from(touched);
+        }
+    }
+    count
 }
 
 /// Extra places to measure a limb's lift: along its bones (elbow → wrist → hand, knee → ankle → toes)
@@ -512,6 +598,60 @@ mod tests {
         let limb = [[20.5, 20.5]];
         assert!(quilt_on_both_sides(&limb, &infant, &all_quilt, 8.0));
         assert!(!quilt_on_both_sides(&limb, &infant, &right_only, 8.0));
+    }
+
+    #[test]
+    fn quilt_flat_against_a_limbs_side_is_an_edge_contact_but_not_raised_or_apart() {
+        // A left leg along x = 20 (hip, knee, ankle, toe keypoints), 7 px wide, on a mattress 1 m from
+        // the camera; the quilt beside it on its right.
+        use tuck_api::Keypoint;
+        let mut points = vec![
+            Keypoint {
+                x: 0.0,
+                y: 0.0,
+                score: 0.0
+            };
+            133
+        ];
+        for (k, y) in [(11, 5.0), (13, 20.0), (15, 40.0), (17, 55.0)] {
+            points[k] = Keypoint {
+                x: 20.5,
+                y,
+                score: 1.0,
+            };
+        }
+        let kp = Keypoints { points };
+        let infant = mask(60, 60, |x, _| (17..24).contains(&x));
+        let plane = SupportPlane {
+            a: 0.0,
+            b: 0.0,
+            c: 1.0,
+        };
+        let params = RecognizeParams {
+            edge_contact_m: 0.01,
+            limb_radius_px: 4.0,
+            ..RecognizeParams::default()
+        };
+        let contacts = |quilt_from: u32, quilt_height: f32| {
+            let quilt = mask(60, 60, |x, _| x >= quilt_from);
+            let depth = DepthImage {
+                width: 60,
+                height: 60,
+                data: (0..3600)
+                    .map(|i| {
+                        if i % 60 >= quilt_from {
+                            1.0 - quilt_height
+                        } else {
+                            1.0
+                        }
+                    })
+                    .collect(),
+            };
+            edge_contacts(&kp, Limb::LeftLeg, &infant, &quilt, &depth, &plane, &params)
+        };
+        assert!(contacts(24, 0.005) >= 10, "flat against the leg");
+        assert_eq!(contacts(24, 0.03), 0, "raised: draped over the leg's side");
+        assert_eq!(contacts(30, 0.005), 0, "a gap of mattress between");
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub struct PlanResolution {
     params: PrimitiveParams,
     arms_first: bool,
     legs_together: bool,
+    arms_together: bool,
     max_tries: usize,
     max_tries_new: usize,
     /// The limbs of the first list this node was given: the interferences the episode began with.
@@ -83,6 +84,12 @@ impl NodeType for PlanResolution {
         .range(0.01, 0.2)
         .param("grasps", d.grasps as i64, "legs, auto: one grasp in front of the leg, or two")
         .range(1.0, 2.0)
+        .param(
+            "arm_grasps",
+            d.arm_grasps as i64,
+            "arms: two drags, one each side of the arm (the paper's), or one in front of its lowest point as long as the quilt behind it plus margin_m",
+        )
+        .range(1.0, 2.0)
         .param("inset_px", d.inset_px, "grasps this far inside the quilt mask's edge, pixels")
         .range(0.0, 20.0)
         .param("lift_m", d.lift_m, "arms: gripper altitude while moving, metres")
@@ -114,6 +121,11 @@ impl NodeType for PlanResolution {
             true,
             "legs, auto: when both legs lie on the quilt, one pull clears it from under both",
         )
+        .param(
+            "arms_together",
+            false,
+            "when both arms lie on the quilt, one plan drags it from under both (each arm's drags, one after the other)",
+        )
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -137,11 +149,13 @@ impl NodeType for PlanResolution {
                 tube_m: p.get("tube_m")?,
                 inset_px: p.get("inset_px")?,
                 grasps: p.get::<i64>("grasps")?.clamp(1, 2) as usize,
+                arm_grasps: p.get::<i64>("arm_grasps")?.clamp(1, 2) as usize,
                 speed_mps: p.get("speed_mps")?,
                 ..PrimitiveParams::default()
             },
             arms_first: p.get::<String>("first")? == "arms",
             legs_together: p.get("legs_together")?,
+            arms_together: p.get("arms_together")?,
             max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
             max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
             first_seen: None,
@@ -206,13 +220,22 @@ impl Node for PlanResolution {
             && !target.limb.is_upper()
             && legs.len() > 1
             && self.params.pull == LegPull::Auto;
+        let arms: Vec<&Interference> = list.iter().filter(|i| i.limb.is_upper()).collect();
+        let arms_together = self.arms_together && target.limb.is_upper() && arms.len() > 1;
         let planned = if together {
             lower_limbs_together(&view, &legs, &self.params)
+        } else if arms_together {
+            arms.iter()
+                .map(|arm| resolve(&view, arm, &self.params))
+                .collect::<Result<Vec<_>, _>>()
+                .map(|plans| plans.concat())
         } else {
             resolve(&view, target, &self.params)
         };
         let planned_for: Vec<Limb> = if together {
             legs.iter().map(|l| l.limb).collect()
+        } else if arms_together {
+            arms.iter().map(|l| l.limb).collect()
         } else {
             vec![target.limb]
         };

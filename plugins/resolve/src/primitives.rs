@@ -160,6 +160,9 @@ pub struct PrimitiveParams {
     pub inset_px: i64,
     /// Lower limb, `Auto`: one grasp (in front of the leg's middle) or two.
     pub grasps: usize,
+    /// Upper limb: two drags, one on each side of the arm (the paper's), or one in front of the arm's
+    /// lowest point, as long as the quilt behind the arm plus `margin_m`.
+    pub arm_grasps: usize,
 }
 
 impl Default for PrimitiveParams {
@@ -180,6 +183,7 @@ impl Default for PrimitiveParams {
             tube_m: 0.05,
             inset_px: 3,
             grasps: 2,
+            arm_grasps: 2,
         }
     }
 }
@@ -339,6 +343,16 @@ pub fn upper_limb(
     p: &PrimitiveParams,
 ) -> Result<Vec<Manipulation>, PrimitiveError> {
     let feet = feet_direction(view, p.min_score)?;
+    if p.arm_grasps < 2 {
+        // One drag: the two drags beside the arm pull the same cloth, and after the first the second
+        // grasp mostly finds no quilt where it was.
+        let single = PrimitiveParams {
+            grasps: 1,
+            leg_lift_m: p.lift_m,
+            ..p.clone()
+        };
+        return pull_clear(view, &[limb], &single, &feet, Some(feet));
+    }
     let side = Vector2::new(-feet.y, feet.x);
     let lowest = world_of(view, [f64::from(limb.lowest[0]), f64::from(limb.lowest[1])])?;
     let anchor = lowest - feet * p.grasp_back_m;
@@ -402,7 +416,7 @@ pub fn lower_limb(
         _ => points.iter().sum::<Vector2<f64>>() / points.len() as f64,
     };
     let pull = match p.pull {
-        LegPull::Auto => return pull_clear(view, &[limb], p, &feet),
+        LegPull::Auto => return pull_clear(view, &[limb], p, &feet, None),
         LegPull::Toes => along,
         LegPull::Head => -along,
         LegPull::Outward => {
@@ -569,6 +583,7 @@ fn pull_clear(
     limbs: &[&Interference],
     p: &PrimitiveParams,
     feet: &Vector2<f64>,
+    only: Option<Vector2<f64>>,
 ) -> Result<Vec<Manipulation>, PrimitiveError> {
     let Some(first) = limbs.first() else {
         return Err(PrimitiveError::NoBodyAxis);
@@ -632,9 +647,16 @@ fn pull_clear(
         .filter_map(|q| world_of(view, q).ok())
         .collect();
     let mut best: Option<(f64, Vector2<f64>, f64)> = None;
-    for k in 0..16 {
-        let angle = f64::from(k) * std::f64::consts::PI / 8.0;
-        let d = Vector2::new(angle.cos(), angle.sin());
+    let directions: Vec<Vector2<f64>> = match only {
+        Some(d) => vec![d],
+        None => (0..16)
+            .map(|k| {
+                let angle = f64::from(k) * std::f64::consts::PI / 8.0;
+                Vector2::new(angle.cos(), angle.sin())
+            })
+            .collect(),
+    };
+    for d in directions {
         // Never toward the head: the cloth dragged that way ends on the face.
         if d.dot(feet) < -MAX_HEADWARD {
             continue;
@@ -687,7 +709,7 @@ pub fn lower_limbs_together(
     p: &PrimitiveParams,
 ) -> Result<Vec<Manipulation>, PrimitiveError> {
     let feet = feet_direction(view, p.min_score)?;
-    pull_clear(view, legs, p, &feet)
+    pull_clear(view, legs, p, &feet, None)
 }
 
 /// The primitive for the limb's class.

@@ -139,8 +139,8 @@ fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
 #[test]
 fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation() {
     // both_feet seed 0: resolve.ron's 15 cm, two-grasp pull leaves the left leg on the quilt; lifted 40 cm
-    // with one grasp, the quilt comes out from under both legs (9 scenarios × 8 seeds: 56 of 64 freed at
-    // 1.03 manipulations per limb, against 49 at 2.04).
+    // with one grasp, the quilt comes out from under both legs (8 interference scenarios × 16 seeds:
+    // 105 of 128 freed at 0.91 manipulations per limb, against 88 at 1.90).
     let tree = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../trees/resolve_high_lift.ron"
@@ -161,4 +161,36 @@ fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation()
     assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
     let events = last_run_events("resolve_high_lift-both_feet-0");
     assert!(events.contains(r#""lift_m":0.4"#), "the legs' lift");
+}
+
+#[test]
+fn both_arms_seen_get_one_drag_each_in_one_plan() {
+    // both_arms seed 3: with one drag per arm planned one arm at a time, the left arm's drag pulled the
+    // quilt down past both hands but left its edge under the right hand, where it went unseen (the
+    // loop ended). Planned together, the right arm gets its own drag (8 interference scenarios × 16
+    // seeds: both_arms freed in 13 of 16, against 11 one arm at a time and 9 with the paper's paired
+    // drags, whose second grasp mostly found no quilt left where the first had pulled it from).
+    let tree = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../trees/resolve_high_lift.ron"
+    );
+    let r = run(
+        std::path::Path::new(tree),
+        "both_arms",
+        3,
+        "resolve_high_lift-both_arms-3",
+    );
+    assert_eq!(
+        r["interferences_initial"],
+        serde_json::json!(["left_arm", "right_arm"]),
+        "{r}"
+    );
+    assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
+    assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
+    assert_eq!(r["actions"], serde_json::json!(2), "{r}");
+    let events = last_run_events("resolve_high_lift-both_arms-3");
+    assert!(
+        events.contains("LeftArm+RightArm: 2 manipulations"),
+        "one plan, one drag per arm"
+    );
 }
