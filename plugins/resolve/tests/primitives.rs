@@ -16,6 +16,20 @@ fn resolve(scenario: &str, seed: u64) -> serde_json::Value {
     )
 }
 
+/// One episode of `trees/resolve_high_lift.ron`, logged in `runs/resolve_high_lift-SCENARIO-SEED`.
+fn high_lift(scenario: &str, seed: u64) -> serde_json::Value {
+    let tree = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../trees/resolve_high_lift.ron"
+    );
+    run(
+        std::path::Path::new(tree),
+        scenario,
+        seed,
+        &format!("resolve_high_lift-{scenario}-{seed}"),
+    )
+}
+
 /// One episode of `tree`, logged in `runs/LOG`.
 fn run(tree: &std::path::Path, scenario: &str, seed: u64, log: &str) -> serde_json::Value {
     let mut c = RunConfig::new(tree);
@@ -42,6 +56,12 @@ fn last_run_events(name: &str) -> String {
 
 fn assert_freed(scenario: &str, seed: u64, limbs: &[&str], max_actions: i64) -> serde_json::Value {
     let r = resolve(scenario, seed);
+    assert_result_freed(&r, limbs, max_actions);
+    r
+}
+
+/// `limbs` lay on the quilt at the start, none at the end, the face uncovered, in 1..=max_actions.
+fn assert_result_freed(r: &serde_json::Value, limbs: &[&str], max_actions: i64) {
     assert_eq!(r["interferences_initial"], serde_json::json!(limbs), "{r}");
     assert_eq!(
         r["interferences_final"],
@@ -54,7 +74,6 @@ fn assert_freed(scenario: &str, seed: u64, limbs: &[&str], max_actions: i64) -> 
         (1..=max_actions).contains(&actions),
         "{actions} manipulations: {r}"
     );
-    r
 }
 
 #[test]
@@ -141,24 +160,8 @@ fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation()
     // both_feet seed 0: resolve.ron's 15 cm, two-grasp pull leaves the left leg on the quilt; lifted 40 cm
     // with one grasp, the quilt comes out from under both legs (8 interference scenarios × 16 seeds:
     // 105 of 128 freed at 0.91 manipulations per limb, against 88 at 1.90).
-    let tree = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../trees/resolve_high_lift.ron"
-    );
-    let r = run(
-        std::path::Path::new(tree),
-        "both_feet",
-        0,
-        "resolve_high_lift-both_feet-0",
-    );
-    assert_eq!(
-        r["interferences_initial"],
-        serde_json::json!(["left_leg", "right_leg"]),
-        "{r}"
-    );
-    assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
-    assert_eq!(r["actions"], serde_json::json!(1), "{r}");
-    assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
+    let r = high_lift("both_feet", 0);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
     let events = last_run_events("resolve_high_lift-both_feet-0");
     assert!(events.contains(r#""lift_m":0.4"#), "the legs' lift");
 }
@@ -170,24 +173,9 @@ fn both_arms_seen_get_one_drag_each_in_one_plan() {
     // loop ended). Planned together, the right arm gets its own drag (8 interference scenarios × 16
     // seeds: both_arms freed in 13 of 16, against 11 one arm at a time and 9 with the paper's paired
     // drags, whose second grasp mostly found no quilt left where the first had pulled it from).
-    let tree = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../trees/resolve_high_lift.ron"
-    );
-    let r = run(
-        std::path::Path::new(tree),
-        "both_arms",
-        3,
-        "resolve_high_lift-both_arms-3",
-    );
-    assert_eq!(
-        r["interferences_initial"],
-        serde_json::json!(["left_arm", "right_arm"]),
-        "{r}"
-    );
-    assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
-    assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
-    assert_eq!(r["actions"], serde_json::json!(2), "{r}");
+    let r = high_lift("both_arms", 3);
+    assert_result_freed(&r, &["left_arm", "right_arm"], 2);
+    assert_eq!(r["actions"], serde_json::json!(2), "one drag per arm: {r}");
     let events = last_run_events("resolve_high_lift-both_arms-3");
     assert!(
         events.contains("LeftArm+RightArm: 2 manipulations"),
