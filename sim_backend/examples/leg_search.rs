@@ -1,6 +1,7 @@
 //! Which single pick-and-place frees the legs? A random search over grasps near the resting legs,
 //! directions, lengths and lift heights, judged by the simulator's ground truth (no perception).
-//! `cargo run --release -p tuck-sim --example leg_search -- both_feet 0 200`
+//! `cargo run --release -p tuck-sim --example leg_search -- both_feet 0 200 [GX,GY,RX,RY,LIFT…]`: the
+//! optional pick-and-places (world metres) are applied first, to search from the state a run left.
 use rand::{Rng, SeedableRng};
 use tuck_api::Limb;
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
@@ -18,7 +19,18 @@ fn main() {
     let seed: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0);
     let candidates: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(200);
     let sc = tuck_sim::scenario::load(scenario).unwrap();
-    let world = World::from_scenario(&sc, seed, Default::default()).unwrap();
+    let mut world = World::from_scenario(&sc, seed, Default::default()).unwrap();
+    for step in args.iter().skip(4) {
+        let v: Vec<f32> = step.split(',').filter_map(|x| x.parse().ok()).collect();
+        let [gx, gy, rx, ry, lift] = v[..] else {
+            eprintln!("a prefix step is GX,GY,RX,RY,LIFT: {step}");
+            std::process::exit(2);
+        };
+        if let Some(g) = world.grasp(gx, gy, GRASP_RADIUS_M) {
+            world.run(pick_place(g, [rx, ry], lift, 0.3));
+        }
+    }
+    println!("start: {:?} on the quilt", world.quilt_under_parts());
     let head = centre(&world, Part::Head);
     let torso = centre(&world, Part::Torso);
     let feet = {

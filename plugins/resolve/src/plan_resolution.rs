@@ -11,6 +11,7 @@ pub struct PlanResolution {
     arms_first: bool,
     legs_together: bool,
     arms_together: bool,
+    retry_leg_lift_m: f64,
     max_tries: usize,
     max_tries_new: usize,
     /// The limbs of the first list this node was given: the interferences the episode began with.
@@ -96,6 +97,12 @@ impl NodeType for PlanResolution {
         .range(0.02, 0.4)
         .param("leg_lift_m", d.leg_lift_m, "legs: gripper altitude while moving, metres")
         .range(0.02, 0.4)
+        .param(
+            "retry_leg_lift_m",
+            0.0,
+            "legs: the altitude for a leg's later tries (0: leg_lift_m)",
+        )
+        .range(0.0, 0.4)
         .param("speed_mps", d.speed_mps, "gripper speed")
         .range(0.05, 1.0)
         .param(
@@ -156,6 +163,7 @@ impl NodeType for PlanResolution {
             arms_first: p.get::<String>("first")? == "arms",
             legs_together: p.get("legs_together")?,
             arms_together: p.get("arms_together")?,
+            retry_leg_lift_m: p.get("retry_leg_lift_m")?,
             max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
             max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
             first_seen: None,
@@ -222,15 +230,26 @@ impl Node for PlanResolution {
             && self.params.pull == LegPull::Auto;
         let arms: Vec<&Interference> = list.iter().filter(|i| i.limb.is_upper()).collect();
         let arms_together = self.arms_together && target.limb.is_upper() && arms.len() > 1;
+        let retry = !target.limb.is_upper()
+            && self.retry_leg_lift_m > 0.0
+            && tried(&self.tries, target.limb) > 0;
+        let params = if retry {
+            PrimitiveParams {
+                leg_lift_m: self.retry_leg_lift_m,
+                ..self.params.clone()
+            }
+        } else {
+            self.params.clone()
+        };
         let planned = if together {
-            lower_limbs_together(&view, &legs, &self.params)
+            lower_limbs_together(&view, &legs, &params)
         } else if arms_together {
             arms.iter()
                 .map(|arm| resolve(&view, arm, &self.params))
                 .collect::<Result<Vec<_>, _>>()
                 .map(|plans| plans.concat())
         } else {
-            resolve(&view, target, &self.params)
+            resolve(&view, target, &params)
         };
         let planned_for: Vec<Limb> = if together {
             legs.iter().map(|l| l.limb).collect()
