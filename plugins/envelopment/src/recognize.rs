@@ -313,12 +313,8 @@ fn edge_contacts(
 /// forearm lying on the quilt's edge may show only its wrist as a keypoint, and the quilt bunched against
 /// it there; halfway down the forearm it stands clear.
 fn along_limb(kp: &Keypoints, limb: Limb, infant: &Mask, params: &RecognizeParams) -> Vec<Point> {
-    let bones: &[(usize, usize)] = match limb {
-        Limb::LeftArm => &[(7, 9), (9, 100)],
-        Limb::RightArm => &[(8, 10), (10, 121)],
-        Limb::LeftLeg => &[(13, 15), (15, 17)],
-        Limb::RightLeg => &[(14, 16), (16, 20)],
-    };
+    // Elbow → wrist → hand, knee → ankle → toes.
+    let bones = &limb_bones(limb)[1..];
     let step = params.limb_radius_px.max(2.0);
     let mut out = Vec::new();
     for &(a, b) in bones {
