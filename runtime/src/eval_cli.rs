@@ -112,6 +112,59 @@ fn success(s: &Json) -> bool {
     number(&s["score"]) >= 100.0 && s["face_covered"] == false
 }
 
+/// The Wilson score interval (95 %) of `k` successes in `n`: what a rate measured on a few dozen
+/// episodes can still be. Single pulls are close to chance (a grasp 0.1 mm away changes what is left
+/// under a foot), so two strategies are only told apart when their intervals separate.
+fn wilson95(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (z, n, p) = (1.96f64, n as f64, k as f64 / n as f64);
+    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / (1.0 + z * z / n);
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// Interference resolution over some episodes, by ground truth: those with a limb on the quilt at the
+/// start, how many of them end with none, and the actions per limb that was on it.
+struct Resolution {
+    episodes: usize,
+    freed: usize,
+    actions: f64,
+    limbs: usize,
+}
+
+fn resolution<'a>(rows: impl IntoIterator<Item = &'a Episode>) -> Resolution {
+    let count = |j: &Json| j.as_array().map_or(0, Vec::len);
+    let mut r = Resolution {
+        episodes: 0,
+        freed: 0,
+        actions: 0.0,
+        limbs: 0,
+    };
+    for e in rows {
+        let initial = count(&e.summary["interferences_initial"]);
+        if initial == 0 {
+            continue;
+        }
+        r.episodes += 1;
+        r.freed += usize::from(count(&e.summary["interferences_final"]) == 0);
+        r.actions += number(&e.summary["actions"]);
+        r.limbs += initial;
+    }
+    r
+}
+
+impl Resolution {
+    fn per_limb(&self) -> f64 {
+        if self.limbs == 0 {
+            f64::NAN
+        } else {
+            self.actions / self.limbs as f64
+        }
+    }
+}
+
 const COLOURS: [[u8; 3]; 6] = [BLUE, RED, GREEN, MAGENTA, CYAN, YELLOW];
 
 fn blank(width: u32, height: u32) -> Canvas {
@@ -513,6 +566,33 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             );
         }
     }
+    // Interference resolution by ground truth (episodes that started with a limb on the quilt).
+    md.push_str("\n| scenario | strategy | episodes with interference | freed | freed 95% interval | actions per limb |\n|---|---|---|---|---|---|\n");
+    for sc in scenarios.iter().map(Some).chain([None]) {
+        for st in &strategies {
+            let r = resolution(
+                episodes
+                    .iter()
+                    .filter(|e| e.strategy == st.name && sc.is_none_or(|sc| &e.scenario == sc)),
+            );
+            if r.episodes == 0 {
+                continue;
+            }
+            let (lo, hi) = wilson95(r.freed, r.episodes);
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {}/{} | {:.0}–{:.0}% | {:.2} |",
+                sc.map_or("**all**", |s| s.as_str()),
+                st.name,
+                r.episodes,
+                r.freed,
+                r.episodes,
+                100.0 * lo,
+                100.0 * hi,
+                r.per_limb()
+            );
+        }
+    }
     md.push_str("\nPlots: `score_over_steps.png` (mean score after each action), `strategies.png` (mean final score); legend in the plot.\n");
     write("results.md", &md)?;
     // Plots.
@@ -556,9 +636,18 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     plot_score_over_steps(&args.out.join("score_over_steps.png"), &curves)?;
     plot_strategies(&args.out.join("strategies.png"), &bars)?;
     let n = episodes.len();
+    let successes = episodes.iter().filter(|e| success(&e.summary)).count();
+    let r = resolution(&episodes);
+    let (success_lo, success_hi) = wilson95(successes, n);
+    let (freed_lo, freed_hi) = wilson95(r.freed, r.episodes);
     let summary = json!({
         "episodes": n,
-        "success_rate": episodes.iter().filter(|e| success(&e.summary)).count() as f64 / n.max(1) as f64,
+        "success_rate": successes as f64 / n.max(1) as f64,
+        "success_ci95": [success_lo, success_hi],
+        "interference_episodes": r.episodes,
+        "freed_rate": r.freed as f64 / r.episodes.max(1) as f64,
+        "freed_ci95": [freed_lo, freed_hi],
+        "actions_per_limb": r.per_limb(),
         "mean_score": mean(&episodes.iter().map(|e| number(&e.summary["score"])).collect::<Vec<_>>()),
         "face_violations": episodes.iter().filter(|e| e.summary["face_covered"] == true).count(),
         "mean_actions": mean(&episodes.iter().map(|e| number(&e.summary["actions"])).collect::<Vec<_>>()),
@@ -703,6 +792,44 @@ mod tests {
             .map(|k| (format!("a_rather_long_tree_name/planner{k}"), 100.0))
             .collect();
         assert_layout(&draw_strategies(&many));
+    }
+
+    #[test]
+    fn the_wilson_interval_brackets_the_rate_and_narrows_with_more_episodes() {
+        let (lo, hi) = wilson95(82, 100);
+        assert!(lo < 0.82 && 0.82 < hi, "{lo} {hi}");
+        assert!(
+            (lo - 0.733).abs() < 0.005 && (hi - 0.883).abs() < 0.005,
+            "{lo} {hi}"
+        );
+        let (lo4, hi4) = wilson95(328, 400);
+        assert!(hi4 - lo4 < (hi - lo) * 0.6);
+        assert_eq!(wilson95(0, 0), (0.0, 1.0));
+        let (lo0, hi0) = wilson95(0, 10);
+        let (lo10, hi10) = wilson95(10, 10);
+        assert!(lo0.abs() < 1e-12 && (hi10 - 1.0).abs() < 1e-12);
+        assert!(
+            hi0 > 0.2 && lo10 < 0.8,
+            "none or all of 10 still leaves room: {hi0} {lo10}"
+        );
+    }
+
+    #[test]
+    fn resolution_counts_only_episodes_that_started_with_an_interference() {
+        let episode = |initial: &[&str], last: &[&str], actions: i64| Episode {
+            strategy: "t".into(),
+            scenario: "s".into(),
+            seed: 0,
+            summary: json!({"interferences_initial": initial, "interferences_final": last, "actions": actions}),
+        };
+        let rows = [
+            episode(&["left_leg", "right_leg"], &[], 2),
+            episode(&["left_arm"], &["left_arm"], 3),
+            episode(&[], &[], 5),
+        ];
+        let r = resolution(&rows);
+        assert_eq!((r.episodes, r.freed, r.limbs), (2, 1, 3));
+        assert!((r.per_limb() - 5.0 / 3.0).abs() < 1e-12);
     }
 
     #[test]
