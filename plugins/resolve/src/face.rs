@@ -157,16 +157,10 @@ pub struct UncoverFace {
 
 impl NodeType for UncoverFace {
     fn manifest() -> Manifest {
-        Manifest::action(
+        Scene::inputs(Manifest::action(
             "UncoverFace",
             "grasps the quilt `below_m` below the face (outside the grasp keep-out) and pulls it `pull_m` toward the feet",
-        )
-        .input("keypoints", Ty::Keypoints, "the infant's keypoints")
-        .input("depth", Ty::Depth, "depth image")
-        .input("camera", Ty::Camera, "the camera")
-        .input("quilt_mask", Ty::Mask, "the quilt")
-        .input("infant_mask", Ty::Mask, "the infant")
-        .input("workspace", Ty::Workspace, "the bed")
+        ))
         .output("plan", Ty::Plan, "one manipulation")
         .param("below_m", 0.07, "grasp this far below the face along the body")
         .range(0.05, 0.3)

@@ -23,17 +23,13 @@ pub struct PlanResolution {
 impl NodeType for PlanResolution {
     fn manifest() -> Manifest {
         let d = PrimitiveParams::default();
-        Manifest::action(
-            "PlanResolution",
-            "the paper's primitive for one interference (upper limb: drag both sides of the arm downwards past its lowest point; lower limb: pull the quilt out from under the leg the way with the least quilt behind it)",
+        Scene::inputs(
+            Manifest::action(
+                "PlanResolution",
+                "the paper's primitive for one interference (upper limb: drag both sides of the arm downwards past its lowest point; lower limb: pull the quilt out from under the leg the way with the least quilt behind it)",
+            )
+            .input("interferences", Ty::Interferences, "RecognizeState's list"),
         )
-        .input("interferences", Ty::Interferences, "RecognizeState's list")
-        .input("keypoints", Ty::Keypoints, "the infant's keypoints")
-        .input("depth", Ty::Depth, "depth image")
-        .input("camera", Ty::Camera, "the camera")
-        .input("quilt_mask", Ty::Mask, "the quilt")
-        .input("infant_mask", Ty::Mask, "the infant")
-        .input("workspace", Ty::Workspace, "the bed (releases stay on it)")
         .output("plan", Ty::Plan, "the manipulations, world coordinates")
         .output("limb", Ty::Text, "the limb the plan frees")
         .output(
@@ -245,7 +241,7 @@ impl Node for PlanResolution {
             lower_limbs_together(&view, &legs, &params)
         } else if arms_together {
             arms.iter()
-                .map(|arm| resolve(&view, arm, &self.params))
+                .map(|arm| resolve(&view, arm, &params))
                 .collect::<Result<Vec<_>, _>>()
                 .map(|plans| plans.concat())
         } else {

@@ -28,8 +28,8 @@ use crate::geometry::pixel_to_world;
 use crate::safety::depth_at;
 use nalgebra::Vector2;
 use tuck_api::{
-    Camera, Context, DepthImage, Interference, Keypoints, Limb, Manipulation, Mask, NodeError,
-    Target, Workspace,
+    Camera, Context, DepthImage, Interference, Keypoints, Limb, Manifest, Manipulation, Mask,
+    NodeError, Target, Ty, Workspace,
 };
 
 /// What the primitives look at.
@@ -55,6 +55,16 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Declares the input ports [`Scene::read`] reads.
+    pub fn inputs(m: Manifest) -> Manifest {
+        m.input("keypoints", Ty::Keypoints, "the infant's keypoints")
+            .input("depth", Ty::Depth, "depth image")
+            .input("camera", Ty::Camera, "the camera")
+            .input("quilt_mask", Ty::Mask, "the quilt")
+            .input("infant_mask", Ty::Mask, "the infant")
+            .input("workspace", Ty::Workspace, "the bed (releases stay on it)")
+    }
+
     pub fn read(ctx: &dyn Context) -> Result<Scene, NodeError> {
         Ok(Scene {
             keypoints: ctx.input("keypoints")?,

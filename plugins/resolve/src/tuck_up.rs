@@ -20,16 +20,10 @@ pub struct TuckUp {
 
 impl NodeType for TuckUp {
     fn manifest() -> Manifest {
-        Manifest::action(
+        Scene::inputs(Manifest::action(
             "TuckUp",
             "when the quilt's top edge, in some lane up the body between (and just beyond) the shoulders, lies more than `min_gap_m` below the line `below_shoulders_m` under the shoulders, grasps it `grip_m` inside the edge and pulls it up to that line; Failure when the edge is there already or no quilt lies on the hips' line",
-        )
-        .input("keypoints", Ty::Keypoints, "the infant's keypoints")
-        .input("depth", Ty::Depth, "depth image")
-        .input("camera", Ty::Camera, "the camera")
-        .input("quilt_mask", Ty::Mask, "the quilt")
-        .input("infant_mask", Ty::Mask, "the infant")
-        .input("workspace", Ty::Workspace, "the bed")
+        ))
         .output("plan", Ty::Plan, "one manipulation")
         .param(
             "below_shoulders_m",
