@@ -218,6 +218,11 @@ impl NodeType for HasInterferences {
             Ty::List,
             "limbs (names, as PlanResolution's `given_up`) not to count",
         )
+        .optional_input(
+            "also",
+            Ty::Interferences,
+            "further interferences to count, each limb once (PlanResolution's `pending`)",
+        )
         .param("min_count", 1, "how many count as yes")
         .range(1.0, 4.0)
     }
@@ -232,6 +237,12 @@ impl NodeType for HasInterferences {
 impl Node for HasInterferences {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let mut list: Vec<Interference> = ctx.input("interferences")?;
+        let also: Vec<Interference> = ctx.optional_input("also")?.unwrap_or_default();
+        for extra in also {
+            if !list.iter().any(|i| i.limb == extra.limb) {
+                list.push(extra);
+            }
+        }
         let except: Vec<Value> = ctx.optional_input("except")?.unwrap_or_default();
         list.retain(|i| !except.contains(&Value::Text(format!("{:?}", i.limb))));
         Ok(if list.len() >= self.min_count {

@@ -11,6 +11,7 @@ pub struct PlanResolution {
     arms_first: bool,
     legs_together: bool,
     arms_together: bool,
+    keep_seen: bool,
     retry_leg_lift_m: f64,
     max_tries: usize,
     max_tries_new: usize,
@@ -18,6 +19,8 @@ pub struct PlanResolution {
     first_seen: Option<Vec<Limb>>,
     /// Resolutions planned per limb so far in this run.
     tries: Vec<(Limb, usize)>,
+    /// The latest sighting of each limb seen on the quilt.
+    sightings: Vec<Interference>,
 }
 
 impl NodeType for PlanResolution {
@@ -32,6 +35,11 @@ impl NodeType for PlanResolution {
         )
         .output("plan", Ty::Plan, "the manipulations, world coordinates")
         .output("limb", Ty::Text, "the limb the plan frees")
+        .output(
+            "pending",
+            Ty::Interferences,
+            "with `keep_seen`: the limbs seen on the quilt and not yet resolved that this plan leaves (HasInterferences(also:) counts them)",
+        )
         .output(
             "given_up",
             Ty::List,
@@ -129,6 +137,11 @@ impl NodeType for PlanResolution {
             false,
             "when both arms lie on the quilt, one plan drags it from under both (each arm's drags, one after the other)",
         )
+        .param(
+            "keep_seen",
+            false,
+            "a limb seen on the quilt stays to be resolved, from its last sighting, until a plan has been made for it, even when it drops out of view (another limb's pull moved the quilt beside it)",
+        )
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -159,18 +172,46 @@ impl NodeType for PlanResolution {
             arms_first: p.get::<String>("first")? == "arms",
             legs_together: p.get("legs_together")?,
             arms_together: p.get("arms_together")?,
+            keep_seen: p.get("keep_seen")?,
             retry_leg_lift_m: p.get("retry_leg_lift_m")?,
             max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
             max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
             first_seen: None,
             tries: Vec::new(),
+            sightings: Vec::new(),
         })
     }
 }
 
 impl Node for PlanResolution {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        let list: Vec<Interference> = ctx.input("interferences")?;
+        let mut list: Vec<Interference> = ctx.input("interferences")?;
+        for seen in &list {
+            self.sightings.retain(|s| s.limb != seen.limb);
+            self.sightings.push(seen.clone());
+        }
+        if self.keep_seen {
+            // Out of view is not freed: a limb no plan has been made for lies where it was. Measured
+            // (resolve_high_lift.ron, 128 episodes): 6 of the 23 episodes left unfreed had a limb seen on the
+            // quilt at first and never resolved; another limb's pull had moved the quilt out of view.
+            let tried = &self.tries;
+            let unresolved: Vec<Interference> = self
+                .sightings
+                .iter()
+                .filter(|s| !list.iter().any(|i| i.limb == s.limb))
+                .filter(|s| !tried.iter().any(|t| t.0 == s.limb))
+                .cloned()
+                .collect();
+            if !unresolved.is_empty() {
+                let names: Vec<String> =
+                    unresolved.iter().map(|i| format!("{:?}", i.limb)).collect();
+                ctx.log(&format!(
+                    "out of view, not yet resolved: {}",
+                    names.join(", ")
+                ));
+            }
+            list.extend(unresolved);
+        }
         if list.is_empty() {
             ctx.log("no interference to resolve");
             return Ok(Status::Failure);
@@ -266,6 +307,16 @@ impl Node for PlanResolution {
             }
         }
         ctx.output("given_up", given_up(&self.tries))?;
+        let pending: Vec<Interference> = if self.keep_seen {
+            self.sightings
+                .iter()
+                .filter(|s| !self.tries.iter().any(|t| t.0 == s.limb))
+                .cloned()
+                .collect()
+        } else {
+            Vec::new()
+        };
+        ctx.output("pending", Value::Interferences(pending))?;
         match planned {
             Ok(steps) => {
                 ctx.log(&format!("{freed}: {} manipulations", steps.len()));

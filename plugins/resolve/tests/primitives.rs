@@ -30,6 +30,28 @@ fn high_lift(scenario: &str, seed: u64) -> serde_json::Value {
     )
 }
 
+/// One episode of `trees/resolve_high_lift.ron` without `keep_seen`, logged in
+/// `runs/high-lift-unseen-SCENARIO-SEED`.
+fn high_lift_without_keep_seen(scenario: &str, seed: u64) -> serde_json::Value {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../trees/resolve_high_lift.ron"
+    ))
+    .unwrap();
+    let edited = text.replace("keep_seen: true,", "keep_seen: false,");
+    assert_ne!(text, edited);
+    // One file per test: tests run in parallel.
+    let tree = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("high-lift-unseen-{scenario}-{seed}.ron"));
+    std::fs::write(&tree, edited).unwrap();
+    run(
+        &tree,
+        scenario,
+        seed,
+        &format!("high-lift-unseen-{scenario}-{seed}"),
+    )
+}
+
 /// One episode of `tree`, logged in `runs/LOG`.
 fn run(tree: &std::path::Path, scenario: &str, seed: u64, log: &str) -> serde_json::Value {
     let mut c = RunConfig::new(tree);
@@ -159,10 +181,11 @@ fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
 fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation() {
     // both_feet seed 0: resolve.ron's 15 cm, two-grasp pull leaves the left leg on the quilt; lifted 40 cm
     // with one grasp, the quilt comes out from under both legs (8 interference scenarios × 16 seeds:
-    // 105 of 128 freed at 0.91 manipulations per limb, against 88 at 1.90).
-    let r = high_lift("both_feet", 0);
+    // 105 of 128 freed at 0.91 manipulations per limb, against 88 at 1.90). Without `keep_seen`: the first
+    // recognition also takes the left arm for an interference, and `keep_seen` would drag it too.
+    let r = high_lift_without_keep_seen("both_feet", 0);
     assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("resolve_high_lift-both_feet-0");
+    let events = last_run_events("high-lift-unseen-both_feet-0");
     assert!(events.contains(r#""lift_m":0.4"#), "the legs' lift");
 }
 
@@ -180,5 +203,25 @@ fn both_arms_seen_get_one_drag_each_in_one_plan() {
     assert!(
         events.contains("LeftArm+RightArm: 2 manipulations"),
         "one plan, one drag per arm"
+    );
+}
+
+#[test]
+fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
+    // all_limbs seed 12: the left arm and both legs are seen; the legs' one long pull moves the quilt so
+    // that the left hand, still on it, is no longer seen. Without `keep_seen` the loop ended there with
+    // the arm on the quilt (1 manipulation); with it the arm gets its drag from its last sighting.
+    let r = high_lift("all_limbs", 12);
+    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 4);
+    let events = last_run_events("resolve_high_lift-all_limbs-12");
+    assert!(
+        events.contains("out of view, not yet resolved: LeftArm"),
+        "the arm was resolved from its last sighting"
+    );
+    let r = high_lift_without_keep_seen("all_limbs", 12);
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["left_arm"]),
+        "out of view, the arm was taken for freed: {r}"
     );
 }
