@@ -6,15 +6,13 @@
 //! lift 3 or 15 cm) pulls once per limb and prints how many limbs still lie on the quilt (`F`: the face
 //! covered).
 use tuck_api::Limb;
-use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
+use tuck_sim::backend::pick_place;
 use tuck_sim::body::{Part, PARTS};
 use tuck_sim::geometry::Shape;
 use tuck_sim::world::World;
 
-fn centre(world: &World, part: Part) -> [f32; 2] {
-    let (lo, hi) = world.body.shape(part).aabb();
-    [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]
-}
+mod common;
+use common::{centre, feet_direction};
 
 fn off_body(world: &World, q: [f32; 3]) -> bool {
     PARTS.iter().all(|&p| match world.body.shape(p) {
@@ -47,19 +45,9 @@ fn main() {
         })
         .collect();
     let mut world = World::from_scenario(&sc, seed, Default::default()).unwrap();
-    for step in args.iter().skip(4) {
-        let v: Vec<f32> = step.split(',').filter_map(|x| x.parse().ok()).collect();
-        if let Some(g) = world.grasp(v[0], v[1], GRASP_RADIUS_M) {
-            world.run(pick_place(g, [v[2], v[3]], v[4], 0.3));
-        }
-    }
-    let head = centre(&world, Part::Head);
+    common::replay(&mut world, args.iter().skip(4));
     let torso = centre(&world, Part::Torso);
-    let feet = {
-        let d = [torso[0] - head[0], torso[1] - head[1]];
-        let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
-        [d[0] / n, d[1] / n]
-    };
+    let feet = feet_direction(&world);
     let before: Vec<Limb> = world.limbs_on_quilt();
     let mut line = format!("{} {} left {:?}:", args[1], seed, before);
     for dir in ["feet", "out", "away"] {

@@ -8,10 +8,8 @@ use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
 use tuck_sim::body::Part;
 use tuck_sim::world::World;
 
-fn centre(world: &World, part: Part) -> [f32; 2] {
-    let (lo, hi) = world.body.shape(part).aabb();
-    [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]
-}
+mod common;
+use common::{centre, feet_direction};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -20,24 +18,10 @@ fn main() {
     let candidates: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(200);
     let sc = tuck_sim::scenario::load(scenario).unwrap();
     let mut world = World::from_scenario(&sc, seed, Default::default()).unwrap();
-    for step in args.iter().skip(4) {
-        let v: Vec<f32> = step.split(',').filter_map(|x| x.parse().ok()).collect();
-        let [gx, gy, rx, ry, lift] = v[..] else {
-            eprintln!("a prefix step is GX,GY,RX,RY,LIFT: {step}");
-            std::process::exit(2);
-        };
-        if let Some(g) = world.grasp(gx, gy, GRASP_RADIUS_M) {
-            world.run(pick_place(g, [rx, ry], lift, 0.3));
-        }
-    }
+    common::replay(&mut world, args.iter().skip(4));
     println!("start: {:?} on the quilt", world.quilt_under_parts());
-    let head = centre(&world, Part::Head);
     let torso = centre(&world, Part::Torso);
-    let feet = {
-        let d = [torso[0] - head[0], torso[1] - head[1]];
-        let n = (d[0] * d[0] + d[1] * d[1]).sqrt();
-        [d[0] / n, d[1] / n]
-    };
+    let feet = feet_direction(&world);
     let legs: Vec<[f32; 2]> = [
         Part::LeftShin,
         Part::RightShin,
