@@ -58,6 +58,7 @@ pub struct PlanSpreading {
     face_keep_out_m: f64,
     release_keep_out_m: f64,
     cover_body: bool,
+    stop_at: f64,
     options: BTreeMap<String, Value>,
     runs: u64,
 }
@@ -84,6 +85,11 @@ impl NodeType for PlanSpreading {
         .output("predicted", Ty::Grid, "the model's prediction after the plan")
         .output("loss", Ty::Float, "the plan's objective (coverage: the score missed, plus half of eq. 5; mse: eq. 5)")
         .output("plan_s", Ty::Float, "seconds spent planning")
+        .output(
+            "score_seen",
+            Ty::Float,
+            "coverage objective: the cover score the quilt as it lies gives the body parts seen (0..100)",
+        )
         .param("planner", "ga", "planner: ga, pso, cem, gradient, random, oracle, or a plugin's")
         .param(
             "objective",
@@ -130,6 +136,12 @@ impl NodeType for PlanSpreading {
             "no release within this of the face keypoints",
         )
         .range(0.0, 0.5)
+        .param(
+            "stop_at",
+            0.0,
+            "coverage objective: Failure without planning (done spreading) once the cover score seen reaches this (0: never)",
+        )
+        .range(0.0, 100.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -157,6 +169,7 @@ impl NodeType for PlanSpreading {
             face_keep_out_m: p.get("face_keep_out_m")?,
             release_keep_out_m: p.get("release_keep_out_m")?,
             cover_body: p.get::<String>("objective")? == "coverage",
+            stop_at: p.get("stop_at")?,
             options,
             runs: 0,
         })
@@ -299,6 +312,19 @@ impl Node for PlanSpreading {
         let Some(problem) = self.problem(ctx)? else {
             return Ok(Status::Failure);
         };
+        if !problem.cover.is_empty() {
+            let levels: Vec<f32> = problem.state.levels.iter().map(|&l| f32::from(l)).collect();
+            let seen = crate::cover::predicted_score(&levels, &problem.cover);
+            ctx.output("score_seen", Value::Float(f64::from(seen)))?;
+            // Every action risks a good state (a fold, a guard's pull): a user's "good enough" ends here.
+            if self.stop_at > 0.0 && f64::from(seen) >= self.stop_at {
+                ctx.log(&format!(
+                    "cover score seen {seen:.1} reaches stop_at {:.1}: done spreading",
+                    self.stop_at
+                ));
+                return Ok(Status::Failure);
+            }
+        }
         // The oracle plans with the simulator itself.
         let model = if self.planner == "oracle" {
             "backend"
