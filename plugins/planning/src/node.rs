@@ -312,9 +312,11 @@ impl Node for PlanSpreading {
         let Some(problem) = self.problem(ctx)? else {
             return Ok(Status::Failure);
         };
-        if !problem.cover.is_empty() {
-            let levels: Vec<f32> = problem.state.levels.iter().map(|&l| f32::from(l)).collect();
-            let seen = crate::cover::predicted_score(&levels, &problem.cover);
+        let levels: Vec<f32> = problem.state.levels.iter().map(|&l| f32::from(l)).collect();
+        // The coverage objective's score of the quilt as it lies; `None` under eq. 5 alone.
+        let seen = (!problem.cover.is_empty())
+            .then(|| crate::cover::predicted_score(&levels, &problem.cover));
+        if let Some(seen) = seen {
             ctx.output("score_seen", Value::Float(f64::from(seen)))?;
             // Every action risks a good state (a fold, a guard's pull): a user's "good enough" ends here.
             if self.stop_at > 0.0 && f64::from(seen) >= self.stop_at {
@@ -348,7 +350,6 @@ impl Node for PlanSpreading {
         }
         // Doing nothing is always a candidate: a plan predicted to end farther from the goal than the quilt
         // is now is not worth executing (the tree decides what next — usually: done spreading).
-        let levels: Vec<f32> = problem.state.levels.iter().map(|&l| f32::from(l)).collect();
         let now = crate::search::objective(&levels, &problem);
         ctx.output("plan_s", Value::Float(plan_s))?;
         if plan.loss >= now {
@@ -367,7 +368,7 @@ impl Node for PlanSpreading {
             problem.face_cells.len(),
             problem.grasp_allowed.iter().filter(|&&a| a).count()
         ));
-        if !problem.cover.is_empty() {
+        if let Some(seen) = seen {
             let short = |grid: &[f32]| {
                 crate::cover::uncovered(grid, &problem.cover)
                     .iter()
@@ -376,8 +377,7 @@ impl Node for PlanSpreading {
                     .join(", ")
             };
             ctx.log(&format!(
-                "cover score seen {:.1}, predicted {:.1}; short now: [{}], predicted: [{}]",
-                crate::cover::predicted_score(&levels, &problem.cover),
+                "cover score seen {seen:.1}, predicted {:.1}; short now: [{}], predicted: [{}]",
                 crate::cover::predicted_score(&plan.predicted, &problem.cover),
                 short(&levels),
                 short(&plan.predicted)

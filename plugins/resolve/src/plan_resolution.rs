@@ -183,6 +183,15 @@ impl NodeType for PlanResolution {
     }
 }
 
+impl PlanResolution {
+    /// The limbs seen on the quilt that no plan has been made for yet.
+    fn untried_sightings(&self) -> impl Iterator<Item = &Interference> {
+        self.sightings
+            .iter()
+            .filter(|s| !self.tries.iter().any(|t| t.0 == s.limb))
+    }
+}
+
 impl Node for PlanResolution {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let mut list: Vec<Interference> = ctx.input("interferences")?;
@@ -194,12 +203,9 @@ impl Node for PlanResolution {
             // Out of view is not freed: a limb no plan has been made for lies where it was. Measured
             // (resolve_high_lift.ron, 128 episodes): 6 of the 23 episodes left unfreed had a limb seen on the
             // quilt at first and never resolved; another limb's pull had moved the quilt out of view.
-            let tried = &self.tries;
             let unresolved: Vec<Interference> = self
-                .sightings
-                .iter()
+                .untried_sightings()
                 .filter(|s| !list.iter().any(|i| i.limb == s.limb))
-                .filter(|s| !tried.iter().any(|t| t.0 == s.limb))
                 .cloned()
                 .collect();
             if !unresolved.is_empty() {
@@ -308,11 +314,7 @@ impl Node for PlanResolution {
         }
         ctx.output("given_up", given_up(&self.tries))?;
         let pending: Vec<Interference> = if self.keep_seen {
-            self.sightings
-                .iter()
-                .filter(|s| !self.tries.iter().any(|t| t.0 == s.limb))
-                .cloned()
-                .collect()
+            self.untried_sightings().cloned().collect()
         } else {
             Vec::new()
         };

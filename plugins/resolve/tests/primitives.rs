@@ -6,50 +6,48 @@ use std::sync::atomic::AtomicBool;
 use tuck_runtime::run::{run_episode, RunConfig};
 use tuck_runtime::Registry;
 
+/// A tree file of the project's `trees/`.
+fn committed(file: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../trees")
+        .join(file)
+}
+
+/// One episode of `trees/resolve.ron`, logged in `runs/resolve-SCENARIO-SEED`.
 fn resolve(scenario: &str, seed: u64) -> serde_json::Value {
-    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../../trees/resolve.ron");
-    run(
-        std::path::Path::new(tree),
-        scenario,
-        seed,
-        &format!("resolve-{scenario}-{seed}"),
-    )
+    let log = format!("resolve-{scenario}-{seed}");
+    run(&committed("resolve.ron"), scenario, seed, &log)
 }
 
 /// One episode of `trees/resolve_high_lift.ron`, logged in `runs/resolve_high_lift-SCENARIO-SEED`.
 fn high_lift(scenario: &str, seed: u64) -> serde_json::Value {
-    let tree = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../trees/resolve_high_lift.ron"
-    );
-    run(
-        std::path::Path::new(tree),
-        scenario,
-        seed,
-        &format!("resolve_high_lift-{scenario}-{seed}"),
-    )
+    let log = format!("resolve_high_lift-{scenario}-{seed}");
+    run(&committed("resolve_high_lift.ron"), scenario, seed, &log)
 }
 
 /// One episode of `trees/resolve_high_lift.ron` without `keep_seen`, logged in
 /// `runs/high-lift-unseen-SCENARIO-SEED`.
 fn high_lift_without_keep_seen(scenario: &str, seed: u64) -> serde_json::Value {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../trees/resolve_high_lift.ron"
-    ))
-    .unwrap();
-    let edited = text.replace("keep_seen: true,", "keep_seen: false,");
-    assert_ne!(text, edited);
-    // One file per test: tests run in parallel.
-    let tree = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
-        .join(format!("high-lift-unseen-{scenario}-{seed}.ron"));
+    let log = format!("high-lift-unseen-{scenario}-{seed}");
+    let edit = ("keep_seen: true,", "keep_seen: false,");
+    run_edited("resolve_high_lift.ron", edit, scenario, seed, &log)
+}
+
+/// One episode of a committed tree with one edit (`from` → `to`, which must occur), written to
+/// `LOG.ron` (one file per test: tests run in parallel) and logged in `runs/LOG`.
+fn run_edited(
+    file: &str,
+    (from, to): (&str, &str),
+    scenario: &str,
+    seed: u64,
+    log: &str,
+) -> serde_json::Value {
+    let text = std::fs::read_to_string(committed(file)).unwrap();
+    let edited = text.replace(from, to);
+    assert_ne!(text, edited, "{from:?} is not in {file}");
+    let tree = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{log}.ron"));
     std::fs::write(&tree, edited).unwrap();
-    run(
-        &tree,
-        scenario,
-        seed,
-        &format!("high-lift-unseen-{scenario}-{seed}"),
-    )
+    run(&tree, scenario, seed, log)
 }
 
 /// One episode of `tree`, logged in `runs/LOG`.
@@ -110,19 +108,17 @@ fn a_foot_on_the_quilt_is_freed_by_the_pull_with_the_least_quilt_behind_it() {
 fn a_limb_first_seen_after_a_resolution_gets_max_tries_new() {
     // resolve.ron with `max_tries_new: 1`: the right leg, flagged only once the quilt was pulled next to
     // it, gets one resolution instead of two.
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../trees/resolve.ron"
-    ))
-    .unwrap();
-    let edited = text.replace(
+    let edit = (
         "head_penalty_m: 0.5,",
         "head_penalty_m: 0.5, max_tries_new: 1,",
     );
-    assert_ne!(text, edited);
-    let tree = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("resolve-new1.ron");
-    std::fs::write(&tree, edited).unwrap();
-    let r = run(&tree, "left_foot", 3, "resolve-new1-left_foot-3");
+    let r = run_edited(
+        "resolve.ron",
+        edit,
+        "left_foot",
+        3,
+        "resolve-new1-left_foot-3",
+    );
     assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
     let events = last_run_events("resolve-new1-left_foot-3");
