@@ -1,31 +1,86 @@
-//! How high can three pick-and-places get the score from a scenario's start? A greedy search that
-//! scores candidate actions with the simulator itself (the true score, not a grid objective).
-//! `cargo run --release -p tuck-sim --example score_ceiling -- none 0 150 3`
+//! How high can a few pick-and-places get the score? A greedy search that scores candidate actions with the
+//! simulator itself (the true score, not a grid objective): what a planner with a perfect model and a
+//! perfect camera would reach, under the same face keep-outs as `trees/recover.ron` (no grasp within 5 cm,
+//! no release within 8 cm of a face keypoint).
+//! `cargo run --release -p tuck-sim --example score_ceiling -- SCENARIO SEED CANDIDATES STEPS
+//! [GX,GY,RX,RY,LIFT…] [--drag-rule]`: the optional pick-and-places (world metres, as a run log's plan
+//! writes hold them) are replayed first, so the search starts where a run's resolution left the quilt;
+//! `--drag-rule` also refuses what Execute's drag rule refuses (the whole quilt, moved rigidly by the pull,
+//! within 3 cm of a face keypoint anywhere on the way). The search is greedy over random candidates, so
+//! it is a reference, not a bound: a planner can beat it. The last line is
+//! `ceiling SCENARIO SEED start S best B at K` (K: the step that first reached B; 0 when no step
+//! improved on the start).
 use rand::{Rng, SeedableRng};
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
 use tuck_sim::world::World;
 
+mod common;
+
+/// recover.ron's keep-outs around the face keypoints (Execute's grasp default, the tree's release value).
+const GRASP_KEEP_OUT_M: f32 = 0.05;
+const RELEASE_KEEP_OUT_M: f32 = 0.08;
+const DRAG_KEEP_OUT_M: f32 = 0.03;
+/// PlanSpreading's default gripper altitude.
+const LIFT_M: f32 = 0.15;
+
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
+    let (flags, args): (Vec<String>, Vec<String>) =
+        std::env::args().partition(|a| a.starts_with("--"));
+    // Execute's drag rule: the whole quilt moved rigidly by the pull stays 3 cm from the face all the way.
+    let drag_rule = flags.iter().any(|f| f == "--drag-rule");
     let scenario = args.get(1).map_or("none", |s| s.as_str());
     let seed: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0);
     let candidates: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(150);
     let steps: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(3);
     let sc = tuck_sim::scenario::load(scenario).unwrap();
     let mut world = World::from_scenario(&sc, seed, Default::default()).unwrap();
+    common::replay(&mut world, args.iter().skip(5));
+    let face: Vec<[f32; 2]> = world
+        .body
+        .skeleton
+        .points
+        .iter()
+        .filter(|(k, _)| *k <= 4)
+        .map(|(_, p)| [p[0], p[1]])
+        .collect();
+    let clear = |p: [f32; 2], keep_out: f32| {
+        face.iter()
+            .all(|f| (f[0] - p[0]).hypot(f[1] - p[1]) >= keep_out)
+    };
+    let drag_clear = |w: &World, d: [f32; 2]| {
+        let steps = ((d[0].hypot(d[1]) / 0.01).ceil() as usize).max(1);
+        (1..=steps).all(|k| {
+            let t = k as f32 / steps as f32;
+            w.cloth
+                .pos
+                .iter()
+                .step_by(4)
+                .all(|q| clear([q[0] + t * d[0], q[1] + t * d[1]], DRAG_KEEP_OUT_M))
+        })
+    };
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    println!("{scenario} {seed}: start {:.1}", world.coverage().score);
+    let start = world.coverage().score;
+    let (mut best_score, mut best_at) = (start, 0);
+    println!("{scenario} {seed}: start {start:.1}");
     for step in 0..steps {
         let n = world.cloth.pos.len();
-        let actions: Vec<(usize, [f32; 2])> = (0..candidates)
-            .map(|_| {
-                let k = rng.random_range(0..n);
-                let p = world.cloth.pos[k];
-                let r = rng.random_range(0.05..0.5f32);
-                let a = rng.random_range(0.0..std::f32::consts::TAU);
-                (k, [p[0] + r * a.cos(), p[1] + r * a.sin()])
-            })
-            .collect();
+        let mut actions: Vec<(usize, [f32; 2])> = Vec::with_capacity(candidates);
+        while actions.len() < candidates {
+            let k = rng.random_range(0..n);
+            let p = world.cloth.pos[k];
+            let r = rng.random_range(0.05..0.5f32);
+            let a = rng.random_range(0.0..std::f32::consts::TAU);
+            let release = [
+                (p[0] + r * a.cos()).clamp(-0.44, 0.44),
+                (p[1] + r * a.sin()).clamp(-0.44, 0.44),
+            ];
+            if clear([p[0], p[1]], GRASP_KEEP_OUT_M)
+                && clear(release, RELEASE_KEEP_OUT_M)
+                && (!drag_rule || drag_clear(&world, [release[0] - p[0], release[1] - p[1]]))
+            {
+                actions.push((k, release));
+            }
+        }
         let half = actions.len() / 2;
         let (a, b) = actions.split_at(half);
         let run = |part: &[(usize, [f32; 2])]| -> Vec<(f32, bool, World, [f32; 4])> {
@@ -34,7 +89,7 @@ fn main() {
                     let mut w = world.clone();
                     let p = w.cloth.pos[k];
                     if let Some(g) = w.grasp(p[0], p[1], GRASP_RADIUS_M) {
-                        w.run(pick_place(g, rel, 0.15, 0.3));
+                        w.run(pick_place(g, rel, LIFT_M, 0.3));
                     }
                     let c = w.coverage();
                     (c.score, c.face_covered, w, [p[0], p[1], rel[0], rel[1]])
@@ -50,6 +105,9 @@ fn main() {
         results.sort_by(|x, y| y.0.total_cmp(&x.0));
         let (score, face, best, act) = results.swap_remove(0);
         world = best;
+        if score > best_score {
+            (best_score, best_at) = (score, step + 1);
+        }
         let parts: Vec<String> = world
             .coverage()
             .parts
@@ -67,4 +125,5 @@ fn main() {
             parts.join(" ")
         );
     }
+    println!("ceiling {scenario} {seed} start {start:.1} best {best_score:.1} at {best_at}");
 }

@@ -1,4 +1,6 @@
 //! What the ground-truth search examples share: replaying a run's pick-and-places and the body's frame.
+// Each example is its own crate and uses only part of this.
+#![allow(dead_code)]
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
 use tuck_sim::body::Part;
 use tuck_sim::world::World;
