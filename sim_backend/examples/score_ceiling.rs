@@ -5,6 +5,7 @@
 //! `cargo run --release -p tuck-sim --example score_ceiling -- SCENARIO SEED CANDIDATES STEPS
 //! [GX,GY,RX,RY,LIFT…] [--drag-rule]`: the optional pick-and-places (world metres, as a run log's plan
 //! writes hold them) are replayed first, so the search starts where a run's resolution left the quilt;
+//! `--run=RUN_DIR` replays instead what a recover.ron run executed before its first spreading plan;
 //! `--drag-rule` also refuses what Execute's drag rule refuses (the whole quilt, moved rigidly by the pull,
 //! within 3 cm of a face keypoint anywhere on the way). The search is greedy over random candidates, so
 //! it is a reference, not a bound: a planner can beat it. The last line is
@@ -34,7 +35,14 @@ fn main() {
     let steps: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(3);
     let sc = tuck_sim::scenario::load(scenario).unwrap();
     let mut world = World::from_scenario(&sc, seed, Default::default()).unwrap();
-    common::replay(&mut world, args.iter().skip(5));
+    let logged = flags
+        .iter()
+        .find_map(|f| f.strip_prefix("--run="))
+        .map(|dir| common::executed_before(dir, "loss"));
+    common::replay(
+        &mut world,
+        logged.iter().flatten().chain(args.iter().skip(5)),
+    );
     let face: Vec<[f32; 2]> = world
         .body
         .skeleton

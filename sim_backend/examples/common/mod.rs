@@ -33,3 +33,60 @@ pub fn replay<'a>(world: &mut World, steps: impl IntoIterator<Item = &'a String>
         }
     }
 }
+
+/// The pick-and-places a run executed (`GX,GY,RX,RY,LIFT`, world metres) before its first write of
+/// `until_key` (recover.ron's spreading writes `loss` first): read from the run log in `run_dir`, each
+/// `step K of N` log line executing step K of the plan written last. Exits with a message when the log
+/// cannot be read.
+pub fn executed_before(run_dir: &str, until_key: &str) -> Vec<String> {
+    let fail = |why: String| -> ! {
+        eprintln!("{run_dir}: {why}");
+        std::process::exit(2);
+    };
+    let log = std::fs::read_dir(run_dir)
+        .unwrap_or_else(|e| fail(e.to_string()))
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "jsonl"))
+        .unwrap_or_else(|| fail("no run log (*.jsonl) here".into()));
+    let text = std::fs::read_to_string(&log).unwrap_or_else(|e| fail(e.to_string()));
+    let mut plan: Vec<serde_json::Value> = Vec::new();
+    let mut steps = Vec::new();
+    for line in text.lines() {
+        let Ok(e) = serde_json::from_str::<serde_json::Value>(line) else {
+            continue;
+        };
+        let key = e["key"].as_str().unwrap_or("");
+        match e["event"].as_str() {
+            Some("write") if key == until_key => break,
+            Some("write") if e["value"]["Plan"].is_object() => {
+                plan = e["value"]["Plan"]["steps"]
+                    .as_array()
+                    .cloned()
+                    .unwrap_or_default();
+            }
+            Some("log") => {
+                let msg = e["message"].as_str().unwrap_or("");
+                let Some(k) = msg
+                    .strip_prefix("step ")
+                    .and_then(|m| m.split(" of ").next())
+                    .and_then(|k| k.parse::<usize>().ok())
+                else {
+                    continue;
+                };
+                let Some(s) = plan.get(k.wrapping_sub(1)) else {
+                    continue;
+                };
+                let (g, r) = (&s["grasp"]["World"], &s["release"]["World"]);
+                if !(g.is_object() && r.is_object()) {
+                    fail(format!("step {k} of a plan is not in world coordinates"));
+                }
+                steps.push(format!(
+                    "{},{},{},{},{}",
+                    g["x"], g["y"], r["x"], r["y"], s["lift_m"]
+                ));
+            }
+            _ => {}
+        }
+    }
+    steps
+}
