@@ -240,12 +240,54 @@ impl World {
     pub fn run(&mut self, plan: PickPlace) {
         let mut motion = Motion::start(&mut self.cloth, plan);
         while !self.motion_substep(&mut motion) {}
+        self.lower_freed_limbs();
     }
 
     /// Advances a motion by at most `seconds` of simulated time; `true` once it has finished.
     pub fn advance(&mut self, motion: &mut Motion, seconds: f32) -> bool {
         let steps = (seconds / self.step.dt).ceil() as usize;
-        (0..steps).any(|_| self.motion_substep(motion))
+        let done = (0..steps).any(|_| self.motion_substep(motion));
+        if done {
+            self.lower_freed_limbs();
+        }
+        done
+    }
+
+    /// After a motion, a resting part comes down onto what now lies beneath it: the highest quilt under it,
+    /// or its own pose on the mattress once the quilt is out. Left raised, a freed hand hovered a quilt's
+    /// height above the mattress and the next pull slid cloth under it at no cost, putting the limb back
+    /// on the quilt (11 of 18 freed whole-task episodes).
+    fn lower_freed_limbs(&mut self) {
+        let base = Body::new(self.seed);
+        let thickness = self.cloth.params.thickness_m;
+        let mut moved = false;
+        for part in self.resting.clone() {
+            let shape = self.body.shape(part).clone();
+            let beneath = self
+                .cloth
+                .pos
+                .iter()
+                .filter(|p| under(&shape, **p))
+                .map(|p| p[2])
+                .fold(f32::NEG_INFINITY, f32::max);
+            let floor = base.shape(part).bottom_z();
+            let target = if beneath.is_finite() {
+                (beneath + thickness).max(floor)
+            } else {
+                floor
+            };
+            let dz = target - shape.bottom_z();
+            if dz < -0.001 {
+                self.body.raise(part, dz);
+                moved = true;
+            }
+        }
+        if moved {
+            self.colliders = self.body.shapes();
+            self.static_meshes = self.build_static_meshes(true);
+            self.update_press();
+            self.settle(0.5);
+        }
     }
 
     /// The particle nearest to world (x, y) horizontally, however far.

@@ -143,3 +143,33 @@ fn dragging_both_sides_of_a_forearm_downward_frees_it() {
         world.limbs_on_quilt()
     );
 }
+
+#[test]
+fn a_freed_forearm_comes_down_to_the_mattress() {
+    let s = scenario::load("left_arm").unwrap();
+    let mut world = World::from_scenario(&s, 6, ClothParams::default()).unwrap();
+    let on_mattress = tuck_sim::body::Body::new(6)
+        .shape(Part::LeftForearm)
+        .bottom_z();
+    let raised = world.body.shape(Part::LeftForearm).bottom_z();
+    assert!(
+        raised > on_mattress + 0.002,
+        "the scenario lays the forearm on the quilt: {raised} against {on_mattress}"
+    );
+    // Pull the whole quilt away toward the feet, far from the arm: nothing is left under it.
+    let (_, wrist, _) = segment(&world, Part::LeftForearm);
+    for _ in 0..2 {
+        let from = nearest_quilt_point(&world, [wrist[0] + 0.05, wrist[1]]);
+        assert!(drag(&mut world, from, [from[0], -0.44]));
+    }
+    assert!(
+        world.limbs_on_quilt().is_empty(),
+        "{:?}",
+        world.limbs_on_quilt()
+    );
+    let now = world.body.shape(Part::LeftForearm).bottom_z();
+    assert!(
+        (now - on_mattress).abs() < 1e-4,
+        "freed, the forearm lies on the mattress again: {now} against {on_mattress}"
+    );
+}
