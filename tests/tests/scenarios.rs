@@ -1,8 +1,8 @@
 //! The whole task on every simulator scenario (seed 1): the tree runs to its end, the face is never
 //! covered, and the manipulations stay within the tree's budget. The paper's bar (score 100 with every
 //! interference gone) is not asserted: the system does not reach it yet (seed 1 today, GA: none 99.5,
-//! right_foot_left_arm 97.0, left_arm 95.2, left_foot 94.2, all_limbs 88.2, right_foot 85.6, both_feet
-//! 80.3, right_arm 75.8, both_arms 55.3); `--nocapture` prints each episode's summary.
+//! right_foot 97.9, left_foot 97.6, left_arm 97.4, all_limbs 87.5, both_arms 87.0, right_foot_left_arm
+//! 80.9, right_arm 78.0, both_feet 58.5); `--nocapture` prints each episode's summary.
 
 use tuck_scenarios::{recover, recover_with_planner, ACTION_BUDGET};
 
