@@ -172,6 +172,8 @@ struct Incoming {
     latest: Option<FrameSet>,
     camera_alive: bool,
     arm_alive: bool,
+    /// The arm's liveliness token was seen at least once this session.
+    arm_seen: bool,
     arm_state: Option<ArmState>,
     /// The last malformed message, for error messages.
     garbage: Option<String>,
@@ -389,6 +391,7 @@ impl ZenohBackend {
                             st.camera_alive = alive;
                         } else if key == arm {
                             st.arm_alive = alive;
+                            st.arm_seen |= alive;
                         }
                     });
                 })
@@ -640,9 +643,22 @@ impl Backend for ZenohBackend {
             .map_err(|e| BackendError::LinkDown(format!("cannot send the request: {e}")))?;
         let first = match replies.recv_timeout(self.settings.accept_timeout) {
             Err(_) => {
+                // An arm seen earlier in this session whose token is gone died: a dead link (the run
+                // stops), not an arm that was never connected. The token's drop can arrive just after
+                // the empty answer, so a seen arm gets the accept timeout for it.
+                let seen = self.shared.lock().arm_seen;
+                let waited = Instant::now();
+                while seen && self.arm_alive() && waited.elapsed() < self.settings.accept_timeout {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                if seen && !self.arm_alive() {
+                    return Err(BackendError::LinkDown(format!(
+                        "no arm answers manipulation #{id} on {key} (zero replies); the arm node's liveliness token is gone"
+                    )));
+                }
                 return Err(BackendError::Unavailable(format!(
                     "no arm answers on {key} (zero replies): no arm node is connected, or this peer may not command it"
-                )))
+                )));
             }
             Ok(None) => {
                 let _ = self.send_estop("the arm did not accept in time");

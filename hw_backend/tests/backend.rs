@@ -144,3 +144,19 @@ fn register_adds_the_zenoh_backend() {
     registry.add(r).unwrap();
     assert!(registry.backends.contains_key("zenoh"));
 }
+
+#[test]
+fn an_arm_that_dies_between_manipulations_is_a_dead_link() {
+    let t = twin("gone", 5.0);
+    let mut b = backend(&t, "gone", &[]);
+    b.observe().unwrap();
+    b.start(&pull()).unwrap();
+    assert_eq!(run_to_end(&mut b), Motion::Done);
+    drop(t);
+    // The next request finds no arm: it was there, so the link is down (the run stops), not "unavailable".
+    let err = b.start(&pull()).unwrap_err();
+    assert!(
+        matches!(err, tuck_api::BackendError::LinkDown(_)),
+        "{err:?}"
+    );
+}
