@@ -181,13 +181,7 @@ impl World {
         let thickness = world.cloth.params.thickness_m;
         for part in world.resting.clone() {
             let shape = world.body.shape(part).clone();
-            let beneath = world
-                .cloth
-                .pos
-                .iter()
-                .filter(|p| under(&shape, **p))
-                .map(|p| p[2])
-                .fold(f32::NEG_INFINITY, f32::max);
+            let beneath = world.highest_quilt_under(&shape);
             if beneath.is_finite() {
                 let lift = (beneath + thickness - shape.bottom_z()).max(0.0);
                 world.body.raise(part, lift);
@@ -253,6 +247,16 @@ impl World {
         done
     }
 
+    /// The height of the highest quilt particle under `shape`; `f32::NEG_INFINITY` when none is.
+    fn highest_quilt_under(&self, shape: &Shape) -> f32 {
+        self.cloth
+            .pos
+            .iter()
+            .filter(|p| under(shape, **p))
+            .map(|p| p[2])
+            .fold(f32::NEG_INFINITY, f32::max)
+    }
+
     /// After a motion, a resting part comes down onto what now lies beneath it: the highest quilt under it,
     /// or its own pose on the mattress once the quilt is out. Left raised, a freed hand hovered a quilt's
     /// height above the mattress and the next pull slid cloth under it at no cost, putting the limb back
@@ -263,13 +267,7 @@ impl World {
         let mut moved = false;
         for part in self.resting.clone() {
             let shape = self.body.shape(part).clone();
-            let beneath = self
-                .cloth
-                .pos
-                .iter()
-                .filter(|p| under(&shape, **p))
-                .map(|p| p[2])
-                .fold(f32::NEG_INFINITY, f32::max);
+            let beneath = self.highest_quilt_under(&shape);
             let floor = base.shape(part).bottom_z();
             let target = if beneath.is_finite() {
                 (beneath + thickness).max(floor)
