@@ -262,6 +262,10 @@ impl World {
     /// height above the mattress and the next pull slid cloth under it at no cost, putting the limb back
     /// on the quilt (11 of 18 freed whole-task episodes).
     fn lower_freed_limbs(&mut self) {
+        if self.resting.is_empty() {
+            return;
+        }
+        // A scenario's body is the seed's before any part was raised onto the quilt.
         let base = Body::new(self.seed);
         let thickness = self.cloth.params.thickness_m;
         let mut moved = false;
