@@ -187,9 +187,7 @@ impl World {
                 world.body.raise(part, lift);
             }
         }
-        world.colliders = world.body.shapes();
-        world.static_meshes = world.build_static_meshes(true);
-        world.update_press();
+        world.body_moved();
         world.settle(1.0);
         Ok(world)
     }
@@ -247,6 +245,14 @@ impl World {
         done
     }
 
+    /// After parts of the body moved: the cloth's colliders, the rendered meshes and the resting parts'
+    /// pressure follow.
+    fn body_moved(&mut self) {
+        self.colliders = self.body.shapes();
+        self.static_meshes = self.build_static_meshes(true);
+        self.update_press();
+    }
+
     /// The height of the highest quilt particle under `shape`; `f32::NEG_INFINITY` when none is.
     fn highest_quilt_under(&self, shape: &Shape) -> f32 {
         self.cloth
@@ -285,9 +291,7 @@ impl World {
             }
         }
         if moved {
-            self.colliders = self.body.shapes();
-            self.static_meshes = self.build_static_meshes(true);
-            self.update_press();
+            self.body_moved();
             self.settle(0.5);
         }
     }
