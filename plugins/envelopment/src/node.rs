@@ -48,7 +48,7 @@ impl NodeType for RecognizeState {
             )
             .input(Self::RGB, Ty::Rgb, "camera image")
             .optional_input(Self::DEPTH, Ty::Depth, "depth image (a segmentation cue)")
-            .optional_input(Self::TRUTH, Ty::Map, "Observe's ground truth (segment.sim only)")
+            .optional_input(Self::TRUTH, Ty::Map, "Observe's ground truth (segment.sim and from_truth only)")
             .input(Self::KEYPOINTS, Ty::Keypoints, "the infant's keypoints")
             .output(Self::INFANT_MASK, Ty::Mask, "the infant")
             .output(Self::QUILT_MASK, Ty::Mask, "the quilt")
@@ -139,6 +139,11 @@ impl NodeType for RecognizeState {
             "with depth: places along the limb (every limb_radius_px) that must show such a touch",
         )
         .range(1.0, 64.0)
+        .param(
+            "from_truth",
+            d.from_truth,
+            "ablation, simulator only: list exactly the limbs the ground truth has on the quilt (needs `truth`), to measure what the recognition's errors cost",
+        )
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -158,6 +163,7 @@ impl NodeType for RecognizeState {
                 depth_overrides_inside: p.get("depth_overrides_inside")?,
                 edge_contact_m: p.get("edge_contact_m")?,
                 edge_contact_samples: p.get::<i64>("edge_contact_samples")?.max(1) as usize,
+                from_truth: p.get("from_truth")?,
             },
         })
     }

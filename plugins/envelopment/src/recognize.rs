@@ -4,7 +4,7 @@
 
 use crate::hull::Point;
 use crate::recognition::{body_axis, check_limbs, inside, quilt_prompt_points, LimbCheck, FACE};
-use tuck_api::{DepthImage, Interference, Keypoints, Limb, Mask};
+use tuck_api::{DepthImage, Interference, Keypoints, Limb, Mask, Value};
 use tuck_segment::{Frame, Prompt, SegmentError, Segmenter, SupportPlane};
 
 /// Tuning of [`recognize`]; the node exposes each as a tree parameter.
@@ -52,6 +52,11 @@ pub struct RecognizeParams {
     pub edge_contact_m: f64,
     /// See `edge_contact_m`.
     pub edge_contact_samples: usize,
+    /// Ablation, simulator only: the limbs listed are exactly those the ground truth (`limbs_on_quilt`)
+    /// has on the quilt, each checked from its keypoints whatever their score (a limb the quilt hides
+    /// still has a position). The masks are the perception's. It measures what the recognition's
+    /// misses and false alarms cost a tree, with the primitives unchanged.
+    pub from_truth: bool,
 }
 
 impl Default for RecognizeParams {
@@ -70,6 +75,7 @@ impl Default for RecognizeParams {
             depth_overrides_inside: true,
             edge_contact_m: 0.0,
             edge_contact_samples: 2,
+            from_truth: false,
         }
     }
 }
@@ -101,6 +107,24 @@ pub enum RecognizeError {
     NoBodyAxis,
     #[error("segmentation failed: {0}")]
     Segment(#[from] SegmentError),
+    #[error(
+        "from_truth needs the simulator's ground truth (`limbs_on_quilt`): connect `truth` to Observe's `truth` on the sim backend"
+    )]
+    NoTruth,
+}
+
+/// The limbs the simulator's ground truth has on the quilt, as `Limb`'s names.
+fn limbs_on_quilt_truth(frame: &Frame) -> Result<Vec<String>, RecognizeError> {
+    match frame.truth.and_then(|t| t.get("limbs_on_quilt")) {
+        Some(Value::List(limbs)) => Ok(limbs
+            .iter()
+            .filter_map(|v| match v {
+                Value::Text(name) => Some(name.clone()),
+                _ => None,
+            })
+            .collect()),
+        _ => Err(RecognizeError::NoTruth),
+    }
 }
 
 fn to_f32(points: &[Point]) -> Vec<[f32; 2]> {
@@ -114,6 +138,12 @@ pub fn recognize(
     segmenter: &mut Segmenter,
     params: &RecognizeParams,
 ) -> Result<Recognition, RecognizeError> {
+    // Before any work: the ablation cannot run without the simulator's answer.
+    let truth_on = if params.from_truth {
+        Some(limbs_on_quilt_truth(frame)?)
+    } else {
+        None
+    };
     let face: Vec<[f32; 2]> = FACE
         .iter()
         .filter_map(|&k| kp.seen(k, params.min_score))
@@ -155,8 +185,13 @@ pub fn recognize(
         &quilt,
         params.limb_radius_px,
         params.envelopment_threshold,
-        params.min_score,
+        if params.from_truth {
+            0.0
+        } else {
+            params.min_score
+        },
     );
+
     let support: Vec<f64> = checks
         .iter()
         .map(|c| {
@@ -214,7 +249,11 @@ pub fn recognize(
     for (i, (check, &s)) in checks.iter().zip(&support).enumerate() {
         let touched =
             params.edge_contact_m > 0.0 && edge_contacts[i] >= params.edge_contact_samples.max(1);
-        if !touched && !interferes(check, s, lift[i], flanked[i], plane.is_some(), params) {
+        let listed = match &truth_on {
+            Some(on) => on.contains(&format!("{:?}", check.limb)),
+            None => touched || interferes(check, s, lift[i], flanked[i], plane.is_some(), params),
+        };
+        if !listed {
             continue;
         }
         let mask = segmenter.segment(

@@ -163,3 +163,49 @@ fn without_a_face_or_with_broken_depth_the_recognition_says_so_or_copes() {
     )
     .unwrap();
 }
+
+/// The ablation lists the ground truth's limbs, a hidden one (its keypoints scored under `min_score`)
+/// included, and says what it needs when there is no ground truth.
+#[test]
+fn from_truth_lists_the_ground_truths_limbs_even_hidden_ones_and_needs_the_truth() {
+    let o = observe("right_foot_left_arm", 1);
+    let mut truth = truth_limbs(&o);
+    truth.sort();
+    assert_eq!(truth, ["LeftArm", "RightLeg"]);
+    let mut kp = keypoints(&o);
+    for &k in tuck_envelopment::limb_points(tuck_api::Limb::RightLeg) {
+        kp.points[k].score = 0.2;
+    }
+    let frame = Frame {
+        rgb: &o.rgb,
+        depth: Some(&o.depth),
+        truth: Some(&o.ground_truth),
+    };
+    let names = |params: &RecognizeParams| {
+        let r = recognize(&frame, &kp, &mut Segmenter::Sim, params).unwrap();
+        let mut found: Vec<String> = r
+            .interferences
+            .iter()
+            .map(|i| format!("{:?}", i.limb))
+            .collect();
+        found.sort();
+        found
+    };
+    assert!(
+        !names(&RecognizeParams::default()).contains(&"RightLeg".to_string()),
+        "the hidden leg is not seen"
+    );
+    let ablation = RecognizeParams {
+        from_truth: true,
+        ..RecognizeParams::default()
+    };
+    assert_eq!(names(&ablation), truth);
+    let no_truth = Frame {
+        truth: None,
+        ..frame
+    };
+    assert!(matches!(
+        recognize(&no_truth, &kp, &mut Segmenter::Sim, &ablation),
+        Err(RecognizeError::NoTruth)
+    ));
+}

@@ -1,6 +1,8 @@
 //! The `PlanResolution` node: the primitive for one detected interference, as a plan for `Execute`.
 
-use crate::primitives::{lower_limbs_together, resolve, LegPull, PrimitiveParams, Scene};
+use crate::primitives::{
+    lift_between_thighs, lower_limbs_together, resolve, LegPull, PrimitiveParams, Scene,
+};
 use tuck_api::{
     Context, Interference, Limb, Manifest, Node, NodeError, NodeResult, NodeType, Params, Plan,
     Status, Ty, Value,
@@ -133,6 +135,18 @@ impl NodeType for PlanResolution {
             "legs, auto: when both legs lie on the quilt, one pull clears it from under both",
         )
         .param(
+            "between_headward_m",
+            d.between_headward_m,
+            "both legs, first try: lift the quilt from between the thighs and carry it this far toward the head (0: the auto pull)",
+        )
+        .range(0.0, 0.3)
+        .param(
+            "between_lift_m",
+            d.between_lift_m,
+            "the altitude of that lift, metres",
+        )
+        .range(0.05, 0.4)
+        .param(
             "arms_together",
             false,
             "when both arms lie on the quilt, one plan drags it from under both (each arm's drags, one after the other)",
@@ -167,6 +181,8 @@ impl NodeType for PlanResolution {
                 grasps: p.get::<i64>("grasps")?.clamp(1, 2) as usize,
                 arm_grasps: p.get::<i64>("arm_grasps")?.clamp(1, 2) as usize,
                 speed_mps: p.get("speed_mps")?,
+                between_headward_m: p.get("between_headward_m")?,
+                between_lift_m: p.get("between_lift_m")?,
                 ..PrimitiveParams::default()
             },
             arms_first: p.get::<String>("first")? == "arms",
@@ -284,7 +300,16 @@ impl Node for PlanResolution {
         } else {
             self.params.clone()
         };
-        let planned = if together {
+        // The lift leaves the cloth heaped over the thighs: an arm's drag toward the feet, planned after
+        // it, folds it back over the legs, where they go unseen (all_limbs × 32 seeds: 5 freed, against
+        // 18 with the pull).
+        let between = together
+            && params.between_headward_m > 0.0
+            && arms.is_empty()
+            && legs.iter().all(|l| tried(&self.tries, l.limb) == 0);
+        let planned = if between {
+            lift_between_thighs(&view, &legs, &params)
+        } else if together {
             lower_limbs_together(&view, &legs, &params)
         } else if arms_together {
             arms.iter()

@@ -188,6 +188,36 @@ fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation()
 }
 
 #[test]
+fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
+    // both_feet seed 8 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
+    // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both. The committed
+    // tree's pull frees the right leg only, and two more pulls leave the left leg on the quilt.
+    let edit = (
+        "keep_seen: true,",
+        "keep_seen: true, between_headward_m: 0.15,",
+    );
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        edit,
+        "both_feet",
+        8,
+        "high-lift-between-both_feet-8",
+    );
+    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
+    let events = last_run_events("high-lift-between-both_feet-8");
+    assert!(
+        events.contains(r#""lift_m":0.25"#),
+        "the lift between the thighs"
+    );
+    let r = high_lift("both_feet", 8);
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["left_leg"]),
+        "the pull leaves the left leg: {r}"
+    );
+}
+
+#[test]
 fn both_arms_seen_get_one_drag_each_in_one_plan() {
     // One drag per arm planned one arm at a time: the left arm's drag can pull the quilt down past both
     // hands but leave its edge under the right hand, where it goes unseen and the loop ends. Planned
