@@ -242,6 +242,8 @@ pub struct ZenohBackend {
     settled_ns: u64,
     /// Set once the camera was seen: its liveliness token going away is then a dead link.
     saw_camera: bool,
+    /// Set once a twin answered for ground truth: no answer after that is a twin gone, not a real robot.
+    truth_answered: bool,
 }
 
 fn sample_bytes(sample: &Sample) -> Vec<u8> {
@@ -410,6 +412,7 @@ impl ZenohBackend {
             next_id: 1,
             settled_ns: 0,
             saw_camera: false,
+            truth_answered: false,
         };
         backend.wait_for_camera()?;
         Ok(backend)
@@ -495,7 +498,7 @@ impl ZenohBackend {
         }
     }
 
-    fn truth_of(&self, seq: u64) -> Result<BTreeMap<String, Value>, BackendError> {
+    fn truth_of(&mut self, seq: u64) -> Result<BTreeMap<String, Value>, BackendError> {
         if !self.settings.truth {
             return Ok(BTreeMap::new());
         }
@@ -510,9 +513,18 @@ impl ZenohBackend {
             .wait()
             .map_err(|e| BackendError::LinkDown(format!("cannot ask for ground truth: {e}")))?;
         let Ok(reply) = replies.recv() else {
+            if self.truth_answered {
+                // The twin answered before: it is gone with its camera and arm, and the frame just taken
+                // from the cache may be its last.
+                return Err(BackendError::LinkDown(format!(
+                    "the twin that answered ground truth earlier gives none now ({})",
+                    self.keys.twin_truth()
+                )));
+            }
             // No twin answers: a real robot has no ground truth.
             return Ok(BTreeMap::new());
         };
+        self.truth_answered = true;
         let sample = reply
             .result()
             .map_err(|e| BackendError::Timeout(format!("ground truth: {e}")))?;
@@ -569,17 +581,19 @@ impl Backend for ZenohBackend {
         let deadline = Instant::now() + self.settings.frame_timeout;
         let mut st = self.shared.lock();
         let set = loop {
-            if let Some(set) = &st.latest {
-                if set.stamp_ns >= self.settled_ns && set.received.elapsed() <= self.settings.stale
-                {
-                    break set.clone();
-                }
-            }
+            // Before the cache: a frame that arrived just before the camera died is not an observation
+            // the run may go on from.
             if self.saw_camera && !st.camera_alive {
                 return Err(BackendError::LinkDown(format!(
                     "the camera node is gone (its liveliness token {} was dropped)",
                     self.keys.camera_alive()
                 )));
+            }
+            if let Some(set) = &st.latest {
+                if set.stamp_ns >= self.settled_ns && set.received.elapsed() <= self.settings.stale
+                {
+                    break set.clone();
+                }
             }
             let now = Instant::now();
             if now >= deadline {

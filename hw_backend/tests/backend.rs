@@ -160,3 +160,28 @@ fn an_arm_that_dies_between_manipulations_is_a_dead_link() {
         "{err:?}"
     );
 }
+
+#[test]
+fn a_twin_that_dies_after_a_frame_is_a_dead_link_not_a_stale_observation() {
+    // A frame set from just before the twin died may still be in the cache, fresh by `stale_ms`; the
+    // observation must not be served from it with an empty ground truth, as if a real robot answered.
+    let t = twin("last_frame", 5.0);
+    let mut b = backend(&t, "last_frame", &[("stale_ms", "5000")]);
+    let first = b.observe().unwrap();
+    assert!(
+        !first.ground_truth.is_empty(),
+        "the twin answers ground truth"
+    );
+    drop(t);
+    let err = match b.observe() {
+        Ok(o) => panic!(
+            "observed after the twin died, ground truth with {} keys",
+            o.ground_truth.len()
+        ),
+        Err(e) => e,
+    };
+    assert!(
+        matches!(err, tuck_api::BackendError::LinkDown(_)),
+        "{err:?}"
+    );
+}
