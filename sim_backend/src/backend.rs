@@ -67,6 +67,39 @@ fn limb_list(limbs: &[Limb]) -> Value {
     )
 }
 
+/// The start state for testing a face guard (`quilt=over_face`): the quilt's headmost point dragged to
+/// 8 cm past the head's centre, so that the episode begins with the face covered whatever a planner
+/// would do. Fails when the seed's quilt does not end on the face.
+fn pull_over_face(world: &mut World) -> Result<(), BackendError> {
+    let centre = |part: crate::body::Part| {
+        let (lo, hi) = world.body.shape(part).aabb();
+        [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]
+    };
+    let (head, torso) = (
+        centre(crate::body::Part::Head),
+        centre(crate::body::Part::Torso),
+    );
+    let (dx, dy) = (head[0] - torso[0], head[1] - torso[1]);
+    let n = (dx * dx + dy * dy).sqrt().max(1e-6);
+    let up = [dx / n, dy / n];
+    let headmost = (0..world.cloth.pos.len())
+        .max_by(|&a, &b| {
+            let along = |k: usize| world.cloth.pos[k][0] * up[0] + world.cloth.pos[k][1] * up[1];
+            along(a).total_cmp(&along(b))
+        })
+        .ok_or_else(|| {
+            BackendError::Rejected("quilt=over_face: the quilt has no particles".into())
+        })?;
+    let release = [head[0] + up[0] * 0.08, head[1] + up[1] * 0.08];
+    world.run(pick_place(headmost, release, 0.15, 0.3));
+    if !world.coverage().face_covered {
+        return Err(BackendError::Rejected(
+            "quilt=over_face: the pull did not cover this seed's face".into(),
+        ));
+    }
+    Ok(())
+}
+
 impl SimBackend {
     pub fn new(options: &BackendOptions) -> Result<SimBackend, BackendError> {
         let name = options.scenario.as_deref().unwrap_or("none");
@@ -82,9 +115,10 @@ impl SimBackend {
                     world.settle(1.0);
                 }
                 ("interferences", "as_set_up") => {}
+                ("quilt", "over_face") => pull_over_face(&mut world)?,
                 _ => {
                     return Err(BackendError::Rejected(format!(
-                        "unknown sim setting {key}={value}; known: interferences=resolved|as_set_up"
+                        "unknown sim setting {key}={value}; known: interferences=resolved|as_set_up, quilt=over_face"
                     )))
                 }
             }

@@ -13,7 +13,24 @@ pub const ACTION_BUDGET: i64 = 6 * 2 + 3;
 /// test does; CI fetches it).
 pub fn recover(scenario: &str, seed: u64, logs: &std::path::Path) -> Option<serde_json::Value> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    run(&root.join("trees/recover.ron"), scenario, seed, logs)
+    run(&root.join("trees/recover.ron"), scenario, seed, &[], logs)
+}
+
+/// The same from a start state the simulator sets up (a backend setting, e.g. `("quilt", "over_face")`).
+pub fn recover_from(
+    scenario: &str,
+    seed: u64,
+    setting: (&str, &str),
+    logs: &std::path::Path,
+) -> Option<serde_json::Value> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    run(
+        &root.join("trees/recover.ron"),
+        scenario,
+        seed,
+        &[setting],
+        logs,
+    )
 }
 
 /// The same with another planner: `recover.ron` with its `planner:` word swapped (the one-word edit a
@@ -37,13 +54,14 @@ pub fn recover_with_planner(
     std::fs::create_dir_all(logs).ok()?;
     let tree = logs.join(format!("recover-{planner}.ron"));
     std::fs::write(&tree, edited).ok()?;
-    run(&tree, scenario, seed, &logs.join(planner))
+    run(&tree, scenario, seed, &[], &logs.join(planner))
 }
 
 fn run(
     tree: &std::path::Path,
     scenario: &str,
     seed: u64,
+    settings: &[(&str, &str)],
     logs: &std::path::Path,
 ) -> Option<serde_json::Value> {
     if !tuck_onnx::runtime_or_skip(&format!("recover {scenario}")).ok()? {
@@ -53,6 +71,9 @@ fn run(
     c.backend = Some("sim".into());
     c.scenario = Some(scenario.into());
     c.seed = seed;
+    for (k, v) in settings {
+        c.backend_settings.insert(k.to_string(), v.to_string());
+    }
     c.tick_period = std::time::Duration::ZERO;
     c.log_dir = Some(logs.join(format!("{scenario}-{seed}")));
     let report = run_episode(&c, Registry::with_builtins(), &AtomicBool::new(false));

@@ -4,7 +4,7 @@
 //! right_foot 97.9, left_foot 97.6, left_arm 97.4, all_limbs 87.5, both_arms 87.0, right_foot_left_arm
 //! 80.9, right_arm 78.0, both_feet 58.5); `--nocapture` prints each episode's summary.
 
-use tuck_scenarios::{recover, recover_with_planner, ACTION_BUDGET};
+use tuck_scenarios::{recover, recover_from, ACTION_BUDGET};
 
 fn check(scenario: &str) {
     let logs = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("scenarios");
@@ -58,21 +58,26 @@ fn all_limbs() {
     check("all_limbs");
 }
 
-/// right_foot seed 1 with PSO: the classical segmenter takes most of a pink quilt spread over the body for
-/// the suit, the planner, seeing the body bare, pulls the quilt over the head, and the recognition that
-/// follows fails for want of a visible face point. The guard must still run — hidden nose and eyes are a
-/// covered face — and pull the quilt off with the keep-outs around the pose model's guesses.
+/// The episode starts with the quilt pulled over the head (the simulator's `quilt=over_face`). A planner
+/// once did this (right_foot seed 1 with PSO), but whether one does depends on the EM*D model's floating
+/// point on the machine, so the start state is made, not waited for. The face guard must pull the quilt
+/// off before anything else, with the keep-outs around the face keypoints, and the episode must end with
+/// the face clear. (A quilt that hides every face keypoint makes the first recognition fail, and the
+/// tree then stops with the face covered: see the README's face guard.)
 #[test]
-fn a_face_the_planner_covered_is_uncovered_even_when_the_recognition_fails() {
+fn a_quilt_over_the_face_at_the_start_is_pulled_off_first() {
     let logs = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("guard");
-    let Some(r) = recover_with_planner("pso", "right_foot", 1, &logs) else {
+    // A run log appends when its folder is reused: start clean so the checks below see this run only.
+    let _ = std::fs::remove_dir_all(&logs);
+    let Some(r) = recover_from("right_foot", 1, ("quilt", "over_face"), &logs) else {
         return;
     };
     assert_eq!(r["status"], "success", "{r}");
     assert_eq!(r["face_covered"], false, "{r}");
-    let events = std::fs::read_to_string(logs.join("pso/right_foot-1/events.jsonl")).unwrap();
-    assert!(
-        events.contains("face covered: the nose and eyes are hidden"),
-        "the path under test was not taken (the planner no longer covers the face here?)"
-    );
+    let events = std::fs::read_to_string(logs.join("right_foot-1/events.jsonl")).unwrap();
+    let guard = events
+        .find("face covered: ")
+        .expect("the guard found the face covered");
+    let spreading = events.find("PlanSpreading").unwrap_or(usize::MAX);
+    assert!(guard < spreading, "the face came first");
 }

@@ -206,6 +206,7 @@ impl Node for RecognizeState {
 /// Success while at least `min_count` interferences are listed.
 pub struct HasInterferences {
     min_count: usize,
+    min_score: f32,
 }
 
 impl NodeType for HasInterferences {
@@ -229,13 +230,30 @@ impl NodeType for HasInterferences {
             Ty::Interferences,
             "further interferences to count, each limb once (PlanResolution's `pending`)",
         )
+        .optional_input(
+            "recheck",
+            Ty::Interferences,
+            "limbs to count when `keypoints` hides them (PlanResolution's `recheck`: resolved, tries left)",
+        )
+        .optional_input(
+            "keypoints",
+            Ty::Keypoints,
+            "the infant's keypoints, for `recheck`",
+        )
         .param("min_count", 1, "how many count as yes")
         .range(1.0, 4.0)
+        .param(
+            "min_score",
+            0.5,
+            "`recheck`: a limb none of whose keypoints is scored this high is hidden",
+        )
+        .range(0.0, 1.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
         Ok(HasInterferences {
             min_count: p.get::<i64>("min_count")? as usize,
+            min_score: p.get::<f64>("min_score")? as f32,
         })
     }
 }
@@ -243,7 +261,16 @@ impl NodeType for HasInterferences {
 impl Node for HasInterferences {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let mut list: Vec<Interference> = ctx.input("interferences")?;
-        let also: Vec<Interference> = ctx.optional_input("also")?.unwrap_or_default();
+        let mut also: Vec<Interference> = ctx.optional_input("also")?.unwrap_or_default();
+        let recheck: Vec<Interference> = ctx.optional_input("recheck")?.unwrap_or_default();
+        if !recheck.is_empty() {
+            let kp: Keypoints = ctx.input("keypoints")?;
+            also.extend(
+                recheck
+                    .into_iter()
+                    .filter(|r| kp.hides(r.limb, self.min_score)),
+            );
+        }
         for extra in also {
             if !list.iter().any(|i| i.limb == extra.limb) {
                 list.push(extra);

@@ -13,12 +13,7 @@ pub const RIGHT_SHOULDER: usize = 6;
 /// The keypoints that stand for each limb in the interference check: elbows and wrists for arms; knees,
 /// ankles and feet for legs (the paper's feet count as legs).
 pub fn limb_points(limb: Limb) -> &'static [usize] {
-    match limb {
-        Limb::LeftArm => &[7, 9],
-        Limb::RightArm => &[8, 10],
-        Limb::LeftLeg => &[13, 15, 17, 18, 19],
-        Limb::RightLeg => &[14, 16, 20, 21, 22],
-    }
+    limb.keypoints()
 }
 
 pub const LIMBS: [Limb; 4] = [Limb::LeftArm, Limb::RightArm, Limb::LeftLeg, Limb::RightLeg];

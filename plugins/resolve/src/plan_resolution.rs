@@ -14,6 +14,7 @@ pub struct PlanResolution {
     legs_together: bool,
     arms_together: bool,
     keep_seen: bool,
+    retry_hidden: bool,
     retry_leg_lift_m: f64,
     max_tries: usize,
     max_tries_new: usize,
@@ -41,6 +42,11 @@ impl NodeType for PlanResolution {
             "pending",
             Ty::Interferences,
             "with `keep_seen`: the limbs seen on the quilt and not yet resolved that this plan leaves (HasInterferences(also:) counts them)",
+        )
+        .output(
+            "recheck",
+            Ty::Interferences,
+            "with `retry_hidden`: the limbs resolved with tries left, from their last sightings (HasInterferences(recheck:) counts one its keypoints then hide)",
         )
         .output(
             "given_up",
@@ -156,6 +162,11 @@ impl NodeType for PlanResolution {
             false,
             "a limb seen on the quilt stays to be resolved, from its last sighting, until a plan has been made for it, even when it drops out of view (another limb's pull moved the quilt beside it)",
         )
+        .param(
+            "retry_hidden",
+            false,
+            "a limb resolved before, with tries left, that its keypoints now hide (none seen at min_score) is resolved again from its last sighting: a pull that folds the quilt back over a leg it has not freed leaves it hidden, not seen free",
+        )
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -189,6 +200,7 @@ impl NodeType for PlanResolution {
             legs_together: p.get("legs_together")?,
             arms_together: p.get("arms_together")?,
             keep_seen: p.get("keep_seen")?,
+            retry_hidden: p.get("retry_hidden")?,
             retry_leg_lift_m: p.get("retry_leg_lift_m")?,
             max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
             max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
@@ -233,6 +245,26 @@ impl Node for PlanResolution {
                 ));
             }
             list.extend(unresolved);
+        }
+        if self.retry_hidden {
+            let kp: tuck_api::Keypoints = ctx.input("keypoints")?;
+            let min_score = self.params.min_score;
+            let hidden: Vec<Interference> = self
+                .sightings
+                .iter()
+                .filter(|s| self.tries.iter().any(|t| t.0 == s.limb))
+                .filter(|s| !list.iter().any(|i| i.limb == s.limb))
+                .filter(|s| kp.hides(s.limb, min_score))
+                .cloned()
+                .collect();
+            if !hidden.is_empty() {
+                let names: Vec<String> = hidden.iter().map(|i| format!("{:?}", i.limb)).collect();
+                ctx.log(&format!(
+                    "hidden after its resolution: {}",
+                    names.join(", ")
+                ));
+            }
+            list.extend(hidden);
         }
         if list.is_empty() {
             ctx.log("no interference to resolve");
@@ -344,6 +376,20 @@ impl Node for PlanResolution {
             Vec::new()
         };
         ctx.output("pending", Value::Interferences(pending))?;
+        let recheck: Vec<Interference> = if self.retry_hidden {
+            self.sightings
+                .iter()
+                .filter(|s| {
+                    self.tries
+                        .iter()
+                        .any(|t| t.0 == s.limb && t.1 < allowed(t.0))
+                })
+                .cloned()
+                .collect()
+        } else {
+            Vec::new()
+        };
+        ctx.output("recheck", Value::Interferences(recheck))?;
         match planned {
             Ok(steps) => {
                 ctx.log(&format!("{freed}: {} manipulations", steps.len()));

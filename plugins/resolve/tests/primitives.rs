@@ -25,11 +25,14 @@ fn high_lift(scenario: &str, seed: u64) -> serde_json::Value {
     run(&committed("resolve_high_lift.ron"), scenario, seed, &log)
 }
 
-/// One episode of `trees/resolve_high_lift.ron` without `keep_seen`, logged in
-/// `runs/high-lift-unseen-SCENARIO-SEED`.
+/// One episode of `trees/resolve_high_lift.ron` without `keep_seen` (nor `retry_hidden`, which also
+/// resolves limbs out of view), logged in `runs/high-lift-unseen-SCENARIO-SEED`.
 fn high_lift_without_keep_seen(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("high-lift-unseen-{scenario}-{seed}");
-    let edit = ("keep_seen: true,", "keep_seen: false,");
+    let edit = (
+        "keep_seen: true, retry_hidden: true,",
+        "keep_seen: false, retry_hidden: false,",
+    );
     run_edited("resolve_high_lift.ron", edit, scenario, seed, &log)
 }
 
@@ -188,13 +191,44 @@ fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation()
 }
 
 #[test]
+fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
+    // both_feet seed 17: the legs' pull folds the quilt back over the left leg, still on it; no keypoint
+    // of that leg is seen, so the recognition lists nothing. With `retry_hidden` the leg is pulled again
+    // from its last sighting and freed; without, the loop ends with it on the quilt (8 interference
+    // scenarios × 32 seeds: 220 of 255 freed against 215).
+    let r = high_lift("both_feet", 17);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 2);
+    let events = last_run_events("resolve_high_lift-both_feet-17");
+    assert!(
+        events.contains("hidden after its resolution: LeftLeg"),
+        "the hidden leg was resolved again"
+    );
+    let edit = ("retry_hidden: true,", "retry_hidden: false,");
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        edit,
+        "both_feet",
+        17,
+        "high-lift-no-recheck-both_feet-17",
+    );
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["left_leg"]),
+        "{r}"
+    );
+    assert_eq!(r["actions"], serde_json::json!(1), "{r}");
+}
+
+#[test]
 fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
     // both_feet seed 8 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
-    // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both. The committed
-    // tree's pull frees the right leg only, and two more pulls leave the left leg on the quilt.
+    // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both (the heap it
+    // leaves hides the left leg, which `retry_hidden` would pull again: off here, as when the lift was
+    // measured). The committed tree's pull frees the right leg only, and two more pulls leave the left
+    // leg on the quilt.
     let edit = (
-        "keep_seen: true,",
-        "keep_seen: true, between_headward_m: 0.15,",
+        "retry_hidden: true,",
+        "retry_hidden: false, between_headward_m: 0.15,",
     );
     let r = run_edited(
         "resolve_high_lift.ron",

@@ -61,6 +61,14 @@ impl Keypoints {
             .filter(|p| p.score >= min_score && p.x.is_finite() && p.y.is_finite())
             .map(|p| [f64::from(p.x), f64::from(p.y)])
     }
+
+    /// Whether none of the limb's keypoints ([`Limb::keypoints`]) is seen at `min_score`: the pose
+    /// model only guesses where it is (under the quilt, or out of view).
+    pub fn hides(&self, limb: Limb, min_score: f32) -> bool {
+        limb.keypoints()
+            .iter()
+            .all(|&k| self.seen(k, min_score).is_none())
+    }
 }
 
 /// The paper's quilt state: `GRID_SIZE × GRID_SIZE` elevation levels 0..GRID_LEVELS, row 0 at the head end.
@@ -108,6 +116,17 @@ impl Limb {
     /// Arms are resolved with the paper's upper-limb primitive, legs with the lower-limb one.
     pub fn is_upper(self) -> bool {
         matches!(self, Limb::LeftArm | Limb::RightArm)
+    }
+
+    /// The limb's keypoints (COCO-WholeBody indices) that the interference check looks at: elbow and
+    /// wrist, or knee, ankle and toes.
+    pub fn keypoints(self) -> &'static [usize] {
+        match self {
+            Limb::LeftArm => &[7, 9],
+            Limb::RightArm => &[8, 10],
+            Limb::LeftLeg => &[13, 15, 17, 18, 19],
+            Limb::RightLeg => &[14, 16, 20, 21, 22],
+        }
     }
 }
 
@@ -323,6 +342,25 @@ impl Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_limb_is_hidden_when_none_of_its_keypoints_is_seen() {
+        let guess = Keypoint {
+            x: 10.0,
+            y: 10.0,
+            score: 0.2,
+        };
+        let mut kp = Keypoints {
+            points: vec![guess; 133],
+        };
+        assert!(kp.hides(Limb::LeftLeg, 0.5));
+        kp.points[19].score = 0.9; // one toe seen
+        assert!(!kp.hides(Limb::LeftLeg, 0.5));
+        assert!(kp.hides(Limb::RightLeg, 0.5));
+        kp.points[9].x = f32::NAN; // a wrist scored high at no position is not seen
+        kp.points[9].score = 0.9;
+        assert!(kp.hides(Limb::LeftArm, 0.5));
+    }
 
     #[test]
     fn int_widens_to_float_but_not_back() {
