@@ -59,8 +59,8 @@ fn all_limbs() {
 }
 
 /// The episode starts with the quilt pulled over the head (the simulator's `quilt=over_face`). A planner
-/// once did this (right_foot seed 1 with PSO), but not on every machine (likely the EM*D model's floating
-/// point), so the start state is made, not waited for. The face guard must pull the quilt
+/// once did this (right_foot seed 1 with PSO), but no longer since freed limbs come down onto the
+/// mattress, so the start state is made, not waited for. The face guard must pull the quilt
 /// off before anything else, with the keep-outs around the face keypoints, and the episode must end with
 /// the face clear. (A quilt that hides every face keypoint makes the first recognition fail, and the
 /// tree then stops with the face covered: see the README's face guard.)
