@@ -14,6 +14,10 @@ fn run(name: &str, tree: &str) -> tuck_runtime::run::RunReport {
     c.seed = 1;
     c.tick_period = std::time::Duration::ZERO;
     c.log_dir = Some(dir.join("runs").join(format!("pose_{name}")));
+    // A run log appends when its folder is reused: the checks below must see this run's lines only.
+    if let Some(d) = &c.log_dir {
+        let _ = std::fs::remove_dir_all(d);
+    }
     run_episode(&c, Registry::with_builtins(), &AtomicBool::new(false))
 }
 

@@ -126,6 +126,10 @@ fn run(name: &str, tree: &str) -> (RunStatus, serde_json::Value) {
     c.seed = 3;
     c.tick_period = std::time::Duration::ZERO;
     c.log_dir = Some(dir.join("runs").join(name));
+    // A run log appends when its folder is reused: the checks below must see this run's lines only.
+    if let Some(d) = &c.log_dir {
+        let _ = std::fs::remove_dir_all(d);
+    }
     let report = run_episode(&c, registry(), &AtomicBool::new(false));
     (report.status, report.to_json())
 }
