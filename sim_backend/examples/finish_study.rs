@@ -12,7 +12,6 @@ use tuck_sim::geometry::Shape;
 use tuck_sim::world::World;
 
 mod common;
-use common::{centre, feet_direction};
 
 fn off_body(world: &World, q: [f32; 3]) -> bool {
     PARTS.iter().all(|&p| match world.body.shape(p) {
@@ -46,8 +45,8 @@ fn main() {
         .collect();
     let mut world = World::from_scenario(&sc, seed, Default::default()).unwrap();
     common::replay(&mut world, args.iter().skip(4));
-    let torso = centre(&world, Part::Torso);
-    let feet = feet_direction(&world);
+    let torso = world.part_centre(Part::Torso);
+    let feet = world.feet_direction();
     let before: Vec<Limb> = world.limbs_on_quilt();
     let mut line = format!("{} {} left {:?}:", args[1], seed, before);
     for dir in ["feet", "out", "away"] {
@@ -61,7 +60,7 @@ fn main() {
                         Limb::LeftLeg => Part::LeftFoot,
                         Limb::RightLeg => Part::RightFoot,
                     };
-                    let e = centre(&w, end);
+                    let e = w.part_centre(end);
                     let Some(k) = (0..w.cloth.pos.len())
                         .filter(|&k| off_body(&w, w.cloth.pos[k]))
                         .min_by(|&i, &j| {

@@ -9,7 +9,6 @@ use tuck_sim::body::Part;
 use tuck_sim::world::World;
 
 mod common;
-use common::{centre, feet_direction};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -20,8 +19,8 @@ fn main() {
     let mut world = World::from_scenario(&sc, seed, Default::default()).unwrap();
     common::replay(&mut world, args.iter().skip(4));
     println!("start: {:?} on the quilt", world.quilt_under_parts());
-    let torso = centre(&world, Part::Torso);
-    let feet = feet_direction(&world);
+    let torso = world.part_centre(Part::Torso);
+    let feet = world.feet_direction();
     let legs: Vec<[f32; 2]> = [
         Part::LeftShin,
         Part::RightShin,
@@ -29,7 +28,7 @@ fn main() {
         Part::RightFoot,
     ]
     .iter()
-    .map(|&p| centre(&world, p))
+    .map(|&p| world.part_centre(p))
     .collect();
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let n = world.cloth.pos.len();

@@ -7,9 +7,6 @@ use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
 use tuck_sim::body::Part;
 use tuck_sim::world::World;
 
-mod common;
-use common::{centre, feet_direction};
-
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let scenario = args.get(1).map_or("both_feet", |s| s.as_str());
@@ -29,9 +26,9 @@ fn main() {
         .collect();
     let run_seed = |seed: u64| -> Vec<(bool, f32, bool)> {
         let world = World::from_scenario(&sc, first + seed, Default::default()).unwrap();
-        let feet = feet_direction(&world);
+        let feet = world.feet_direction();
         let mid = |a: Part, b: Part| {
-            let (p, q) = (centre(&world, a), centre(&world, b));
+            let (p, q) = (world.part_centre(a), world.part_centre(b));
             [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0]
         };
         let (thighs, shins) = (

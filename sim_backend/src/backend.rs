@@ -71,17 +71,9 @@ fn limb_list(limbs: &[Limb]) -> Value {
 /// 8 cm past the head's centre, so that the episode begins with the face covered whatever a planner
 /// would do. Fails when the seed's quilt does not end on the face.
 fn pull_over_face(world: &mut World) -> Result<(), BackendError> {
-    let centre = |part: crate::body::Part| {
-        let (lo, hi) = world.body.shape(part).aabb();
-        [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]
-    };
-    let (head, torso) = (
-        centre(crate::body::Part::Head),
-        centre(crate::body::Part::Torso),
-    );
-    let (dx, dy) = (head[0] - torso[0], head[1] - torso[1]);
-    let n = (dx * dx + dy * dy).sqrt().max(1e-6);
-    let up = [dx / n, dy / n];
+    let head = world.part_centre(crate::body::Part::Head);
+    let feet = world.feet_direction();
+    let up = [-feet[0], -feet[1]];
     let headmost = (0..world.cloth.pos.len())
         .max_by(|&a, &b| {
             let along = |k: usize| world.cloth.pos[k][0] * up[0] + world.cloth.pos[k][1] * up[1];

@@ -355,6 +355,20 @@ impl World {
     }
 
     /// The limbs that lie on the quilt right now: a resting part still pressing some of it.
+    /// A part's centre on the bed (its bounding box's, x and y).
+    pub fn part_centre(&self, part: Part) -> [f32; 2] {
+        let (lo, hi) = self.body.shape(part).aabb();
+        [(lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0]
+    }
+
+    /// The unit direction from the head toward the torso on the bed.
+    pub fn feet_direction(&self) -> [f32; 2] {
+        let (head, torso) = (self.part_centre(Part::Head), self.part_centre(Part::Torso));
+        let d = [torso[0] - head[0], torso[1] - head[1]];
+        let n = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-6);
+        [d[0] / n, d[1] / n]
+    }
+
     pub fn limbs_on_quilt(&self) -> Vec<Limb> {
         let mut limbs: Vec<Limb> = Vec::new();
         for &part in &self.resting {

@@ -191,7 +191,6 @@ pub fn recognize(
             params.min_score
         },
     );
-
     let support: Vec<f64> = checks
         .iter()
         .map(|c| {

@@ -423,11 +423,7 @@ pub fn lower_limb(
     let side = Vector2::new(-along.y, along.x);
     // Beside the shin, where the leg's weight holds the quilt: between knee and ankle, using the model's
     // guesses for whichever is hidden; the visible points' centre when it has none.
-    let guess = |k| {
-        view.keypoints
-            .seen(k, f32::MIN_POSITIVE)
-            .and_then(|q| world_of(view, q).ok())
-    };
+    let guess = |k| guessed(view, k);
     let anchor = match (guess(knee), guess(ankle)) {
         (Some(k), Some(a)) => (k + a) / 2.0,
         _ => points.iter().sum::<Vector2<f64>>() / points.len() as f64,
@@ -438,11 +434,7 @@ pub fn lower_limb(
         LegPull::Head => -along,
         LegPull::Outward => {
             // Away from the midline: the side of the leg away from the nose's line along the body.
-            let nose = view
-                .keypoints
-                .seen(0, f32::MIN_POSITIVE)
-                .and_then(|n| world_of(view, n).ok())
-                .unwrap_or(anchor);
+            let nose = guessed(view, 0).unwrap_or(anchor);
             let off = (anchor - nose) - feet * (anchor - nose).dot(&feet);
             if off.dot(&side) >= 0.0 {
                 side
@@ -464,6 +456,14 @@ pub fn lower_limb(
         ));
     }
     Ok(out)
+}
+
+/// Keypoint `k` on the bed wherever the pose model puts it, even scored too low to count as seen (a
+/// joint the quilt hides still has the model's guess of a position).
+pub(crate) fn guessed(view: &View, k: usize) -> Option<Vector2<f64>> {
+    view.keypoints
+        .seen(k, f32::MIN_POSITIVE)
+        .and_then(|q| world_of(view, q).ok())
 }
 
 /// The keypoint segments that draw a limb (COCO-WholeBody indices): shin and foot, or forearm and hand.
@@ -659,10 +659,7 @@ fn pull_clear(
                 .to_vec()
         }
     };
-    let face: Vec<Vector2<f64>> = (0..5)
-        .filter_map(|k| view.keypoints.seen(k, f32::MIN_POSITIVE))
-        .filter_map(|q| world_of(view, q).ok())
-        .collect();
+    let face: Vec<Vector2<f64>> = (0..5).filter_map(|k| guessed(view, k)).collect();
     let mut best: Option<(f64, Vector2<f64>, f64)> = None;
     let directions: Vec<Vector2<f64>> = match only {
         Some(d) => vec![d],
@@ -748,11 +745,7 @@ pub fn lift_between_thighs(
     p: &PrimitiveParams,
 ) -> Result<Vec<Manipulation>, PrimitiveError> {
     let feet = feet_direction(view, p.min_score)?;
-    let guess = |k| {
-        view.keypoints
-            .seen(k, f32::MIN_POSITIVE)
-            .and_then(|q| world_of(view, q).ok())
-    };
+    let guess = |k| guessed(view, k);
     let spot = match (guess(11), guess(12), guess(13), guess(14)) {
         (Some(lh), Some(rh), Some(lk), Some(rk)) => (lh + rh + lk + rk) / 4.0,
         _ => return pull_clear(view, legs, p, &feet, None),

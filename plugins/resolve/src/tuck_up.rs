@@ -3,7 +3,7 @@
 //! least reliable there; a pull from the edge itself needs no model.
 
 use crate::face::quilt_within;
-use crate::primitives::{feet_direction, world_move, world_of, Scene, View};
+use crate::primitives::{feet_direction, guessed, world_move, Scene, View};
 use crate::safety::{drag_clearance, FaceRegion, QuiltFootprint};
 use nalgebra::Vector2;
 use tuck_api::{
@@ -74,11 +74,7 @@ pub fn tuck_up(
 ) -> Result<(Vector2<f64>, Vector2<f64>), String> {
     let feet = feet_direction(view, 0.5).map_err(|e| e.to_string())?;
     let world = |ks: &[usize]| -> Option<Vector2<f64>> {
-        let pts: Vec<Vector2<f64>> = ks
-            .iter()
-            .filter_map(|&k| view.keypoints.seen(k, f32::MIN_POSITIVE))
-            .filter_map(|q| world_of(view, q).ok())
-            .collect();
+        let pts: Vec<Vector2<f64>> = ks.iter().filter_map(|&k| guessed(view, k)).collect();
         (!pts.is_empty()).then(|| pts.iter().sum::<Vector2<f64>>() / pts.len() as f64)
     };
     let (Some(left), Some(right)) = (world(&[5]), world(&[6])) else {
