@@ -36,6 +36,9 @@ pub struct EvalArgs {
     /// Episodes at once (default: every core).
     #[arg(long)]
     workers: Option<usize>,
+    /// A simulator setting for every episode, KEY=VALUE (repeatable; e.g. quilt=over_face).
+    #[arg(long = "backend-setting", value_name = "KEY=VALUE")]
+    backend_settings: Vec<String>,
     #[arg(long)]
     json: bool,
 }
@@ -434,6 +437,13 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             }
         }
     }
+    let mut settings = std::collections::BTreeMap::new();
+    for kv in &args.backend_settings {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("--backend-setting {kv:?} is not KEY=VALUE"))?;
+        settings.insert(k.to_string(), v.to_string());
+    }
     let workers = args
         .workers
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -454,6 +464,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
                 c.backend = Some("sim".into());
                 c.scenario = Some(sc.clone());
                 c.seed = *seed;
+                c.backend_settings = settings.clone();
                 c.tick_period = std::time::Duration::ZERO;
                 c.log_dir = Some(
                     args.out

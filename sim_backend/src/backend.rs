@@ -67,10 +67,29 @@ fn limb_list(limbs: &[Limb]) -> Value {
     )
 }
 
-/// The start state for testing a face guard (`quilt=over_face`): the quilt's headmost point dragged to
-/// 8 cm past the head's centre, so that the episode begins with the face covered whatever a planner
-/// would do. Fails when the seed's quilt does not end on the face.
-fn pull_over_face(world: &mut World) -> Result<(), BackendError> {
+/// How far past the head's centre `quilt=over_face` drags the quilt's headmost point when the setting
+/// names no distance: the face is covered, some face keypoints still show beside the fold.
+const OVER_FACE_M: f32 = 0.08;
+
+/// The distance of `quilt=over_face` or `quilt=over_face:METRES` (0.15 hides every face keypoint).
+fn over_face_distance(value: &str) -> Option<Result<f32, BackendError>> {
+    let rest = value.strip_prefix("over_face")?;
+    if rest.is_empty() {
+        return Some(Ok(OVER_FACE_M));
+    }
+    let metres = rest.strip_prefix(':').and_then(|m| m.parse::<f32>().ok());
+    Some(match metres {
+        Some(m) if (0.0..=0.3).contains(&m) => Ok(m),
+        _ => Err(BackendError::Rejected(format!(
+            "quilt={value}: expected over_face or over_face:METRES with 0 ≤ METRES ≤ 0.3"
+        ))),
+    })
+}
+
+/// The start state for testing a face guard (`quilt=over_face[:METRES]`): the quilt's headmost point
+/// dragged to `past_head_m` past the head's centre, so that the episode begins with the face covered
+/// whatever a planner would do. Fails when the seed's quilt does not end on the face.
+fn pull_over_face(world: &mut World, past_head_m: f32) -> Result<(), BackendError> {
     let head = world.part_centre(crate::body::Part::Head);
     let feet = world.feet_direction();
     let up = [-feet[0], -feet[1]];
@@ -82,7 +101,7 @@ fn pull_over_face(world: &mut World) -> Result<(), BackendError> {
         .ok_or_else(|| {
             BackendError::Rejected("quilt=over_face: the quilt has no particles".into())
         })?;
-    let release = [head[0] + up[0] * 0.08, head[1] + up[1] * 0.08];
+    let release = [head[0] + up[0] * past_head_m, head[1] + up[1] * past_head_m];
     world.run(pick_place(headmost, release, 0.15, 0.3));
     if !world.coverage().face_covered {
         return Err(BackendError::Rejected(
@@ -107,10 +126,13 @@ impl SimBackend {
                     world.settle(1.0);
                 }
                 ("interferences", "as_set_up") => {}
-                ("quilt", "over_face") => pull_over_face(&mut world)?,
+                ("quilt", v) if over_face_distance(v).is_some() => {
+                    let past_head_m = over_face_distance(v).unwrap_or(Ok(OVER_FACE_M))?;
+                    pull_over_face(&mut world, past_head_m)?
+                }
                 _ => {
                     return Err(BackendError::Rejected(format!(
-                        "unknown sim setting {key}={value}; known: interferences=resolved|as_set_up, quilt=over_face"
+                        "unknown sim setting {key}={value}; known: interferences=resolved|as_set_up, quilt=over_face[:METRES]"
                     )))
                 }
             }

@@ -62,8 +62,7 @@ fn all_limbs() {
 /// once did this (right_foot seed 1 with PSO), but no longer since freed limbs come down onto the
 /// mattress, so the start state is made, not waited for. The face guard must pull the quilt
 /// off before anything else, with the keep-outs around the face keypoints, and the episode must end with
-/// the face clear. (A quilt that hides every face keypoint makes the first recognition fail, and the
-/// tree then stops with the face covered: see the README's face guard.)
+/// the face clear.
 #[test]
 fn a_quilt_over_the_face_at_the_start_is_pulled_off_first() {
     let logs = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("guard");
@@ -80,4 +79,31 @@ fn a_quilt_over_the_face_at_the_start_is_pulled_off_first() {
         .expect("the guard found the face covered");
     let spreading = events.find("PlanSpreading").unwrap_or(usize::MAX);
     assert!(guard < spreading, "the face came first");
+}
+
+/// Dragged 15 cm past the head's centre, the quilt hides every face keypoint: the paper's recognition has
+/// no face point to prompt the infant with. The body keypoints prompt instead, the quilt is still found,
+/// and the guard pulls it off the hidden face before the resolution. (Before, the first recognition
+/// failed and `recover.ron` stopped at once with the face covered.)
+#[test]
+fn a_quilt_hiding_the_whole_face_is_pulled_off_before_the_resolution() {
+    let logs = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("guard_hidden");
+    let _ = std::fs::remove_dir_all(&logs);
+    let Some(r) = recover_from("right_foot", 1, ("quilt", "over_face:0.15"), &logs) else {
+        return;
+    };
+    assert_eq!(r["status"], "success", "{r}");
+    assert_eq!(r["face_covered"], false, "{r}");
+    let events = std::fs::read_to_string(logs.join("right_foot-1/events.jsonl")).unwrap();
+    assert!(
+        !events.contains("no face keypoint"),
+        "the recognition coped with the hidden face"
+    );
+    let guard = events
+        .find("face covered: the nose is hidden")
+        .expect("the guard found the face hidden");
+    let resolving = events
+        .find("\"message\":\"resolving")
+        .expect("the right leg was resolved after");
+    assert!(guard < resolving, "the face came before the resolution");
 }

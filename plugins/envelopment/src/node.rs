@@ -144,6 +144,11 @@ impl NodeType for RecognizeState {
             d.from_truth,
             "ablation, simulator only: list exactly the limbs the ground truth has on the quilt (needs `truth`), to measure what the recognition's errors cost",
         )
+        .param(
+            "face_hidden_fallback",
+            d.face_hidden_fallback,
+            "when the quilt hides every face keypoint, prompt the infant with the body keypoints seen (none: an empty infant mask) and still find the quilt; off: fail (the paper's face prompt only)",
+        )
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -164,6 +169,7 @@ impl NodeType for RecognizeState {
                 edge_contact_m: p.get("edge_contact_m")?,
                 edge_contact_samples: p.get::<i64>("edge_contact_samples")?.max(1) as usize,
                 from_truth: p.get("from_truth")?,
+                face_hidden_fallback: p.get("face_hidden_fallback")?,
             },
         })
     }

@@ -57,6 +57,10 @@ pub struct RecognizeParams {
     /// still has a position). The masks are the perception's. It measures what the recognition's
     /// misses and false alarms cost a tree, with the primitives unchanged.
     pub from_truth: bool,
+    /// When the quilt hides every face keypoint, prompt the infant with the body keypoints still seen (an
+    /// empty infant mask when none is) instead of failing, so that the quilt is still found and a face
+    /// guard can pull it off. Off: the paper's face prompt only, and `NoFace`.
+    pub face_hidden_fallback: bool,
 }
 
 impl Default for RecognizeParams {
@@ -76,6 +80,7 @@ impl Default for RecognizeParams {
             edge_contact_m: 0.0,
             edge_contact_samples: 2,
             from_truth: false,
+            face_hidden_fallback: true,
         }
     }
 }
@@ -127,6 +132,34 @@ fn limbs_on_quilt_truth(frame: &Frame) -> Result<Vec<String>, RecognizeError> {
     }
 }
 
+/// The positive prompt for the infant: the paper's face points; when the quilt hides every one, the body
+/// keypoints still seen (with `face_hidden_fallback`), which are on the infant too. `None` when nothing
+/// usable is seen.
+fn infant_prompt(kp: &Keypoints, params: &RecognizeParams) -> Option<Vec<[f32; 2]>> {
+    let seen = |ks: &mut dyn Iterator<Item = usize>| -> Vec<[f32; 2]> {
+        ks.filter_map(|k| kp.seen(k, params.min_score))
+            .map(|p| [p[0] as f32, p[1] as f32])
+            .collect()
+    };
+    let face = seen(&mut FACE.iter().copied());
+    if !face.is_empty() {
+        return Some(face);
+    }
+    if !params.face_hidden_fallback {
+        return None;
+    }
+    let body = seen(&mut (FACE.len()..kp.points.len()));
+    (!body.is_empty()).then_some(body)
+}
+
+fn empty_mask(frame: &Frame) -> Mask {
+    Mask {
+        width: frame.rgb.width,
+        height: frame.rgb.height,
+        data: vec![0; frame.rgb.width as usize * frame.rgb.height as usize],
+    }
+}
+
 fn to_f32(points: &[Point]) -> Vec<[f32; 2]> {
     points.iter().map(|p| [p[0] as f32, p[1] as f32]).collect()
 }
@@ -144,21 +177,19 @@ pub fn recognize(
     } else {
         None
     };
-    let face: Vec<[f32; 2]> = FACE
-        .iter()
-        .filter_map(|&k| kp.seen(k, params.min_score))
-        .map(|p| [p[0] as f32, p[1] as f32])
-        .collect();
-    if face.is_empty() {
-        return Err(RecognizeError::NoFace);
-    }
-    let infant = segmenter.segment(
-        frame,
-        &Prompt {
-            positive: face,
-            negative: Vec::new(),
-        },
-    )?;
+    let infant = match infant_prompt(kp, params) {
+        Some(positive) => segmenter.segment(
+            frame,
+            &Prompt {
+                positive,
+                negative: Vec::new(),
+            },
+        )?,
+        // Nothing of the infant is seen: the quilt covers it whole, face included. The quilt is still
+        // found down the body axis the pose model guesses, so the face guard can pull it off.
+        None if params.face_hidden_fallback => empty_mask(frame),
+        None => return Err(RecognizeError::NoFace),
+    };
     let (p_in, axis_out) = quilt_prompt_points(kp, &infant, params.interval_px, params.min_score)
         .ok_or(RecognizeError::NoBodyAxis)?;
     let plane = frame

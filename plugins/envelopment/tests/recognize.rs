@@ -115,19 +115,43 @@ fn without_a_face_or_with_broken_depth_the_recognition_says_so_or_copes() {
         depth: Some(&o.depth),
         truth: Some(&o.ground_truth),
     };
+    // Hidden: the pose model still guesses where (a low score), as pose.sim and DWPose do.
     let mut no_face = kp.clone();
     for k in &mut no_face.points[..5] {
-        k.score = 0.0;
+        k.score = 0.1;
     }
+    let paper_only = RecognizeParams {
+        face_hidden_fallback: false,
+        ..RecognizeParams::default()
+    };
     assert!(matches!(
-        recognize(
-            &frame,
-            &no_face,
-            &mut Segmenter::Sim,
-            &RecognizeParams::default()
-        ),
+        recognize(&frame, &no_face, &mut Segmenter::Sim, &paper_only),
         Err(RecognizeError::NoFace)
     ));
+    // By default the body keypoints still seen prompt for the infant instead, and the quilt is found.
+    let r = recognize(
+        &frame,
+        &no_face,
+        &mut Segmenter::Sim,
+        &RecognizeParams::default(),
+    )
+    .expect("the body keypoints prompt for the infant");
+    assert!(r.infant.data.contains(&1) && r.quilt.data.contains(&1));
+    // Nothing of the infant seen (the quilt over all of it): an empty infant, the quilt still found down
+    // the guessed body axis.
+    let mut nothing_seen = kp.clone();
+    for k in &mut nothing_seen.points {
+        k.score = 0.2;
+    }
+    let r = recognize(
+        &frame,
+        &nothing_seen,
+        &mut Segmenter::Sim,
+        &RecognizeParams::default(),
+    )
+    .expect("the quilt is found without the infant");
+    assert!(!r.infant.data.contains(&1) && r.quilt.data.contains(&1));
+    assert!(r.interferences.is_empty(), "no limb is seen to lie on it");
     // Depth with holes (NaN and zero readings, as a real sensor gives) still yields a recognition.
     let mut depth = o.depth.clone();
     for (i, d) in depth.data.iter_mut().enumerate() {

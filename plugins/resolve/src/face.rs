@@ -6,7 +6,7 @@
 use crate::geometry::pixel_to_world;
 use crate::primitives::feet_direction;
 use crate::primitives::{world_move, Scene};
-use crate::safety::{depth_at, FACE_KEYPOINTS};
+use crate::safety::{depth_at, FaceRegion, FACE_KEYPOINTS};
 use nalgebra::Vector2;
 use tuck_api::{
     Camera, Context, DepthImage, Keypoints, Manifest, Mask, Node, NodeError, NodeResult, NodeType,
@@ -26,7 +26,11 @@ impl NodeType for FaceCovered {
             "Success when quilt lies on the head (within `head_scale` × the nose-to-ear distance of the nose) or the nose is no longer seen",
         )
         .input("keypoints", Ty::Keypoints, "the infant's keypoints (this observation)")
-        .input("quilt_mask", Ty::Mask, "the quilt (this observation)")
+        .optional_input(
+            "quilt_mask",
+            Ty::Mask,
+            "the quilt (this observation); without it only a hidden nose counts",
+        )
         .param(
             "head_scale",
             1.3,
@@ -67,7 +71,7 @@ fn near_mask(mask: &Mask, x: f64, y: f64, r: f64) -> bool {
 impl Node for FaceCovered {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let kp: Keypoints = ctx.input("keypoints")?;
-        let quilt: Mask = ctx.input("quilt_mask")?;
+        let quilt: Option<Mask> = ctx.optional_input("quilt_mask")?;
         // The nose is the face's middle: hidden, the quilt is on it (an eye or an ear still showing beside
         // a fold does not make the face clear).
         let hidden = kp.points.first().is_none_or(|p| p.score < self.min_score);
@@ -76,13 +80,13 @@ impl Node for FaceCovered {
             .iter()
             .filter_map(|&k| kp.seen(k, self.min_score))
             .collect();
-        let touching = match kp.seen(0, self.min_score) {
-            Some(nose) => {
+        let touching = match (kp.seen(0, self.min_score), &quilt) {
+            (Some(nose), Some(quilt)) => {
                 let reach = seen
                     .iter()
                     .map(|q| ((q[0] - nose[0]).powi(2) + (q[1] - nose[1]).powi(2)).sqrt())
                     .fold(0.0, f64::max);
-                near_mask(&quilt, nose[0], nose[1], (reach * self.head_scale).max(6.0))
+                near_mask(quilt, nose[0], nose[1], (reach * self.head_scale).max(6.0))
             }
             _ => false,
         };
@@ -112,8 +116,9 @@ pub(crate) fn quilt_within(quilt: &Mask, camera: &Camera, at: (f64, f64), reach:
     near_mask(quilt, u, v, reach * camera.fx / depth.max(0.1))
 }
 
-/// The quilt pixel, lifted to the world, nearest to `nose` among those at least `min_m` from it and not
-/// toward the head (along `feet`, from the nose); `None` when no quilt lies within 0.25 m.
+/// The quilt pixel, lifted to the world, nearest to `nose` among those at least `min_m` from it, not
+/// toward the head (along `feet`, from the nose) and outside `keep_out` (a grasp there would be
+/// refused); `None` when no quilt lies within 0.25 m.
 fn nearest_quilt(
     quilt: &Mask,
     depth: &DepthImage,
@@ -121,6 +126,7 @@ fn nearest_quilt(
     nose: [f64; 2],
     feet: [f64; 2],
     min_m: f64,
+    keep_out: &dyn Fn(f64, f64) -> bool,
 ) -> Option<(f64, f64)> {
     let mut best: Option<(f64, (f64, f64))> = None;
     let w = quilt.width as usize;
@@ -138,7 +144,7 @@ fn nearest_quilt(
         let p = pixel_to_world(camera, u, v, d);
         let (dx, dy) = (p.x - nose[0], p.y - nose[1]);
         let r = (dx * dx + dy * dy).sqrt();
-        if r < min_m || r > 0.25 || dx * feet[0] + dy * feet[1] < 0.0 {
+        if r < min_m || r > 0.25 || dx * feet[0] + dy * feet[1] < 0.0 || keep_out(p.x, p.y) {
             continue;
         }
         if best.is_none_or(|b| r < b.0) {
@@ -153,7 +159,12 @@ pub struct UncoverFace {
     below_m: f64,
     pull_m: f64,
     lift_m: f64,
+    keep_out_m: f64,
 }
+
+/// Keypoints scored above this count as the face for the grasp's keep-out: the guesses of a face the
+/// quilt hides included, as the guard's Execute (`face_min_score: 0.05`) checks them.
+const GUESSED_FACE_SCORE: f32 = 0.05;
 
 impl NodeType for UncoverFace {
     fn manifest() -> Manifest {
@@ -162,18 +173,29 @@ impl NodeType for UncoverFace {
             "grasps the quilt `below_m` below the face (outside the grasp keep-out) and pulls it `pull_m` toward the feet",
         ))
         .output("plan", Ty::Plan, "one manipulation")
-        .param("below_m", 0.07, "grasp this far below the face along the body")
+        .param(
+            "below_m",
+            0.10,
+            "grasp this far below the nose along the body (deep in the quilt, not at its edge by the chin)",
+        )
         .range(0.05, 0.3)
         .param("pull_m", 0.15, "pull this far toward the feet")
         .range(0.02, 0.5)
         .param("lift_m", 0.1, "gripper altitude")
         .range(0.02, 0.4)
+        .param(
+            "keep_out_m",
+            0.06,
+            "the grasp stays this far from every face keypoint, guesses included (Execute's grasp keep-out, 5 cm, plus a margin)",
+        )
+        .range(0.0, 0.3)
     }
     fn create(p: &Params) -> Result<Self, NodeError> {
         Ok(UncoverFace {
             below_m: p.get("below_m")?,
             pull_m: p.get("pull_m")?,
             lift_m: p.get("lift_m")?,
+            keep_out_m: p.get("keep_out_m")?,
         })
     }
 }
@@ -200,23 +222,32 @@ impl Node for UncoverFace {
         let (u, v) = (f64::from(nose.x), f64::from(nose.y));
         let d = depth_at(depth, u, v).unwrap_or(1.0);
         let n = pixel_to_world(camera, u, v, d);
-        // The spot `below_m` down the body from the nose, where the quilt's top edge usually is; when the
-        // quilt is not there (it lies beside the head), the quilt nearest the face at least `below_m` from
-        // the nose and not above it — grasping bare mattress would leave the face as it is.
-        let below = (n.x + feet.x * self.below_m, n.y + feet.y * self.below_m);
-        let grasp = if quilt_within(quilt, camera, below, GRASP_REACH_M) {
-            below
-        } else {
-            nearest_quilt(
-                quilt,
-                depth,
-                camera,
-                [n.x, n.y],
-                [feet.x, feet.y],
-                self.below_m,
-            )
-            .unwrap_or(below)
+        // The spot `below_m` down the body from the nose, well inside a quilt over the face or against
+        // the chin (grasped at its very edge, the pull drags little cloth and can fold it back up over
+        // the head); when the quilt is not there (it lies beside the head), the quilt nearest the face at
+        // least `below_m` from the nose and not above it — grasping bare mattress would leave the face as
+        // it is.
+        let face = FaceRegion::from_keypoints(kp, depth, camera, GUESSED_FACE_SCORE);
+        let keep_out = |x: f64, y: f64| {
+            face.as_ref()
+                .is_some_and(|f| f.distance(x, y) < self.keep_out_m)
         };
+        let below = (n.x + feet.x * self.below_m, n.y + feet.y * self.below_m);
+        let grasp =
+            if quilt_within(quilt, camera, below, GRASP_REACH_M) && !keep_out(below.0, below.1) {
+                below
+            } else {
+                nearest_quilt(
+                    quilt,
+                    depth,
+                    camera,
+                    [n.x, n.y],
+                    [feet.x, feet.y],
+                    self.below_m,
+                    &keep_out,
+                )
+                .unwrap_or(below)
+            };
         let release = (
             grasp.0 + feet.x * self.pull_m,
             grasp.1 + feet.y * self.pull_m,
@@ -296,18 +327,29 @@ mod tests {
     }
 
     fn covered(kp: Keypoints, quilt: Mask) -> Status {
+        covered_seen(kp, Some(quilt))
+    }
+
+    fn covered_seen(kp: Keypoints, quilt: Option<Mask>) -> Status {
         let mut node = FaceCovered {
             min_score: 0.3,
             head_scale: 1.3,
         };
+        let mut values = BTreeMap::from([("keypoints".to_string(), Value::Keypoints(kp))]);
+        if let Some(quilt) = quilt {
+            values.insert("quilt_mask".to_string(), Value::Mask(quilt));
+        }
         let mut ctx = Ctx {
-            values: BTreeMap::from([
-                ("keypoints".to_string(), Value::Keypoints(kp)),
-                ("quilt_mask".to_string(), Value::Mask(quilt)),
-            ]),
+            values,
             log: Vec::new(),
         };
         node.on_start(&mut ctx).unwrap()
+    }
+
+    #[test]
+    fn without_a_quilt_mask_only_a_hidden_nose_counts() {
+        assert_eq!(covered_seen(face(0.1), None), Status::Success);
+        assert_eq!(covered_seen(face(1.0), None), Status::Failure);
     }
 
     #[test]
@@ -337,12 +379,22 @@ mod tests {
             (0.08, 0.10, 0.16, 0.20),  // beside the chest
         ]);
         let nose = [0.0, 0.25];
-        let (x, y) = nearest_quilt(&quilt, &depth, &camera, nose, [0.0, -1.0], 0.07).unwrap();
+        let anywhere = |_: f64, _: f64| false;
+        let (x, y) =
+            nearest_quilt(&quilt, &depth, &camera, nose, [0.0, -1.0], 0.07, &anywhere).unwrap();
         let r = ((x - nose[0]).powi(2) + (y - nose[1]).powi(2)).sqrt();
         assert!((0.07..0.12).contains(&r), "({x:.3}, {y:.3}) at {r:.3} m");
         assert!(y <= nose[1] && x >= 0.079, "({x:.3}, {y:.3})");
         // Nothing within reach: the caller falls back to the spot below the face.
         let bare = crate::test_scene::quilt(&[]);
-        assert!(nearest_quilt(&bare, &depth, &camera, nose, [0.0, -1.0], 0.07).is_none());
+        assert!(
+            nearest_quilt(&bare, &depth, &camera, nose, [0.0, -1.0], 0.07, &anywhere).is_none()
+        );
+        // A keypoint's keep-out (an ear guessed beside the chest) pushes the grasp past it.
+        let ear = (0.10, 0.15);
+        let near_ear = |x: f64, y: f64| ((x - ear.0).powi(2) + (y - ear.1).powi(2)).sqrt() < 0.06;
+        let (x, y) =
+            nearest_quilt(&quilt, &depth, &camera, nose, [0.0, -1.0], 0.07, &near_ear).unwrap();
+        assert!(!near_ear(x, y), "({x:.3}, {y:.3})");
     }
 }
