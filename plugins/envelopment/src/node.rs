@@ -4,8 +4,8 @@
 use crate::recognize::{recognize, RecognizeError, RecognizeParams};
 use std::collections::BTreeMap;
 use tuck_api::{
-    Context, DepthImage, Interference, Keypoint, Keypoints, Manifest, Node, NodeError, NodeResult,
-    NodeType, Params, RgbImage, Status, Ty, Value,
+    Context, DepthImage, Interference, Keypoint, Keypoints, Manifest, Mask, Node, NodeError,
+    NodeResult, NodeType, Params, RgbImage, Status, Ty, Value,
 };
 use tuck_segment::{Frame, Segmenter};
 
@@ -213,6 +213,7 @@ impl Node for RecognizeState {
 pub struct HasInterferences {
     min_count: usize,
     min_score: f32,
+    edge_px: f64,
 }
 
 impl NodeType for HasInterferences {
@@ -246,6 +247,11 @@ impl NodeType for HasInterferences {
             Ty::Keypoints,
             "the infant's keypoints, for `recheck`",
         )
+        .optional_input(
+            "quilt_mask",
+            Ty::Mask,
+            "the quilt, for `recheck` with `edge_px`",
+        )
         .param("min_count", 1, "how many count as yes")
         .range(1.0, 4.0)
         .param(
@@ -254,12 +260,19 @@ impl NodeType for HasInterferences {
             "`recheck`: a limb none of whose keypoints is scored this high is hidden",
         )
         .range(0.0, 1.0)
+        .param(
+            "edge_px",
+            0.0,
+            "`recheck`: also count a limb whose hand or foot keypoints (seen) lie within this many pixels of `quilt_mask` (the quilt's edge left under its rim); 0 turns it off",
+        )
+        .range(0.0, 50.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
         Ok(HasInterferences {
             min_count: p.get::<i64>("min_count")? as usize,
             min_score: p.get::<f64>("min_score")? as f32,
+            edge_px: p.get("edge_px")?,
         })
     }
 }
@@ -271,11 +284,17 @@ impl Node for HasInterferences {
         let recheck: Vec<Interference> = ctx.optional_input("recheck")?.unwrap_or_default();
         if !recheck.is_empty() {
             let kp: Keypoints = ctx.input("keypoints")?;
-            also.extend(
-                recheck
-                    .into_iter()
-                    .filter(|r| kp.hides(r.limb, self.min_score)),
-            );
+            let quilt: Option<Mask> = if self.edge_px > 0.0 {
+                Some(ctx.input("quilt_mask")?)
+            } else {
+                None
+            };
+            also.extend(recheck.into_iter().filter(|r| {
+                kp.hides(r.limb, self.min_score)
+                    || quilt
+                        .as_ref()
+                        .is_some_and(|q| kp.end_near(r.limb, q, self.edge_px, self.min_score))
+            }));
         }
         for extra in also {
             if !list.iter().any(|i| i.limb == extra.limb) {

@@ -48,26 +48,6 @@ impl NodeType for FaceCovered {
     }
 }
 
-fn near_mask(mask: &Mask, x: f64, y: f64, r: f64) -> bool {
-    let (w, h) = (i64::from(mask.width), i64::from(mask.height));
-    let (cx, cy, ri) = (x.floor() as i64, y.floor() as i64, r.ceil() as i64);
-    for dy in -ri..=ri {
-        for dx in -ri..=ri {
-            let (px, py) = (cx + dx, cy + dy);
-            if (dx * dx + dy * dy) as f64 <= r * r
-                && px >= 0
-                && py >= 0
-                && px < w
-                && py < h
-                && mask.data.get((py * w + px) as usize) == Some(&1)
-            {
-                return true;
-            }
-        }
-    }
-    false
-}
-
 impl Node for FaceCovered {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let kp: Keypoints = ctx.input("keypoints")?;
@@ -86,7 +66,7 @@ impl Node for FaceCovered {
                     .iter()
                     .map(|q| ((q[0] - nose[0]).powi(2) + (q[1] - nose[1]).powi(2)).sqrt())
                     .fold(0.0, f64::max);
-                near_mask(quilt, nose[0], nose[1], (reach * self.head_scale).max(6.0))
+                quilt.any_within(nose[0], nose[1], (reach * self.head_scale).max(6.0))
             }
             _ => false,
         };
@@ -113,7 +93,7 @@ pub(crate) fn quilt_within(quilt: &Mask, camera: &Camera, at: (f64, f64), reach:
     else {
         return false;
     };
-    near_mask(quilt, u, v, reach * camera.fx / depth.max(0.1))
+    quilt.any_within(u, v, reach * camera.fx / depth.max(0.1))
 }
 
 /// The quilt pixel, lifted to the world, nearest to `nose` among those at least `min_m` from it, not

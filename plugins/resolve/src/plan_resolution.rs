@@ -15,6 +15,7 @@ pub struct PlanResolution {
     arms_together: bool,
     keep_seen: bool,
     retry_hidden: bool,
+    retry_edge_px: f64,
     retry_leg_lift_m: f64,
     max_tries: usize,
     max_tries_new: usize,
@@ -167,6 +168,12 @@ impl NodeType for PlanResolution {
             false,
             "a limb resolved before, with tries left, that its keypoints now hide (none seen at min_score) is resolved again from its last sighting: a pull that folds the quilt back over a leg it has not freed leaves it hidden, not seen free",
         )
+        .param(
+            "retry_edge_px",
+            0.0,
+            "with retry_hidden: also resolve again such a limb whose hand or foot keypoints lie within this many pixels of the quilt mask (the quilt's edge left just under its rim, which the recognition does not see); 0 turns it off",
+        )
+        .range(0.0, 50.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -201,6 +208,7 @@ impl NodeType for PlanResolution {
             arms_together: p.get("arms_together")?,
             keep_seen: p.get("keep_seen")?,
             retry_hidden: p.get("retry_hidden")?,
+            retry_edge_px: p.get("retry_edge_px")?,
             retry_leg_lift_m: p.get("retry_leg_lift_m")?,
             max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
             max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
@@ -249,20 +257,39 @@ impl Node for PlanResolution {
         if self.retry_hidden {
             let kp: tuck_api::Keypoints = ctx.input("keypoints")?;
             let min_score = self.params.min_score;
+            let quilt: Option<tuck_api::Mask> = if self.retry_edge_px > 0.0 {
+                Some(ctx.input("quilt_mask")?)
+            } else {
+                None
+            };
+            let edge_px = self.retry_edge_px;
             let hidden: Vec<Interference> = self
                 .sightings
                 .iter()
                 .filter(|s| self.tries.iter().any(|t| t.0 == s.limb))
                 .filter(|s| !list.iter().any(|i| i.limb == s.limb))
-                .filter(|s| kp.hides(s.limb, min_score))
+                .filter(|s| {
+                    kp.hides(s.limb, min_score)
+                        || quilt
+                            .as_ref()
+                            .is_some_and(|q| kp.end_near(s.limb, q, edge_px, min_score))
+                })
                 .cloned()
                 .collect();
-            if !hidden.is_empty() {
-                let names: Vec<String> = hidden.iter().map(|i| format!("{:?}", i.limb)).collect();
-                ctx.log(&format!(
-                    "hidden after its resolution: {}",
-                    names.join(", ")
-                ));
+            let (hid, at_edge): (Vec<&Interference>, Vec<&Interference>) =
+                hidden.iter().partition(|i| kp.hides(i.limb, min_score));
+            for (what, limbs) in [
+                ("hidden after its resolution", hid),
+                (
+                    "the quilt's edge still at its hand or foot after its resolution",
+                    at_edge,
+                ),
+            ] {
+                if !limbs.is_empty() {
+                    let names: Vec<String> =
+                        limbs.iter().map(|i| format!("{:?}", i.limb)).collect();
+                    ctx.log(&format!("{what}: {}", names.join(", ")));
+                }
             }
             list.extend(hidden);
         }

@@ -196,9 +196,19 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
     // of that leg is seen, so the recognition lists nothing. With `retry_hidden` the leg is pulled again
     // from its last sighting and freed; without, the loop ends with it on the quilt (8 interference
     // scenarios × 32 seeds: 220 of 255 freed against 215).
-    let r = high_lift("both_feet", 17);
+    // The edge retry off: with it, this seed's freed right leg, its foot beside the moved quilt's edge,
+    // is pulled again, and that pull leaves the left leg on the quilt.
+    // Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
+    let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        edge_off,
+        "both_feet",
+        17,
+        "high-lift-no-edge-both_feet-17",
+    );
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("resolve_high_lift-both_feet-17");
+    let events = last_run_events("high-lift-no-edge-both_feet-17");
     assert!(
         events.contains("hidden after its resolution: LeftLeg"),
         "the hidden leg was resolved again"
@@ -286,5 +296,34 @@ fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
         r["interferences_final"],
         serde_json::json!(["left_arm"]),
         "out of view, the arm was taken for freed: {r}"
+    );
+}
+
+#[test]
+fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_again() {
+    // all_limbs seed 9: after the legs' pull the recognition no longer lists the left leg, but its foot
+    // lies on the quilt's edge (within 10 px of the mask); pulled again, it is freed. Without the edge
+    // retry the loop ends with the left leg on the quilt (8 interference scenarios × 32 seeds: 225 of
+    // 255 freed against 220).
+    let r = high_lift("all_limbs", 9);
+    assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
+    let events = last_run_events("resolve_high_lift-all_limbs-9");
+    assert!(
+        events.contains("the quilt's edge still at its hand or foot after its resolution: LeftLeg"),
+        "the left leg was resolved again for the edge at its foot"
+    );
+    // Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
+    let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        edge_off,
+        "all_limbs",
+        9,
+        "high-lift-no-edge-all_limbs-9",
+    );
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["left_leg"]),
+        "{r}"
     );
 }

@@ -39,6 +39,27 @@ pub struct Mask {
     pub data: Vec<u8>,
 }
 
+impl Mask {
+    /// Whether a pixel of the mask lies within `r` pixels of image point (x, y) (the pixel holding the
+    /// point is the centre).
+    pub fn any_within(&self, x: f64, y: f64, r: f64) -> bool {
+        if !(x.is_finite() && y.is_finite() && r.is_finite()) {
+            return false;
+        }
+        let (w, h) = (i64::from(self.width), i64::from(self.height));
+        let (cx, cy, ri) = (x.floor() as i64, y.floor() as i64, r.max(0.0).ceil() as i64);
+        (-ri..=ri).any(|dy| {
+            (-ri..=ri).any(|dx| {
+                let (px, py) = (cx + dx, cy + dy);
+                ((dx * dx + dy * dy) as f64) <= r * r
+                    && (0..w).contains(&px)
+                    && (0..h).contains(&py)
+                    && self.data.get((py * w + px) as usize) == Some(&1)
+            })
+        })
+    }
+}
+
 /// One 2-D keypoint in image pixels with a detector score in 0..1; a missing point has score 0.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Keypoint {
@@ -68,6 +89,14 @@ impl Keypoints {
         limb.keypoints()
             .iter()
             .all(|&k| self.seen(k, min_score).is_none())
+    }
+
+    /// Whether `mask` has a pixel within `radius_px` of a seen keypoint of the limb's hand or foot
+    /// ([`Limb::end_keypoints`]): after a resolution, the quilt's edge still at the hand or foot.
+    pub fn end_near(&self, limb: Limb, mask: &Mask, radius_px: f64, min_score: f32) -> bool {
+        limb.end_keypoints()
+            .filter_map(|k| self.seen(k, min_score))
+            .any(|[x, y]| mask.any_within(x, y, radius_px))
     }
 }
 
@@ -127,6 +156,18 @@ impl Limb {
             Limb::LeftLeg => &[13, 15, 17, 18, 19],
             Limb::RightLeg => &[14, 16, 20, 21, 22],
         }
+    }
+
+    /// The hand's or foot's keypoints: the wrist and the hand's 21 (COCO-WholeBody 91–111 left,
+    /// 112–132 right), or the ankle, toes and heel.
+    pub fn end_keypoints(self) -> impl Iterator<Item = usize> {
+        let (joint, range) = match self {
+            Limb::LeftArm => (9, 91..112),
+            Limb::RightArm => (10, 112..133),
+            Limb::LeftLeg => (15, 17..20),
+            Limb::RightLeg => (16, 20..23),
+        };
+        std::iter::once(joint).chain(range)
     }
 }
 
@@ -360,6 +401,38 @@ mod tests {
         kp.points[9].x = f32::NAN; // a wrist scored high at no position is not seen
         kp.points[9].score = 0.9;
         assert!(kp.hides(Limb::LeftArm, 0.5));
+    }
+
+    #[test]
+    fn a_hand_or_foot_is_near_a_mask_within_the_radius_of_a_seen_end_keypoint() {
+        let mut kp = Keypoints {
+            points: vec![
+                Keypoint {
+                    x: 5.0,
+                    y: 5.0,
+                    score: 0.9,
+                };
+                133
+            ],
+        };
+        kp.points[100] = Keypoint {
+            x: 20.0,
+            y: 10.0,
+            score: 0.9,
+        }; // a left-hand keypoint
+           // One mask pixel at (26, 10): 6 px from that hand keypoint, 21 px from the rest.
+        let mut mask = Mask {
+            width: 40,
+            height: 20,
+            data: vec![0; 800],
+        };
+        mask.data[10 * 40 + 26] = 1;
+        assert!(kp.end_near(Limb::LeftArm, &mask, 6.0, 0.5));
+        assert!(!kp.end_near(Limb::LeftArm, &mask, 5.0, 0.5));
+        assert!(!kp.end_near(Limb::RightArm, &mask, 6.0, 0.5));
+        kp.points[100].score = 0.1; // hidden: only guessed there
+        assert!(!kp.end_near(Limb::LeftArm, &mask, 6.0, 0.5));
+        assert!(Limb::LeftLeg.end_keypoints().eq([15, 17, 18, 19]));
     }
 
     #[test]
