@@ -514,6 +514,43 @@ fn eval_writes_the_csv_the_table_and_the_plots_and_a_json_summary() {
 }
 
 #[test]
+fn eval_passes_backend_settings_to_every_episode_and_names_a_bad_one() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval_settings");
+    let _ = std::fs::remove_dir_all(&out);
+    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron");
+    let eval = |setting: &str| {
+        tuck(&[
+            "eval",
+            "--tree",
+            tree,
+            "--scenarios",
+            "none",
+            "--seeds",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+            "--backend-setting",
+            setting,
+        ])
+    };
+    let run = eval("quilt");
+    assert!(!run.status.success());
+    assert!(
+        String::from_utf8_lossy(&run.stderr).contains("is not KEY=VALUE"),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    // Reaches the simulator, which refuses a distance out of its range: the episode's error says why.
+    let run = eval("quilt=over_face:0.9");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap_or_default();
+    assert!(
+        csv.contains("over_face:METRES"),
+        "{csv}\n{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+#[test]
 fn replay_renders_a_run_log_into_frames() {
     let dir = log_dir("replay_source");
     let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron");
