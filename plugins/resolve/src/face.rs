@@ -17,6 +17,7 @@ use tuck_api::{
 pub struct FaceCovered {
     min_score: f32,
     head_scale: f64,
+    chin_scale: f64,
 }
 
 impl NodeType for FaceCovered {
@@ -37,6 +38,12 @@ impl NodeType for FaceCovered {
             "the head is this many nose-to-ear distances around the nose (quilt inside it is on the face)",
         )
         .range(0.5, 3.0)
+        .param(
+            "chin_scale",
+            1.3,
+            "on the side toward the feet (from the nose toward the shoulders) the zone reaches this many nose-to-ear distances instead (the quilt's edge at the chin)",
+        )
+        .range(0.5, 3.0)
         .param("min_score", 0.3, "a face keypoint scored lower is hidden")
         .range(0.0, 1.0)
     }
@@ -44,6 +51,7 @@ impl NodeType for FaceCovered {
         Ok(FaceCovered {
             min_score: p.get::<f64>("min_score")? as f32,
             head_scale: p.get("head_scale")?,
+            chin_scale: p.get("chin_scale")?,
         })
     }
 }
@@ -66,7 +74,17 @@ impl Node for FaceCovered {
                     .iter()
                     .map(|q| ((q[0] - nose[0]).powi(2) + (q[1] - nose[1]).powi(2)).sqrt())
                     .fold(0.0, f64::max);
-                quilt.any_within(nose[0], nose[1], (reach * self.head_scale).max(6.0))
+                let radius = |scale: f64| (reach * scale).max(6.0);
+                match chin_direction(&kp, nose) {
+                    Some(feet) if self.chin_scale != self.head_scale => quilt_in_zone(
+                        quilt,
+                        nose,
+                        feet,
+                        radius(self.head_scale),
+                        radius(self.chin_scale),
+                    ),
+                    _ => quilt.any_within(nose[0], nose[1], radius(self.head_scale)),
+                }
             }
             _ => false,
         };
@@ -80,6 +98,43 @@ impl Node for FaceCovered {
         }
         Ok(Status::Failure)
     }
+}
+
+/// The image direction from the nose toward the shoulders' midpoint (guesses of covered shoulders too).
+fn chin_direction(kp: &Keypoints, nose: [f64; 2]) -> Option<[f64; 2]> {
+    let (l, r) = (
+        kp.seen(5, f32::MIN_POSITIVE)?,
+        kp.seen(6, f32::MIN_POSITIVE)?,
+    );
+    let d = [(l[0] + r[0]) / 2.0 - nose[0], (l[1] + r[1]) / 2.0 - nose[1]];
+    let n = d[0].hypot(d[1]);
+    (n > 1e-6).then(|| [d[0] / n, d[1] / n])
+}
+
+/// Whether the quilt has a pixel within `head_r` of the nose, or within `chin_r` on the side toward `feet`.
+fn quilt_in_zone(quilt: &Mask, nose: [f64; 2], feet: [f64; 2], head_r: f64, chin_r: f64) -> bool {
+    let r = head_r.max(chin_r);
+    let (w, h) = (i64::from(quilt.width), i64::from(quilt.height));
+    let (cx, cy, ri) = (
+        nose[0].floor() as i64,
+        nose[1].floor() as i64,
+        r.ceil() as i64,
+    );
+    (-ri..=ri).any(|dy| {
+        (-ri..=ri).any(|dx| {
+            let (px, py) = (cx + dx, cy + dy);
+            let (fx, fy) = (dx as f64, dy as f64);
+            let limit = if fx * feet[0] + fy * feet[1] > 0.0 {
+                chin_r
+            } else {
+                head_r
+            };
+            fx * fx + fy * fy <= limit * limit
+                && (0..w).contains(&px)
+                && (0..h).contains(&py)
+                && quilt.data.get((py * w + px) as usize) == Some(&1)
+        })
+    })
 }
 
 /// How far from a grasp point the gripper still finds cloth (the simulator's and the twin's reach).
@@ -314,6 +369,7 @@ mod tests {
         let mut node = FaceCovered {
             min_score: 0.3,
             head_scale: 1.3,
+            chin_scale: 1.3,
         };
         let mut values = BTreeMap::from([("keypoints".to_string(), Value::Keypoints(kp))]);
         if let Some(quilt) = quilt {
@@ -324,6 +380,38 @@ mod tests {
             log: Vec::new(),
         };
         node.on_start(&mut ctx).unwrap()
+    }
+
+    #[test]
+    fn the_zone_toward_the_shoulders_can_be_narrower_than_the_head() {
+        // Shoulders 30 px below the nose; the quilt from row 62, 12 px below it (the head's zone: 13 px).
+        let mut kp = face(1.0);
+        let at = |x: f32, y: f32| Keypoint { x, y, score: 1.0 };
+        kp.points.extend([at(35.0, 80.0), at(65.0, 80.0)]);
+        let covered_with = |chin_scale: f64, quilt: Mask| {
+            let mut node = FaceCovered {
+                min_score: 0.3,
+                head_scale: 1.3,
+                chin_scale,
+            };
+            let mut ctx = Ctx {
+                values: BTreeMap::from([
+                    ("keypoints".to_string(), Value::Keypoints(kp.clone())),
+                    ("quilt_mask".to_string(), Value::Mask(quilt)),
+                ]),
+                log: Vec::new(),
+            };
+            node.on_start(&mut ctx).unwrap()
+        };
+        assert_eq!(covered_with(1.3, quilt_below(62)), Status::Success);
+        assert_eq!(covered_with(1.1, quilt_below(62)), Status::Failure);
+        // Above the head the head's zone still holds: quilt down to row 38, 12 px above the nose.
+        let above = Mask {
+            width: 100,
+            height: 100,
+            data: (0..100 * 100).map(|i| u8::from(i / 100 <= 38)).collect(),
+        };
+        assert_eq!(covered_with(1.1, above), Status::Success);
     }
 
     #[test]
