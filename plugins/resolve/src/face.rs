@@ -113,27 +113,13 @@ fn chin_direction(kp: &Keypoints, nose: [f64; 2]) -> Option<[f64; 2]> {
 
 /// Whether the quilt has a pixel within `head_r` of the nose, or within `chin_r` on the side toward `feet`.
 fn quilt_in_zone(quilt: &Mask, nose: [f64; 2], feet: [f64; 2], head_r: f64, chin_r: f64) -> bool {
-    let r = head_r.max(chin_r);
-    let (w, h) = (i64::from(quilt.width), i64::from(quilt.height));
-    let (cx, cy, ri) = (
-        nose[0].floor() as i64,
-        nose[1].floor() as i64,
-        r.ceil() as i64,
-    );
-    (-ri..=ri).any(|dy| {
-        (-ri..=ri).any(|dx| {
-            let (px, py) = (cx + dx, cy + dy);
-            let (fx, fy) = (dx as f64, dy as f64);
-            let limit = if fx * feet[0] + fy * feet[1] > 0.0 {
-                chin_r
-            } else {
-                head_r
-            };
-            fx * fx + fy * fy <= limit * limit
-                && (0..w).contains(&px)
-                && (0..h).contains(&py)
-                && quilt.data.get((py * w + px) as usize) == Some(&1)
-        })
+    quilt.any_where(nose[0], nose[1], head_r.max(chin_r), |dx, dy| {
+        let limit = if dx * feet[0] + dy * feet[1] > 0.0 {
+            chin_r
+        } else {
+            head_r
+        };
+        dx * dx + dy * dy <= limit * limit
     })
 }
 

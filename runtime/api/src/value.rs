@@ -43,6 +43,12 @@ impl Mask {
     /// Whether a pixel of the mask lies within `r` pixels of image point (x, y) (the pixel holding the
     /// point is the centre).
     pub fn any_within(&self, x: f64, y: f64, r: f64) -> bool {
+        self.any_where(x, y, r, |dx, dy| dx * dx + dy * dy <= r * r)
+    }
+
+    /// Whether a pixel of the mask at offset (dx, dy) from the pixel holding (x, y), both within `r`,
+    /// satisfies `keep` (a zone of another shape inside that square).
+    pub fn any_where(&self, x: f64, y: f64, r: f64, keep: impl Fn(f64, f64) -> bool) -> bool {
         if !(x.is_finite() && y.is_finite() && r.is_finite()) {
             return false;
         }
@@ -51,10 +57,10 @@ impl Mask {
         (-ri..=ri).any(|dy| {
             (-ri..=ri).any(|dx| {
                 let (px, py) = (cx + dx, cy + dy);
-                ((dx * dx + dy * dy) as f64) <= r * r
-                    && (0..w).contains(&px)
+                (0..w).contains(&px)
                     && (0..h).contains(&py)
                     && self.data.get((py * w + px) as usize) == Some(&1)
+                    && keep(dx as f64, dy as f64)
             })
         })
     }
