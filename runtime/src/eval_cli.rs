@@ -438,12 +438,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         }
     }
     let mut settings = std::collections::BTreeMap::new();
-    for kv in &args.backend_settings {
-        let (k, v) = kv
-            .split_once('=')
-            .ok_or_else(|| format!("--backend-setting {kv:?} is not KEY=VALUE"))?;
-        settings.insert(k.to_string(), v.to_string());
-    }
+    tuck_runtime::run::add_backend_settings(&mut settings, &args.backend_settings)?;
     let workers = args
         .workers
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))

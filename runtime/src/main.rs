@@ -161,12 +161,11 @@ fn main() -> ExitCode {
                     settings.insert(key.to_string(), v);
                 }
             }
-            for kv in backend_settings {
-                let Some((k, v)) = kv.split_once('=') else {
-                    eprintln!("error: --backend-setting {kv:?} is not KEY=VALUE");
-                    return ExitCode::from(2);
-                };
-                settings.insert(k.to_string(), v.to_string());
+            if let Err(e) =
+                tuck_runtime::run::add_backend_settings(&mut settings, &backend_settings)
+            {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
             }
             let config = RunConfig {
                 backend_settings: settings,

@@ -11,6 +11,21 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
+
+/// Adds `--backend-setting KEY=VALUE` arguments to `settings` (a later key wins); the error names the
+/// argument that has no `=`.
+pub fn add_backend_settings(
+    settings: &mut std::collections::BTreeMap<String, String>,
+    args: &[String],
+) -> Result<(), String> {
+    for kv in args {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("--backend-setting {kv:?} is not KEY=VALUE"))?;
+        settings.insert(k.to_string(), v.to_string());
+    }
+    Ok(())
+}
 use tuck_api::{BackendOptions, Value};
 
 #[derive(Clone, Debug)]

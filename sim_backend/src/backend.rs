@@ -71,19 +71,18 @@ fn limb_list(limbs: &[Limb]) -> Value {
 /// names no distance: the face is covered, some face keypoints still show beside the fold.
 const OVER_FACE_M: f32 = 0.08;
 
-/// The distance of `quilt=over_face` or `quilt=over_face:METRES` (0.15 hides every face keypoint).
-fn over_face_distance(value: &str) -> Option<Result<f32, BackendError>> {
-    let rest = value.strip_prefix("over_face")?;
+/// The distance of `quilt=over_face` or `quilt=over_face:METRES` (0.15 hides every face keypoint);
+/// `rest` is what follows `over_face`.
+fn over_face_distance(value: &str, rest: &str) -> Result<f32, BackendError> {
     if rest.is_empty() {
-        return Some(Ok(OVER_FACE_M));
+        return Ok(OVER_FACE_M);
     }
-    let metres = rest.strip_prefix(':').and_then(|m| m.parse::<f32>().ok());
-    Some(match metres {
+    match rest.strip_prefix(':').and_then(|m| m.parse::<f32>().ok()) {
         Some(m) if (0.0..=0.3).contains(&m) => Ok(m),
         _ => Err(BackendError::Rejected(format!(
             "quilt={value}: expected over_face or over_face:METRES with 0 ≤ METRES ≤ 0.3"
         ))),
-    })
+    }
 }
 
 /// The start state for testing a face guard (`quilt=over_face[:METRES]`): the quilt's headmost point
@@ -126,8 +125,8 @@ impl SimBackend {
                     world.settle(1.0);
                 }
                 ("interferences", "as_set_up") => {}
-                ("quilt", v) if over_face_distance(v).is_some() => {
-                    let past_head_m = over_face_distance(v).unwrap_or(Ok(OVER_FACE_M))?;
+                ("quilt", v) if v.starts_with("over_face") => {
+                    let past_head_m = over_face_distance(v, &v["over_face".len()..])?;
                     pull_over_face(&mut world, past_head_m)?
                 }
                 _ => {

@@ -354,7 +354,6 @@ impl World {
             .collect()
     }
 
-    /// The limbs that lie on the quilt right now: a resting part still pressing some of it.
     /// A part's centre on the bed (its bounding box's, x and y).
     pub fn part_centre(&self, part: Part) -> [f32; 2] {
         let (lo, hi) = self.body.shape(part).aabb();
@@ -369,6 +368,7 @@ impl World {
         [d[0] / n, d[1] / n]
     }
 
+    /// The limbs that lie on the quilt right now: a resting part still pressing some of it.
     pub fn limbs_on_quilt(&self) -> Vec<Limb> {
         let mut limbs: Vec<Limb> = Vec::new();
         for &part in &self.resting {

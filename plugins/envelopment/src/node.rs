@@ -289,12 +289,12 @@ impl Node for HasInterferences {
             } else {
                 None
             };
-            also.extend(recheck.into_iter().filter(|r| {
-                kp.hides(r.limb, self.min_score)
-                    || quilt
-                        .as_ref()
-                        .is_some_and(|q| kp.end_near(r.limb, q, self.edge_px, self.min_score))
-            }));
+            let edge = quilt.as_ref().map(|q| (q, self.edge_px));
+            also.extend(
+                recheck
+                    .into_iter()
+                    .filter(|r| kp.doubts_freed(r.limb, self.min_score, edge)),
+            );
         }
         for extra in also {
             if !list.iter().any(|i| i.limb == extra.limb) {

@@ -152,11 +152,11 @@ fn infant_prompt(kp: &Keypoints, params: &RecognizeParams) -> Option<Vec<[f32; 2
     (!body.is_empty()).then_some(body)
 }
 
-fn empty_mask(frame: &Frame) -> Mask {
+fn empty_mask(width: u32, height: u32) -> Mask {
     Mask {
-        width: frame.rgb.width,
-        height: frame.rgb.height,
-        data: vec![0; frame.rgb.width as usize * frame.rgb.height as usize],
+        width,
+        height,
+        data: vec![0; width as usize * height as usize],
     }
 }
 
@@ -187,7 +187,7 @@ pub fn recognize(
         )?,
         // Nothing of the infant is seen: the quilt covers it whole, face included. The quilt is still
         // found down the body axis the pose model guesses, so the face guard can pull it off.
-        None if params.face_hidden_fallback => empty_mask(frame),
+        None if params.face_hidden_fallback => empty_mask(frame.rgb.width, frame.rgb.height),
         None => return Err(RecognizeError::NoFace),
     };
     let (p_in, axis_out) = quilt_prompt_points(kp, &infant, params.interval_px, params.min_score)
@@ -519,11 +519,7 @@ pub fn lift_above_quilt(
 }
 
 fn empty_like(m: &Mask) -> Mask {
-    Mask {
-        width: m.width,
-        height: m.height,
-        data: vec![0; m.data.len()],
-    }
+    empty_mask(m.width, m.height)
 }
 
 /// Share of quilt among the non-infant pixels on rings of `radius` around `points`; 1 when the rings see

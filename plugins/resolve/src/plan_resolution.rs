@@ -262,18 +262,13 @@ impl Node for PlanResolution {
             } else {
                 None
             };
-            let edge_px = self.retry_edge_px;
+            let edge = quilt.as_ref().map(|q| (q, self.retry_edge_px));
             let hidden: Vec<Interference> = self
                 .sightings
                 .iter()
                 .filter(|s| self.tries.iter().any(|t| t.0 == s.limb))
                 .filter(|s| !list.iter().any(|i| i.limb == s.limb))
-                .filter(|s| {
-                    kp.hides(s.limb, min_score)
-                        || quilt
-                            .as_ref()
-                            .is_some_and(|q| kp.end_near(s.limb, q, edge_px, min_score))
-                })
+                .filter(|s| kp.doubts_freed(s.limb, min_score, edge))
                 .cloned()
                 .collect();
             let (hid, at_edge): (Vec<&Interference>, Vec<&Interference>) =

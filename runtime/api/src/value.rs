@@ -97,6 +97,18 @@ impl Keypoints {
             .all(|&k| self.seen(k, min_score).is_none())
     }
 
+    /// Whether a limb already resolved may still lie on the quilt unseen: its keypoints hide it, or (with
+    /// `quilt_edge`: the quilt mask and a radius) its hand or foot lies that close to the quilt's edge.
+    pub fn doubts_freed(
+        &self,
+        limb: Limb,
+        min_score: f32,
+        quilt_edge: Option<(&Mask, f64)>,
+    ) -> bool {
+        self.hides(limb, min_score)
+            || quilt_edge.is_some_and(|(quilt, px)| self.end_near(limb, quilt, px, min_score))
+    }
+
     /// Whether `mask` has a pixel within `radius_px` of a seen keypoint of the limb's hand or foot
     /// ([`Limb::end_keypoints`]): after a resolution, the quilt's edge still at the hand or foot.
     pub fn end_near(&self, limb: Limb, mask: &Mask, radius_px: f64, min_score: f32) -> bool {
@@ -421,12 +433,13 @@ mod tests {
                 133
             ],
         };
+        // A left-hand keypoint at (20, 10) and one mask pixel at (26, 10): 6 px from it, 21 px from
+        // the other keypoints.
         kp.points[100] = Keypoint {
             x: 20.0,
             y: 10.0,
             score: 0.9,
-        }; // a left-hand keypoint
-           // One mask pixel at (26, 10): 6 px from that hand keypoint, 21 px from the rest.
+        };
         let mut mask = Mask {
             width: 40,
             height: 20,
