@@ -234,8 +234,8 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
     // both_feet seed 8 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
     // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both (the heap it
     // leaves hides the left leg, which `retry_hidden` would pull again: off here, as when the lift was
-    // measured). The committed tree's pull frees the right leg only, and two more pulls leave the left
-    // leg on the quilt.
+    // measured). The committed tree's pull frees the right leg only; the left leg takes four more pulls
+    // (see the test below).
     let edit = (
         "retry_hidden: true,",
         "retry_hidden: false, between_headward_m: 0.15,",
@@ -254,10 +254,39 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
         "the lift between the thighs"
     );
     let r = high_lift("both_feet", 8);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 5);
+    assert!(r["actions"].as_i64().unwrap() > 1, "the pull alone: {r}");
+}
+
+#[test]
+fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
+    // both_feet seed 8: the legs' pull frees the right leg; the left leg is still seen on the quilt after
+    // two more pulls of its own, and a fifth try (the quilt's edge left at its foot) frees it. With the
+    // three tries the tree had before, the loop gives it up (8 interference scenarios × seeds 0–47: 353
+    // of 383 freed with five, against 340 with three).
+    let r = high_lift("both_feet", 8);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 5);
+    assert_eq!(r["actions"], serde_json::json!(5), "{r}");
+    let three = ("max_tries: 5,", "max_tries: 3,");
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        three,
+        "both_feet",
+        8,
+        "high-lift-three-tries-both_feet-8",
+    );
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_leg"]),
-        "the pull leaves the left leg: {r}"
+        "{r}"
+    );
+    assert_eq!(r["actions"], serde_json::json!(3), "{r}");
+    let events = last_run_events("high-lift-three-tries-both_feet-8");
+    assert!(
+        events
+            .lines()
+            .any(|l| l.contains(r#""key":"given_up""#) && l.contains(r#"{"Text":"LeftLeg"}"#)),
+        "the left leg was given up"
     );
 }
 
