@@ -253,16 +253,14 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
         events.contains(r#""lift_m":0.25"#),
         "the lift between the thighs"
     );
-    let r = high_lift("both_feet", 8);
-    assert_result_freed(&r, &["left_leg", "right_leg"], 5);
-    assert!(r["actions"].as_i64().unwrap() > 1, "the pull alone: {r}");
 }
 
 #[test]
 fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
     // both_feet seed 8: the legs' pull frees the right leg; the left leg is still seen on the quilt after
-    // two more pulls of its own, and a fifth try (the quilt's edge left at its foot) frees it. With the
-    // three tries the tree had before, the loop gives it up (8 interference scenarios × seeds 0–47: 352
+    // two more pulls of its own, the fourth leaves the quilt's edge at its foot, and the fifth (the edge
+    // retry) frees it. The committed tree's pull alone, without the lift between the thighs (the test
+    // above), takes all five. With the three tries the tree had before, the loop gives it up (8 interference scenarios × seeds 0–47: 352
     // of 383 freed with five, against 340 with three).
     let r = high_lift("both_feet", 8);
     assert_result_freed(&r, &["left_leg", "right_leg"], 5);
