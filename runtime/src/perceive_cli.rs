@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 use tuck_api::{Backend, BackendOptions, Keypoints, Mask, Observation, Value};
-use tuck_envelopment::{convex_hull, mask_hull, recognize, RecognizeParams};
+use tuck_envelopment::{check_report, convex_hull, mask_hull, recognize, RecognizeParams};
 use tuck_segment::{Frame, SegmentParams, Segmenter};
 
 #[derive(Args)]
@@ -58,6 +58,14 @@ pub struct PerceiveArgs {
     /// Places along the limb that must show such a touch.
     #[arg(long, default_value_t = RecognizeParams::default().edge_contact_samples)]
     edge_contact_samples: usize,
+    /// With depth: an arm or leg whose elbow or knee is hidden but whose wrist or ankle is seen with at
+    /// least this hull envelopment and quilt support lies on the quilt (0: off).
+    #[arg(long, default_value_t = RecognizeParams::default().emerging_min)]
+    emerging_min: f64,
+    /// With depth: an arm whose wrist or hand lies within this many pixels of the quilt passes the hull
+    /// test (0: off).
+    #[arg(long, default_value_t = RecognizeParams::default().hand_at_edge_px)]
+    hand_at_edge: f64,
     /// Without the depth image (colour only).
     #[arg(long)]
     no_depth: bool,
@@ -172,22 +180,18 @@ fn episode(args: &PerceiveArgs, scenario: &str, seed: u64) -> Result<Outcome, St
         min_lift_m: args.min_lift,
         edge_contact_m: args.edge_contact,
         edge_contact_samples: args.edge_contact_samples,
+        emerging_min: args.emerging_min,
+        hand_at_edge_px: args.hand_at_edge,
         ..RecognizeParams::default()
     };
     let r = recognize(&frame, &kp, &mut seg, &params).map_err(|e| e.to_string())?;
     let seconds = start.elapsed().as_secs_f64();
     if args.verbose {
-        for (((c, s), l), e) in r
-            .checks
-            .iter()
-            .zip(&r.support)
-            .zip(&r.lift)
-            .zip(&r.edge_contacts)
-        {
-            eprintln!(
-                "  {scenario} {seed} {:?} inside {} env {:.2} support {:.2} lift {:?} edge contacts {e} points {:?}",
-                c.limb, c.inside_quilt, c.envelopment, s, l, c.points
-            );
+        // The same per-limb cues RecognizeState logs in a run.
+        if let serde_json::Value::Array(rows) = check_report(&r, &kp, params.min_score) {
+            for row in rows {
+                eprintln!("  {scenario} {seed} {row}");
+            }
         }
     }
     let truth: Vec<String> = match obs.ground_truth.get("limbs_on_quilt") {

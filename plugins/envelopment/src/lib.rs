@@ -14,7 +14,9 @@ pub use node::{HasInterferences, RecognizeState};
 pub use recognition::{
     body_axis, check_limbs, limb_points, quilt_prompt_points, LimbCheck, FACE, LIMBS,
 };
-pub use recognize::{recognize, Recognition, RecognizeError, RecognizeParams};
+pub use recognize::{
+    check_report, end_gap_px, recognize, Recognition, RecognizeError, RecognizeParams,
+};
 
 /// Registers `RecognizeState` and `HasInterferences`.
 pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {

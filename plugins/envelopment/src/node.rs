@@ -1,7 +1,7 @@
 //! Nodes: `RecognizeState` (the paper's recognition on one frame) and `HasInterferences` (a condition on
 //! its result, so a tree can loop until none are left).
 
-use crate::recognize::{recognize, RecognizeError, RecognizeParams};
+use crate::recognize::{check_report, recognize, RecognizeError, RecognizeParams};
 use std::collections::BTreeMap;
 use tuck_api::{
     Context, DepthImage, Interference, Keypoint, Keypoints, Manifest, Mask, Node, NodeError,
@@ -140,6 +140,18 @@ impl NodeType for RecognizeState {
         )
         .range(1.0, 64.0)
         .param(
+            "emerging_min",
+            d.emerging_min,
+            "with depth: a limb also interferes when its elbow or knee is hidden but its wrist or ankle is seen with at least this hull envelopment and quilt support (it comes out from under the quilt's edge onto it); 0 turns it off",
+        )
+        .range(0.0, 1.0)
+        .param(
+            "hand_at_edge_px",
+            d.hand_at_edge_px,
+            "with depth: an arm whose wrist or hand keypoints lie within this many pixels of the quilt mask passes the hull test (an arm along the quilt's top edge); lift and support still decide; 0 turns it off",
+        )
+        .range(0.0, 50.0)
+        .param(
             "from_truth",
             d.from_truth,
             "ablation, simulator only: list exactly the limbs the ground truth has on the quilt (needs `truth`), to measure what the recognition's errors cost",
@@ -168,6 +180,8 @@ impl NodeType for RecognizeState {
                 depth_overrides_inside: p.get("depth_overrides_inside")?,
                 edge_contact_m: p.get("edge_contact_m")?,
                 edge_contact_samples: p.get::<i64>("edge_contact_samples")?.max(1) as usize,
+                emerging_min: p.get("emerging_min")?,
+                hand_at_edge_px: p.get("hand_at_edge_px")?,
                 from_truth: p.get("from_truth")?,
                 face_hidden_fallback: p.get("face_hidden_fallback")?,
             },
@@ -200,6 +214,10 @@ impl Node for RecognizeState {
             .iter()
             .map(|i| format!("{:?}", i.limb))
             .collect();
+        ctx.log(&format!(
+            "checks: {}",
+            check_report(&r, &kp, self.params.min_score)
+        ));
         ctx.log(&format!("interferences: {names:?}"));
         ctx.output(Self::INFANT_MASK, Value::Mask(r.infant))?;
         ctx.output(Self::QUILT_MASK, Value::Mask(r.quilt))?;

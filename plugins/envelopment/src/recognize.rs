@@ -52,6 +52,16 @@ pub struct RecognizeParams {
     pub edge_contact_m: f64,
     /// See `edge_contact_m`.
     pub edge_contact_samples: usize,
+    /// With depth, an arm whose wrist or hand keypoints (seen) lie within this many pixels of the quilt
+    /// mask passes the hull gate (`depth_envelopment_threshold`) whatever its share: an arm lying along
+    /// the quilt's top edge, its hand on the cloth, is mostly outside the quilt's hull. Lift and support
+    /// still decide. 0 turns it off.
+    pub hand_at_edge_px: f64,
+    /// With depth, a limb also interferes when its middle joint (elbow, knee) is hidden while its wrist
+    /// or ankle is seen with at least this hull envelopment and this quilt support: it comes out from
+    /// under the quilt's edge onto the cloth. Such a forearm stands hardly above the quilt bunched at
+    /// that edge, so the lift test misses it. 0 turns it off.
+    pub emerging_min: f64,
     /// Ablation, simulator only: the limbs listed are exactly those the ground truth (`limbs_on_quilt`)
     /// has on the quilt, each checked from its keypoints whatever their score (a limb the quilt hides
     /// still has a position). The masks are the perception's. It measures what the recognition's
@@ -79,6 +89,8 @@ impl Default for RecognizeParams {
             depth_overrides_inside: true,
             edge_contact_m: 0.0,
             edge_contact_samples: 2,
+            emerging_min: 0.0,
+            hand_at_edge_px: 0.0,
             from_truth: false,
             face_hidden_fallback: true,
         }
@@ -101,6 +113,9 @@ pub struct Recognition {
     /// Per check, the places along the limb where the quilt touches its outline at mattress level (see
     /// [`RecognizeParams::edge_contact_m`]; 0 without depth).
     pub edge_contacts: Vec<usize>,
+    /// Per check, whether the quilt lies on two opposite sides of the limb somewhere along it (see
+    /// [`RecognizeParams::both_sides`]).
+    pub flanked: Vec<bool>,
     pub interferences: Vec<Interference>,
 }
 
@@ -279,9 +294,36 @@ pub fn recognize(
     for (i, (check, &s)) in checks.iter().zip(&support).enumerate() {
         let touched =
             params.edge_contact_m > 0.0 && edge_contacts[i] >= params.edge_contact_samples.max(1);
+        let emerging = params.emerging_min > 0.0
+            && plane.is_some()
+            && check.envelopment >= params.emerging_min
+            && s >= params.emerging_min
+            && emerges_from_under(kp, check.limb, params.min_score);
         let listed = match &truth_on {
             Some(on) => on.contains(&format!("{:?}", check.limb)),
-            None => touched || interferes(check, s, lift[i], flanked[i], plane.is_some(), params),
+            None => {
+                let hand_at_edge = params.hand_at_edge_px > 0.0
+                    && check.limb.is_upper()
+                    && end_gap_px(
+                        kp,
+                        check.limb,
+                        &quilt,
+                        params.min_score,
+                        params.hand_at_edge_px,
+                    )
+                    .is_some();
+                touched
+                    || emerging
+                    || interferes(
+                        check,
+                        s,
+                        lift[i],
+                        flanked[i],
+                        plane.is_some(),
+                        hand_at_edge,
+                        params,
+                    )
+            }
         };
         if !listed {
             continue;
@@ -311,8 +353,79 @@ pub fn recognize(
         support,
         lift,
         edge_contacts,
+        flanked,
         interferences,
     })
+}
+
+/// Pixels from the limb's nearest seen hand or foot keypoint ([`Limb::end_keypoints`]) to the nearest
+/// pixel of `mask`, searched out to `cap`; `None` when no such keypoint is seen or nothing lies within
+/// `cap`. A logged cue: a pull often leaves the quilt's edge just under a hand's or foot's rim.
+pub fn end_gap_px(
+    kp: &Keypoints,
+    limb: Limb,
+    mask: &Mask,
+    min_score: f32,
+    cap: f64,
+) -> Option<f64> {
+    let (w, h) = (mask.width as i64, mask.height as i64);
+    let r = cap.ceil() as i64;
+    limb.end_keypoints()
+        .filter_map(|k| kp.seen(k, min_score))
+        .filter_map(|[x, y]| {
+            let (cx, cy) = (x.floor() as i64, y.floor() as i64);
+            let mut best: Option<f64> = None;
+            for py in (cy - r).max(0)..(cy + r + 1).min(h) {
+                for px in (cx - r).max(0)..(cx + r + 1).min(w) {
+                    if mask.data.get((py * w + px) as usize) != Some(&0) {
+                        let d =
+                            ((px as f64 + 0.5 - x).powi(2) + (py as f64 + 0.5 - y).powi(2)).sqrt();
+                        if d <= cap && best.is_none_or(|b| d < b) {
+                            best = Some(d);
+                        }
+                    }
+                }
+            }
+            best
+        })
+        .reduce(f64::min)
+}
+
+/// One line per checked limb for the run log: every cue the decision used, and the decision, so a
+/// miss or a false alarm can be traced to the cue that caused it.
+pub fn check_report(r: &Recognition, kp: &Keypoints, min_score: f32) -> serde_json::Value {
+    let rows: Vec<serde_json::Value> = r
+        .checks
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            serde_json::json!({
+                "limb": format!("{:?}", c.limb),
+                "points": c.points.len(),
+                "inside": c.inside_quilt,
+                "envelopment": c.envelopment,
+                "support": r.support[i],
+                "lift_m": r.lift[i],
+                "flanked": r.flanked[i],
+                "edge_contacts": r.edge_contacts[i],
+                "end_gap_px": end_gap_px(kp, c.limb, &r.quilt, min_score, 64.0),
+                "listed": r.interferences.iter().any(|x| x.limb == c.limb),
+            })
+        })
+        .collect();
+    serde_json::Value::Array(rows)
+}
+
+/// Whether the limb's middle joint (elbow, knee) is hidden while the joint after it (wrist, ankle) is
+/// seen: the limb's visible part starts where something, mostly the quilt, ends over it.
+fn emerges_from_under(kp: &Keypoints, limb: Limb, min_score: f32) -> bool {
+    let (middle, end) = match limb {
+        Limb::LeftArm => (7, 9),
+        Limb::RightArm => (8, 10),
+        Limb::LeftLeg => (13, 15),
+        Limb::RightLeg => (14, 16),
+    };
+    kp.seen(middle, min_score).is_none() && kp.seen(end, min_score).is_some()
 }
 
 /// The bones a limb's side is walked along: upper arm, forearm, hand; thigh, shin, foot (hidden ends at
@@ -406,13 +519,15 @@ fn along_limb(kp: &Keypoints, limb: Limb, infant: &Mask, params: &RecognizeParam
 
 /// The decision per limb: case 1 excludes; then the hull test and the local cue (depth when the frame has
 /// it, else the quilt around the limb). `flanked`: quilt on two opposite sides of the limb (see
-/// [`RecognizeParams::both_sides`]).
+/// [`RecognizeParams::both_sides`]); `hand_at_edge`: with depth, passes the hull test (see
+/// [`RecognizeParams::hand_at_edge_px`]).
 fn interferes(
     check: &LimbCheck,
     support: f64,
     lift: Option<f64>,
     flanked: bool,
     has_depth: bool,
+    hand_at_edge: bool,
     params: &RecognizeParams,
 ) -> bool {
     if check.inside_quilt && !(has_depth && params.depth_overrides_inside) {
@@ -420,7 +535,7 @@ fn interferes(
     }
     if has_depth {
         let leg = matches!(check.limb, Limb::LeftLeg | Limb::RightLeg);
-        check.envelopment >= params.depth_envelopment_threshold
+        (check.envelopment >= params.depth_envelopment_threshold || hand_at_edge)
             && lift.is_some_and(|l| l >= params.min_lift_m)
             && support >= params.depth_min_support
             && (flanked || !(params.both_sides && leg))
@@ -634,20 +749,28 @@ mod tests {
             interferes: false,
         };
         let on = RecognizeParams::default();
-        assert!(interferes(&check, 0.8, Some(0.05), true, true, &on));
+        assert!(interferes(&check, 0.8, Some(0.05), true, true, false, &on));
         assert!(
-            !interferes(&check, 0.8, Some(0.01), true, true, &on),
+            !interferes(&check, 0.8, Some(0.01), true, true, false, &on),
             "draped"
         );
         assert!(
-            !interferes(&check, 0.8, None, true, false, &on),
+            !interferes(&check, 0.8, None, true, false, false, &on),
             "no depth: case 1"
         );
         let off = RecognizeParams {
             depth_overrides_inside: false,
             ..on
         };
-        assert!(!interferes(&check, 0.8, Some(0.05), true, true, &off));
+        assert!(!interferes(
+            &check,
+            0.8,
+            Some(0.05),
+            true,
+            true,
+            false,
+            &off
+        ));
     }
 
     #[test]
@@ -713,6 +836,32 @@ mod tests {
         assert!(contacts(24, 0.005) >= 10, "flat against the leg");
         assert_eq!(contacts(24, 0.03), 0, "raised: draped over the leg's side");
         assert_eq!(contacts(30, 0.005), 0, "a gap of mattress between");
+    }
+
+    #[test]
+    fn a_limb_emerges_from_under_when_its_middle_joint_is_hidden_and_the_next_one_seen() {
+        use tuck_api::Keypoint;
+        let mut kp = Keypoints {
+            points: vec![
+                Keypoint {
+                    x: 1.0,
+                    y: 1.0,
+                    score: 0.9
+                };
+                133
+            ],
+        };
+        assert!(!emerges_from_under(&kp, Limb::RightArm, 0.5), "all seen");
+        kp.points[8].score = 0.2; // right elbow under the quilt
+        assert!(emerges_from_under(&kp, Limb::RightArm, 0.5));
+        assert!(!emerges_from_under(&kp, Limb::LeftArm, 0.5));
+        kp.points[10].score = 0.2; // the wrist too: the arm is under the quilt
+        assert!(!emerges_from_under(&kp, Limb::RightArm, 0.5));
+        kp.points[13].score = 0.1;
+        assert!(
+            emerges_from_under(&kp, Limb::LeftLeg, 0.5),
+            "knee hidden, ankle seen"
+        );
     }
 
     #[test]

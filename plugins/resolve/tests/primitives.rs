@@ -311,8 +311,9 @@ fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
     // all_limbs seed 12: the left arm and both legs are seen; the legs' one long pull moves the quilt so
     // that the left hand, still on it, is no longer seen. Without `keep_seen` the loop ended there with
     // the arm on the quilt (1 manipulation); with it the arm gets its drag from its last sighting.
+    // (5 manipulations since the recognition's arm cues: a second pull on the left leg; 4 before.)
     let r = high_lift("all_limbs", 12);
-    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 4);
+    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 5);
     let events = last_run_events("resolve_high_lift-all_limbs-12");
     assert!(
         events.contains("out of view, not yet resolved: LeftArm"),
@@ -351,6 +352,78 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_leg"]),
+        "{r}"
+    );
+}
+
+#[test]
+fn a_forearm_coming_out_from_under_the_quilts_edge_onto_it_is_dragged() {
+    // left_arm seed 13: the quilt's top edge hides the elbow, the wrist lies on the cloth (hull 1.0,
+    // support 0.53) but stands only 1.4 cm above the quilt bunched at the edge, so the lift test alone
+    // missed it and the loop ended with no action. `emerging_min` lists it: freed by one drag.
+    let r = high_lift("left_arm", 13);
+    assert_result_freed(&r, &["left_arm"], 1);
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        ("emerging_min: 0.4,", "emerging_min: 0.0,"),
+        "left_arm",
+        13,
+        "high-lift-no-emerging-left_arm-13",
+    );
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["left_arm"]),
+        "{r}"
+    );
+    assert_eq!(r["actions"], serde_json::json!(0), "{r}");
+}
+
+#[test]
+fn an_arm_along_the_quilts_top_edge_with_its_wrist_at_the_cloth_is_dragged() {
+    // right_arm seed 22: the arm lies along the quilt's top edge, outside the quilt's hull (0.10, under
+    // the 0.15 gate) though it stands 4.6 cm above the cloth beside it; its wrist is 9.4 px from the
+    // quilt. `hand_at_edge_px: 10` lets it past the hull gate: freed by one drag.
+    let r = high_lift("right_arm", 22);
+    assert_result_freed(&r, &["right_arm"], 1);
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        ("hand_at_edge_px: 10.0,", "hand_at_edge_px: 0.0,"),
+        "right_arm",
+        22,
+        "high-lift-no-hand-at-edge-right_arm-22",
+    );
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["right_arm"]),
+        "{r}"
+    );
+    assert_eq!(r["actions"], serde_json::json!(0), "{r}");
+}
+
+#[test]
+fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
+    // both_arms seed 21: the drag frees the right arm; the left hand (no hand keypoint seen) is left on
+    // the quilt's edge 24 px past the wrist, beyond the 10 px edge retry from the wrist. Its guessed
+    // centre, half a forearm past the wrist, is within 10 px: the edge retry drags it again.
+    let r = high_lift("both_arms", 21);
+    assert_result_freed(&r, &["left_arm", "right_arm"], 3);
+    let events = last_run_events("resolve_high_lift-both_arms-21");
+    assert_eq!(
+        events.matches("resolving LeftArm").count(),
+        2,
+        "the left arm resolved twice"
+    );
+    // Both edge retries off: HasInterferences' `edge_px` and PlanResolution's `retry_edge_px`.
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        ("edge_px: 10.0,", "edge_px: 0.0,"),
+        "both_arms",
+        21,
+        "high-lift-no-edge-retry-both_arms-21",
+    );
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["left_arm"]),
         "{r}"
     );
 }

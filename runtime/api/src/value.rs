@@ -111,10 +111,34 @@ impl Keypoints {
 
     /// Whether `mask` has a pixel within `radius_px` of a seen keypoint of the limb's hand or foot
     /// ([`Limb::end_keypoints`]): after a resolution, the quilt's edge still at the hand or foot.
+    /// An arm with no hand keypoint seen counts its hand's guessed centre too ([`Self::hand_guess`]).
     pub fn end_near(&self, limb: Limb, mask: &Mask, radius_px: f64, min_score: f32) -> bool {
         limb.end_keypoints()
             .filter_map(|k| self.seen(k, min_score))
+            .chain(self.hand_guess(limb, min_score))
             .any(|[x, y]| mask.any_within(x, y, radius_px))
+    }
+
+    /// Where an arm's hand lies when the wrist is seen but none of the hand's own keypoints is: half a
+    /// forearm beyond the wrist, along the forearm (the elbow at the model's guess when hidden). A
+    /// quilt edge left under the fingers lies a hand's length from the wrist, farther than the edge
+    /// radius reaches. `None` for legs, and when the hand is seen or the wrist or elbow is not.
+    pub fn hand_guess(&self, limb: Limb, min_score: f32) -> Option<[f64; 2]> {
+        let (elbow, wrist) = match limb {
+            Limb::LeftArm => (7, 9),
+            Limb::RightArm => (8, 10),
+            Limb::LeftLeg | Limb::RightLeg => return None,
+        };
+        let hand_seen = limb
+            .end_keypoints()
+            .skip(1)
+            .any(|k| self.seen(k, min_score).is_some());
+        if hand_seen {
+            return None;
+        }
+        let w = self.seen(wrist, min_score)?;
+        let e = self.seen(elbow, f32::MIN_POSITIVE)?;
+        Some([w[0] + 0.5 * (w[0] - e[0]), w[1] + 0.5 * (w[1] - e[1])])
     }
 }
 
@@ -452,6 +476,47 @@ mod tests {
         kp.points[100].score = 0.1; // hidden: only guessed there
         assert!(!kp.end_near(Limb::LeftArm, &mask, 6.0, 0.5));
         assert!(Limb::LeftLeg.end_keypoints().eq([15, 17, 18, 19]));
+    }
+
+    #[test]
+    fn an_arm_without_hand_keypoints_has_its_hand_guessed_half_a_forearm_past_the_wrist() {
+        let hidden = Keypoint {
+            x: 0.0,
+            y: 0.0,
+            score: 0.0,
+        };
+        let mut kp = Keypoints {
+            points: vec![hidden; 133],
+        };
+        // Left elbow hidden (a guess at (10, 10)), wrist seen at (20, 10), no hand keypoint.
+        kp.points[7] = Keypoint {
+            x: 10.0,
+            y: 10.0,
+            score: 0.2,
+        };
+        kp.points[9] = Keypoint {
+            x: 20.0,
+            y: 10.0,
+            score: 0.9,
+        };
+        assert_eq!(kp.hand_guess(Limb::LeftArm, 0.5), Some([25.0, 10.0]));
+        assert_eq!(kp.hand_guess(Limb::LeftLeg, 0.5), None);
+        // The quilt's edge at (30, 10): 10 px from the wrist, 5 px from the hand.
+        let mut mask = Mask {
+            width: 40,
+            height: 20,
+            data: vec![0; 800],
+        };
+        mask.data[10 * 40 + 30] = 1;
+        assert!(kp.end_near(Limb::LeftArm, &mask, 6.0, 0.5));
+        // A hand keypoint seen: the hand is where the model says, not guessed.
+        kp.points[100] = Keypoint {
+            x: 21.0,
+            y: 10.0,
+            score: 0.9,
+        };
+        assert_eq!(kp.hand_guess(Limb::LeftArm, 0.5), None);
+        assert!(!kp.end_near(Limb::LeftArm, &mask, 6.0, 0.5));
     }
 
     #[test]
