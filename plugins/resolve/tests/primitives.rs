@@ -356,48 +356,33 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
     );
 }
 
+/// The committed `resolve_high_lift.ron` frees `limb` with one drag; with `edit` (a recognition cue
+/// turned off) the limb is not seen and stays on the quilt, no action taken.
+fn one_drag_frees_only_with_the_cue(scenario: &str, seed: u64, limb: &str, edit: (&str, &str)) {
+    let r = high_lift(scenario, seed);
+    assert_result_freed(&r, &[limb], 1);
+    let log = format!("high-lift-without-cue-{scenario}-{seed}");
+    let r = run_edited("resolve_high_lift.ron", edit, scenario, seed, &log);
+    assert_eq!(r["interferences_final"], serde_json::json!([limb]), "{r}");
+    assert_eq!(r["actions"], serde_json::json!(0), "{r}");
+}
+
 #[test]
 fn a_forearm_coming_out_from_under_the_quilts_edge_onto_it_is_dragged() {
     // left_arm seed 13: the quilt's top edge hides the elbow, the wrist lies on the cloth (hull 1.0,
     // support 0.53) but stands only 1.4 cm above the quilt bunched at the edge, so the lift test alone
-    // missed it and the loop ended with no action. `emerging_min` lists it: freed by one drag.
-    let r = high_lift("left_arm", 13);
-    assert_result_freed(&r, &["left_arm"], 1);
-    let r = run_edited(
-        "resolve_high_lift.ron",
-        ("emerging_min: 0.4,", "emerging_min: 0.0,"),
-        "left_arm",
-        13,
-        "high-lift-no-emerging-left_arm-13",
-    );
-    assert_eq!(
-        r["interferences_final"],
-        serde_json::json!(["left_arm"]),
-        "{r}"
-    );
-    assert_eq!(r["actions"], serde_json::json!(0), "{r}");
+    // missed it and the loop ended with no action. `emerging_min` lists it.
+    let off = ("emerging_min: 0.4,", "emerging_min: 0.0,");
+    one_drag_frees_only_with_the_cue("left_arm", 13, "left_arm", off);
 }
 
 #[test]
 fn an_arm_along_the_quilts_top_edge_with_its_wrist_at_the_cloth_is_dragged() {
     // right_arm seed 22: the arm lies along the quilt's top edge, outside the quilt's hull (0.10, under
     // the 0.15 gate) though it stands 4.6 cm above the cloth beside it; its wrist is 9.4 px from the
-    // quilt. `hand_at_edge_px: 10` lets it past the hull gate: freed by one drag.
-    let r = high_lift("right_arm", 22);
-    assert_result_freed(&r, &["right_arm"], 1);
-    let r = run_edited(
-        "resolve_high_lift.ron",
-        ("hand_at_edge_px: 10.0,", "hand_at_edge_px: 0.0,"),
-        "right_arm",
-        22,
-        "high-lift-no-hand-at-edge-right_arm-22",
-    );
-    assert_eq!(
-        r["interferences_final"],
-        serde_json::json!(["right_arm"]),
-        "{r}"
-    );
-    assert_eq!(r["actions"], serde_json::json!(0), "{r}");
+    // quilt. `hand_at_edge_px: 10` lets it past the hull gate.
+    let off = ("hand_at_edge_px: 10.0,", "hand_at_edge_px: 0.0,");
+    one_drag_frees_only_with_the_cue("right_arm", 22, "right_arm", off);
 }
 
 #[test]
