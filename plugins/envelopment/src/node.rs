@@ -5,7 +5,7 @@ use crate::recognize::{check_report, recognize, RecognizeError, RecognizeParams}
 use std::collections::BTreeMap;
 use tuck_api::{
     Context, DepthImage, Interference, Keypoint, Keypoints, Manifest, Mask, Node, NodeError,
-    NodeResult, NodeType, Params, RgbImage, Status, Ty, Value,
+    NodeResult, NodeType, Params, QuiltEdge, RgbImage, Status, Ty, Value,
 };
 use tuck_segment::{Frame, Segmenter};
 
@@ -232,6 +232,7 @@ pub struct HasInterferences {
     min_count: usize,
     min_score: f32,
     edge_px: f64,
+    shin_px: f64,
 }
 
 impl NodeType for HasInterferences {
@@ -284,6 +285,12 @@ impl NodeType for HasInterferences {
             "`recheck`: also count a limb whose hand or foot keypoints (seen) lie within this many pixels of `quilt_mask` (the quilt's edge left under its rim); 0 turns it off",
         )
         .range(0.0, 50.0)
+        .param(
+            "shin_px",
+            0.0,
+            "`recheck`, with `edge_px`: also count a leg whose shin (knee to ankle) lies within this many pixels of `quilt_mask`; 0 turns it off",
+        )
+        .range(0.0, 50.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -291,6 +298,7 @@ impl NodeType for HasInterferences {
             min_count: p.get::<i64>("min_count")? as usize,
             min_score: p.get::<f64>("min_score")? as f32,
             edge_px: p.get("edge_px")?,
+            shin_px: p.get("shin_px")?,
         })
     }
 }
@@ -307,7 +315,11 @@ impl Node for HasInterferences {
             } else {
                 None
             };
-            let edge = quilt.as_ref().map(|q| (q, self.edge_px));
+            let edge = quilt.as_ref().map(|q| QuiltEdge {
+                quilt: q,
+                end_px: self.edge_px,
+                shin_px: self.shin_px,
+            });
             also.extend(
                 recheck
                     .into_iter()

@@ -16,6 +16,7 @@ pub struct PlanResolution {
     keep_seen: bool,
     retry_hidden: bool,
     retry_edge_px: f64,
+    retry_shin_px: f64,
     retry_leg_lift_m: f64,
     max_tries: usize,
     max_tries_new: usize,
@@ -174,6 +175,12 @@ impl NodeType for PlanResolution {
             "with retry_hidden: also resolve again such a limb whose hand or foot keypoints lie within this many pixels of the quilt mask (the quilt's edge left just under its rim, which the recognition does not see); 0 turns it off",
         )
         .range(0.0, 50.0)
+        .param(
+            "retry_shin_px",
+            0.0,
+            "with retry_edge_px: also resolve again such a leg whose shin (knee to ankle) lies within this many pixels of the quilt mask (the quilt's edge left under the shin); 0 turns it off",
+        )
+        .range(0.0, 50.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
@@ -209,6 +216,7 @@ impl NodeType for PlanResolution {
             keep_seen: p.get("keep_seen")?,
             retry_hidden: p.get("retry_hidden")?,
             retry_edge_px: p.get("retry_edge_px")?,
+            retry_shin_px: p.get("retry_shin_px")?,
             retry_leg_lift_m: p.get("retry_leg_lift_m")?,
             max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
             max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
@@ -262,7 +270,11 @@ impl Node for PlanResolution {
             } else {
                 None
             };
-            let edge = quilt.as_ref().map(|q| (q, self.retry_edge_px));
+            let edge = quilt.as_ref().map(|q| tuck_api::QuiltEdge {
+                quilt: q,
+                end_px: self.retry_edge_px,
+                shin_px: self.retry_shin_px,
+            });
             let hidden: Vec<Interference> = self
                 .sightings
                 .iter()
@@ -276,7 +288,7 @@ impl Node for PlanResolution {
             for (what, limbs) in [
                 ("hidden after its resolution", hid),
                 (
-                    "the quilt's edge still at its hand or foot after its resolution",
+                    "the quilt's edge still at its hand, foot or shin after its resolution",
                     at_edge,
                 ),
             ] {

@@ -40,14 +40,28 @@ fn high_lift_without_keep_seen(scenario: &str, seed: u64) -> serde_json::Value {
 /// `LOG.ron` (one file per test: tests run in parallel) and logged in `runs/LOG`.
 fn run_edited(
     file: &str,
-    (from, to): (&str, &str),
+    edit: (&str, &str),
     scenario: &str,
     seed: u64,
     log: &str,
 ) -> serde_json::Value {
-    let text = std::fs::read_to_string(committed(file)).unwrap();
-    let edited = text.replace(from, to);
-    assert_ne!(text, edited, "{from:?} is not in {file}");
+    run_edits(file, &[edit], scenario, seed, log)
+}
+
+/// [`run_edited`] with several edits in turn, each of which must occur.
+fn run_edits(
+    file: &str,
+    edits: &[(&str, &str)],
+    scenario: &str,
+    seed: u64,
+    log: &str,
+) -> serde_json::Value {
+    let mut edited = std::fs::read_to_string(committed(file)).unwrap();
+    for (from, to) in edits {
+        let before = edited.clone();
+        edited = edited.replace(from, to);
+        assert_ne!(before, edited, "{from:?} is not in {file}");
+    }
     let tree = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{log}.ron"));
     std::fs::write(&tree, edited).unwrap();
     run(&tree, scenario, seed, log)
@@ -337,7 +351,9 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
     assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
     let events = last_run_events("resolve_high_lift-all_limbs-9");
     assert!(
-        events.contains("the quilt's edge still at its hand or foot after its resolution: LeftLeg"),
+        events.contains(
+            "the quilt's edge still at its hand, foot or shin after its resolution: LeftLeg"
+        ),
         "the left leg was resolved again for the edge at its foot"
     );
     // Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
@@ -398,10 +414,16 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
         2,
         "the left arm resolved twice"
     );
-    // Both edge retries off: HasInterferences' `edge_px` and PlanResolution's `retry_edge_px`.
-    let r = run_edited(
+    // Both edge retries off: PlanResolution's `retry_edge_px` and the loop's `edge_px`.
+    let r = run_edits(
         "resolve_high_lift.ron",
-        ("edge_px: 10.0,", "edge_px: 0.0,"),
+        &[
+            ("retry_edge_px: 10.0,", "retry_edge_px: 0.0,"),
+            (
+                r#"quilt_mask: "{quilt}", edge_px: 10.0,"#,
+                r#"quilt_mask: "{quilt}", edge_px: 0.0,"#,
+            ),
+        ],
         "both_arms",
         21,
         "high-lift-no-edge-retry-both_arms-21",
@@ -411,4 +433,30 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
         serde_json::json!(["left_arm"]),
         "{r}"
     );
+}
+
+#[test]
+fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again() {
+    // both_feet seed 13: the legs' pull frees the left leg; the right leg, no longer seen on the quilt,
+    // has the quilt's edge under its shin, away from its foot (the edge retry from the foot misses it).
+    // The shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line) pulls it again:
+    // freed in 3. Without it the loop ended after the one pull.
+    let r = high_lift("both_feet", 13);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 3);
+    let r = run_edits(
+        "resolve_high_lift.ron",
+        &[
+            ("retry_shin_px: 14.0,", "retry_shin_px: 0.0,"),
+            ("shin_px: 14.0,", "shin_px: 0.0,"),
+        ],
+        "both_feet",
+        13,
+        "high-lift-no-shin-retry-both_feet-13",
+    );
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["right_leg"]),
+        "{r}"
+    );
+    assert_eq!(r["actions"], serde_json::json!(1), "{r}");
 }

@@ -66,6 +66,15 @@ impl Mask {
     }
 }
 
+/// The quilt's edge a resolved limb is checked against ([`Keypoints::doubts_freed`]): the quilt mask, and
+/// how near it the hand or foot (`end_px`) or a leg's shin (`shin_px`, 0: not checked) must come.
+#[derive(Clone, Copy, Debug)]
+pub struct QuiltEdge<'a> {
+    pub quilt: &'a Mask,
+    pub end_px: f64,
+    pub shin_px: f64,
+}
+
 /// One 2-D keypoint in image pixels with a detector score in 0..1; a missing point has score 0.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Keypoint {
@@ -98,15 +107,38 @@ impl Keypoints {
     }
 
     /// Whether a limb already resolved may still lie on the quilt unseen: its keypoints hide it, or (with
-    /// `quilt_edge`: the quilt mask and a radius) its hand or foot lies that close to the quilt's edge.
-    pub fn doubts_freed(
-        &self,
-        limb: Limb,
-        min_score: f32,
-        quilt_edge: Option<(&Mask, f64)>,
-    ) -> bool {
+    /// `quilt_edge`) its hand or foot, or a leg's shin, lies that close to the quilt's edge.
+    pub fn doubts_freed(&self, limb: Limb, min_score: f32, quilt_edge: Option<QuiltEdge>) -> bool {
         self.hides(limb, min_score)
-            || quilt_edge.is_some_and(|(quilt, px)| self.end_near(limb, quilt, px, min_score))
+            || quilt_edge.is_some_and(|e| {
+                self.end_near(limb, e.quilt, e.end_px, min_score)
+                    || (e.shin_px > 0.0 && self.shin_near(limb, e.quilt, e.shin_px))
+            })
+    }
+
+    /// Whether `mask` has a pixel within `radius_px` of a leg's shin, the line from knee to ankle (at the
+    /// model's guesses when hidden): a pull can leave the quilt's edge under the shin, away from the foot.
+    /// Always false for arms.
+    pub fn shin_near(&self, limb: Limb, mask: &Mask, radius_px: f64) -> bool {
+        let (knee, ankle) = match limb {
+            Limb::LeftLeg => (13, 15),
+            Limb::RightLeg => (14, 16),
+            Limb::LeftArm | Limb::RightArm => return false,
+        };
+        let (Some(k), Some(a)) = (
+            self.seen(knee, f32::MIN_POSITIVE),
+            self.seen(ankle, f32::MIN_POSITIVE),
+        ) else {
+            return false;
+        };
+        (0..=8).any(|i| {
+            let t = f64::from(i) / 8.0;
+            mask.any_within(
+                k[0] + (a[0] - k[0]) * t,
+                k[1] + (a[1] - k[1]) * t,
+                radius_px,
+            )
+        })
     }
 
     /// Whether `mask` has a pixel within `radius_px` of a seen keypoint of the limb's hand or foot
@@ -476,6 +508,50 @@ mod tests {
         kp.points[100].score = 0.1; // hidden: only guessed there
         assert!(!kp.end_near(Limb::LeftArm, &mask, 6.0, 0.5));
         assert!(Limb::LeftLeg.end_keypoints().eq([15, 17, 18, 19]));
+    }
+
+    #[test]
+    fn a_legs_shin_near_the_quilt_counts_only_for_the_shin_check() {
+        let hidden = Keypoint {
+            x: 0.0,
+            y: 0.0,
+            score: 0.0,
+        };
+        let mut kp = Keypoints {
+            points: vec![hidden; 133],
+        };
+        // Left knee hidden (a guess at (10, 2)), ankle seen at (10, 18): the shin runs down x = 10.
+        kp.points[13] = Keypoint {
+            x: 10.0,
+            y: 2.0,
+            score: 0.2,
+        };
+        kp.points[15] = Keypoint {
+            x: 10.0,
+            y: 18.0,
+            score: 0.9,
+        };
+        // The quilt's edge at (22, 10): 12 px from the shin's middle, 14.4 px from the ankle.
+        let mut mask = Mask {
+            width: 40,
+            height: 20,
+            data: vec![0; 800],
+        };
+        mask.data[10 * 40 + 22] = 1;
+        assert!(kp.shin_near(Limb::LeftLeg, &mask, 12.5));
+        assert!(!kp.shin_near(Limb::LeftLeg, &mask, 11.5));
+        assert!(!kp.shin_near(Limb::RightLeg, &mask, 12.5));
+        assert!(!kp.shin_near(Limb::LeftArm, &mask, 12.5));
+        let edge = |shin_px| QuiltEdge {
+            quilt: &mask,
+            end_px: 10.0,
+            shin_px,
+        };
+        assert!(
+            !kp.doubts_freed(Limb::LeftLeg, 0.5, Some(edge(0.0))),
+            "shin off"
+        );
+        assert!(kp.doubts_freed(Limb::LeftLeg, 0.5, Some(edge(12.5))));
     }
 
     #[test]
