@@ -436,27 +436,40 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
 }
 
 #[test]
-fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again() {
+fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_retry() {
     // both_feet seed 13: the legs' pull frees the left leg; the right leg, no longer seen on the quilt,
-    // has the quilt's edge under its shin, away from its foot (the edge retry from the foot misses it).
-    // The shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line) pulls it again:
-    // freed in 3. Without it the loop ended after the one pull.
+    // has the quilt's edge under its shin, away from its foot, and the loop ends after the one pull. The
+    // shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line; off in the committed tree,
+    // which it did not improve on fresh seeds) pulls it again: freed in 3.
     let r = high_lift("both_feet", 13);
-    assert_result_freed(&r, &["left_leg", "right_leg"], 3);
-    let r = run_edits(
-        "resolve_high_lift.ron",
-        &[
-            ("retry_shin_px: 14.0,", "retry_shin_px: 0.0,"),
-            ("shin_px: 14.0,", "shin_px: 0.0,"),
-        ],
-        "both_feet",
-        13,
-        "high-lift-no-shin-retry-both_feet-13",
-    );
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["right_leg"]),
         "{r}"
     );
     assert_eq!(r["actions"], serde_json::json!(1), "{r}");
+    let r = run_edits(
+        "resolve_high_lift.ron",
+        &[
+            (
+                "retry_edge_px: 10.0,",
+                "retry_edge_px: 10.0, retry_shin_px: 14.0,",
+            ),
+            (
+                r#"quilt_mask: "{quilt}", edge_px: 10.0,"#,
+                r#"quilt_mask: "{quilt}", edge_px: 10.0, shin_px: 14.0,"#,
+            ),
+        ],
+        "both_feet",
+        13,
+        "high-lift-shin-retry-both_feet-13",
+    );
+    assert_result_freed(&r, &["left_leg", "right_leg"], 3);
+    let events = last_run_events("high-lift-shin-retry-both_feet-13");
+    assert!(
+        events.contains(
+            "the quilt's edge still at its hand, foot or shin after its resolution: RightLeg"
+        ),
+        "the shin retry"
+    );
 }
