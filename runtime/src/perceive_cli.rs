@@ -188,10 +188,8 @@ fn episode(args: &PerceiveArgs, scenario: &str, seed: u64) -> Result<Outcome, St
     let seconds = start.elapsed().as_secs_f64();
     if args.verbose {
         // The same per-limb cues RecognizeState logs in a run.
-        if let serde_json::Value::Array(rows) = check_report(&r, &kp, params.min_score) {
-            for row in rows {
-                eprintln!("  {scenario} {seed} {row}");
-            }
+        for row in check_report(&r, &kp, params.min_score) {
+            eprintln!("  {scenario} {seed} {row}");
         }
     }
     let truth: Vec<String> = match obs.ground_truth.get("limbs_on_quilt") {

@@ -216,7 +216,7 @@ impl Node for RecognizeState {
             .collect();
         ctx.log(&format!(
             "checks: {}",
-            check_report(&r, &kp, self.params.min_score)
+            serde_json::Value::Array(check_report(&r, &kp, self.params.min_score))
         ));
         ctx.log(&format!("interferences: {names:?}"));
         ctx.output(Self::INFANT_MASK, Value::Mask(r.infant))?;

@@ -393,9 +393,8 @@ pub fn end_gap_px(
 
 /// One line per checked limb for the run log: every cue the decision used, and the decision, so a
 /// miss or a false alarm can be traced to the cue that caused it.
-pub fn check_report(r: &Recognition, kp: &Keypoints, min_score: f32) -> serde_json::Value {
-    let rows: Vec<serde_json::Value> = r
-        .checks
+pub fn check_report(r: &Recognition, kp: &Keypoints, min_score: f32) -> Vec<serde_json::Value> {
+    r.checks
         .iter()
         .enumerate()
         .map(|(i, c)| {
@@ -412,19 +411,13 @@ pub fn check_report(r: &Recognition, kp: &Keypoints, min_score: f32) -> serde_js
                 "listed": r.interferences.iter().any(|x| x.limb == c.limb),
             })
         })
-        .collect();
-    serde_json::Value::Array(rows)
+        .collect()
 }
 
 /// Whether the limb's middle joint (elbow, knee) is hidden while the joint after it (wrist, ankle) is
 /// seen: the limb's visible part starts where something, mostly the quilt, ends over it.
 fn emerges_from_under(kp: &Keypoints, limb: Limb, min_score: f32) -> bool {
-    let (middle, end) = match limb {
-        Limb::LeftArm => (7, 9),
-        Limb::RightArm => (8, 10),
-        Limb::LeftLeg => (13, 15),
-        Limb::RightLeg => (14, 16),
-    };
+    let (middle, end) = limb.middle_and_end();
     kp.seen(middle, min_score).is_none() && kp.seen(end, min_score).is_some()
 }
 

@@ -120,11 +120,10 @@ impl Keypoints {
     /// model's guesses when hidden): a pull can leave the quilt's edge under the shin, away from the foot.
     /// Always false for arms.
     pub fn shin_near(&self, limb: Limb, mask: &Mask, radius_px: f64) -> bool {
-        let (knee, ankle) = match limb {
-            Limb::LeftLeg => (13, 15),
-            Limb::RightLeg => (14, 16),
-            Limb::LeftArm | Limb::RightArm => return false,
-        };
+        if limb.is_upper() {
+            return false;
+        }
+        let (knee, ankle) = limb.middle_and_end();
         let (Some(k), Some(a)) = (
             self.seen(knee, f32::MIN_POSITIVE),
             self.seen(ankle, f32::MIN_POSITIVE),
@@ -156,11 +155,10 @@ impl Keypoints {
     /// quilt edge left under the fingers lies a hand's length from the wrist, farther than the edge
     /// radius reaches. `None` for legs, and when the hand is seen or the wrist or elbow is not.
     pub fn hand_guess(&self, limb: Limb, min_score: f32) -> Option<[f64; 2]> {
-        let (elbow, wrist) = match limb {
-            Limb::LeftArm => (7, 9),
-            Limb::RightArm => (8, 10),
-            Limb::LeftLeg | Limb::RightLeg => return None,
-        };
+        if !limb.is_upper() {
+            return None;
+        }
+        let (elbow, wrist) = limb.middle_and_end();
         let hand_seen = limb
             .end_keypoints()
             .skip(1)
@@ -229,6 +227,16 @@ impl Limb {
             Limb::RightArm => &[8, 10],
             Limb::LeftLeg => &[13, 15, 17, 18, 19],
             Limb::RightLeg => &[14, 16, 20, 21, 22],
+        }
+    }
+
+    /// The limb's middle joint and the joint after it: elbow and wrist, or knee and ankle.
+    pub fn middle_and_end(self) -> (usize, usize) {
+        match self {
+            Limb::LeftArm => (7, 9),
+            Limb::RightArm => (8, 10),
+            Limb::LeftLeg => (13, 15),
+            Limb::RightLeg => (14, 16),
         }
     }
 
@@ -458,6 +466,35 @@ impl Grid {
 mod tests {
     use super::*;
 
+    /// A full keypoint list, all unseen at (0, 0), but for `(index, x, y, score)`.
+    fn keypoints_with(points: &[(usize, f32, f32, f32)]) -> Keypoints {
+        let mut kp = Keypoints {
+            points: vec![
+                Keypoint {
+                    x: 0.0,
+                    y: 0.0,
+                    score: 0.0,
+                };
+                133
+            ],
+        };
+        for &(k, x, y, score) in points {
+            kp.points[k] = Keypoint { x, y, score };
+        }
+        kp
+    }
+
+    /// A 40 × 20 mask with the one pixel (x, y) set.
+    fn one_pixel_mask(x: usize, y: usize) -> Mask {
+        let mut mask = Mask {
+            width: 40,
+            height: 20,
+            data: vec![0; 800],
+        };
+        mask.data[y * 40 + x] = 1;
+        mask
+    }
+
     #[test]
     fn a_limb_is_hidden_when_none_of_its_keypoints_is_seen() {
         let guess = Keypoint {
@@ -496,12 +533,7 @@ mod tests {
             y: 10.0,
             score: 0.9,
         };
-        let mut mask = Mask {
-            width: 40,
-            height: 20,
-            data: vec![0; 800],
-        };
-        mask.data[10 * 40 + 26] = 1;
+        let mask = one_pixel_mask(26, 10);
         assert!(kp.end_near(Limb::LeftArm, &mask, 6.0, 0.5));
         assert!(!kp.end_near(Limb::LeftArm, &mask, 5.0, 0.5));
         assert!(!kp.end_near(Limb::RightArm, &mask, 6.0, 0.5));
@@ -512,32 +544,10 @@ mod tests {
 
     #[test]
     fn a_legs_shin_near_the_quilt_counts_only_for_the_shin_check() {
-        let hidden = Keypoint {
-            x: 0.0,
-            y: 0.0,
-            score: 0.0,
-        };
-        let mut kp = Keypoints {
-            points: vec![hidden; 133],
-        };
         // Left knee hidden (a guess at (10, 2)), ankle seen at (10, 18): the shin runs down x = 10.
-        kp.points[13] = Keypoint {
-            x: 10.0,
-            y: 2.0,
-            score: 0.2,
-        };
-        kp.points[15] = Keypoint {
-            x: 10.0,
-            y: 18.0,
-            score: 0.9,
-        };
+        let kp = keypoints_with(&[(13, 10.0, 2.0, 0.2), (15, 10.0, 18.0, 0.9)]);
         // The quilt's edge at (22, 10): 12 px from the shin's middle, 14.4 px from the ankle.
-        let mut mask = Mask {
-            width: 40,
-            height: 20,
-            data: vec![0; 800],
-        };
-        mask.data[10 * 40 + 22] = 1;
+        let mask = one_pixel_mask(22, 10);
         assert!(kp.shin_near(Limb::LeftLeg, &mask, 12.5));
         assert!(!kp.shin_near(Limb::LeftLeg, &mask, 11.5));
         assert!(!kp.shin_near(Limb::RightLeg, &mask, 12.5));
@@ -556,34 +566,12 @@ mod tests {
 
     #[test]
     fn an_arm_without_hand_keypoints_has_its_hand_guessed_half_a_forearm_past_the_wrist() {
-        let hidden = Keypoint {
-            x: 0.0,
-            y: 0.0,
-            score: 0.0,
-        };
-        let mut kp = Keypoints {
-            points: vec![hidden; 133],
-        };
         // Left elbow hidden (a guess at (10, 10)), wrist seen at (20, 10), no hand keypoint.
-        kp.points[7] = Keypoint {
-            x: 10.0,
-            y: 10.0,
-            score: 0.2,
-        };
-        kp.points[9] = Keypoint {
-            x: 20.0,
-            y: 10.0,
-            score: 0.9,
-        };
+        let mut kp = keypoints_with(&[(7, 10.0, 10.0, 0.2), (9, 20.0, 10.0, 0.9)]);
         assert_eq!(kp.hand_guess(Limb::LeftArm, 0.5), Some([25.0, 10.0]));
         assert_eq!(kp.hand_guess(Limb::LeftLeg, 0.5), None);
         // The quilt's edge at (30, 10): 10 px from the wrist, 5 px from the hand.
-        let mut mask = Mask {
-            width: 40,
-            height: 20,
-            data: vec![0; 800],
-        };
-        mask.data[10 * 40 + 30] = 1;
+        let mask = one_pixel_mask(30, 10);
         assert!(kp.end_near(Limb::LeftArm, &mask, 6.0, 0.5));
         // A hand keypoint seen: the hand is where the model says, not guessed.
         kp.points[100] = Keypoint {
