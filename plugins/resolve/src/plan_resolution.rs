@@ -14,6 +14,7 @@ pub struct PlanResolution {
     legs_together: bool,
     arms_together: bool,
     keep_seen: bool,
+    keep_seen_min: f32,
     retry_hidden: bool,
     retry_edge_px: f64,
     retry_shin_px: f64,
@@ -165,6 +166,12 @@ impl NodeType for PlanResolution {
             "a limb seen on the quilt stays to be resolved, from its last sighting, until a plan has been made for it, even when it drops out of view (another limb's pull moved the quilt beside it)",
         )
         .param(
+            "keep_seen_min",
+            0.0,
+            "with `keep_seen`: only a sighting whose envelopment (0..1) is at least this is kept; a limb barely inside the quilt's hull is mostly a false alarm, whose drag moves the quilt under a leg already freed",
+        )
+        .range(0.0, 1.0)
+        .param(
             "retry_hidden",
             false,
             "a limb resolved before, with tries left, that its keypoints now hide (none seen at min_score) is resolved again from its last sighting: a pull that folds the quilt back over a leg it has not freed leaves it hidden, not seen free",
@@ -214,6 +221,7 @@ impl NodeType for PlanResolution {
             legs_together: p.get("legs_together")?,
             arms_together: p.get("arms_together")?,
             keep_seen: p.get("keep_seen")?,
+            keep_seen_min: p.get::<f64>("keep_seen_min")? as f32,
             retry_hidden: p.get("retry_hidden")?,
             retry_edge_px: p.get("retry_edge_px")?,
             retry_shin_px: p.get("retry_shin_px")?,
@@ -228,11 +236,13 @@ impl NodeType for PlanResolution {
 }
 
 impl PlanResolution {
-    /// The limbs seen on the quilt that no plan has been made for yet.
+    /// The limbs seen on the quilt that no plan has been made for yet, whose latest sighting is enveloped
+    /// at least `keep_seen_min`.
     fn untried_sightings(&self) -> impl Iterator<Item = &Interference> {
         self.sightings
             .iter()
             .filter(|s| !self.tries.iter().any(|t| t.0 == s.limb))
+            .filter(|s| s.envelopment >= self.keep_seen_min)
     }
 }
 

@@ -473,3 +473,32 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
         "the shin retry"
     );
 }
+
+#[test]
+fn with_keep_seen_min_a_barely_enveloped_arm_that_drops_out_of_view_is_not_dragged_for() {
+    // both_feet seed 408: the first frame also lists the left arm, 0.41 inside the quilt's hull (a false
+    // alarm: no arm lies on the quilt). The legs' pull frees both legs and the arm drops out of view. The
+    // committed tree keeps that sighting: the arm's drag toward the feet moves the quilt back under the
+    // left leg, which four more pulls leave on it. With `keep_seen_min: 0.55` (off in the tree: on seeds
+    // 300-331 it frees 5 fewer, real arms barely inside the hull) one manipulation frees both legs.
+    let r = high_lift("both_feet", 408);
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["left_leg"]),
+        "{r}"
+    );
+    let events = last_run_events("resolve_high_lift-both_feet-408");
+    assert!(
+        events.contains("out of view, not yet resolved: LeftArm"),
+        "the arm's sighting was kept"
+    );
+    let keep_enveloped = ("keep_seen: true,", "keep_seen: true, keep_seen_min: 0.55,");
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        keep_enveloped,
+        "both_feet",
+        408,
+        "high-lift-keep-enveloped-both_feet-408",
+    );
+    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
+}
