@@ -233,6 +233,7 @@ pub struct HasInterferences {
     min_score: f32,
     edge_px: f64,
     shin_px: f64,
+    also_doubt_px: f64,
 }
 
 impl NodeType for HasInterferences {
@@ -264,12 +265,12 @@ impl NodeType for HasInterferences {
         .optional_input(
             "keypoints",
             Ty::Keypoints,
-            "the infant's keypoints, for `recheck`",
+            "the infant's keypoints, for `recheck` and `also_doubt_px`",
         )
         .optional_input(
             "quilt_mask",
             Ty::Mask,
-            "the quilt, for `recheck` with `edge_px`",
+            "the quilt, for `recheck` with `edge_px` and for `also_doubt_px`",
         )
         .param("min_count", 1, "how many count as yes")
         .range(1.0, 4.0)
@@ -291,10 +292,17 @@ impl NodeType for HasInterferences {
             "`recheck`, with `edge_px`: also count a leg whose shin (knee to ankle) lies within this many pixels of `quilt_mask`; 0 turns it off",
         )
         .range(0.0, 50.0)
+        .param(
+            "also_doubt_px",
+            0.0,
+            "`also`: count such a limb only while `keypoints` hide it or its hand or foot lies within this many pixels of `quilt_mask` (PlanResolution's `keep_seen_doubt_px`); 0 counts every one",
+        )
+        .range(0.0, 50.0)
     }
 
     fn create(p: &Params) -> Result<Self, NodeError> {
         Ok(HasInterferences {
+            also_doubt_px: p.get("also_doubt_px")?,
             min_count: p.get::<i64>("min_count")? as usize,
             min_score: p.get::<f64>("min_score")? as f32,
             edge_px: p.get("edge_px")?,
@@ -308,6 +316,16 @@ impl Node for HasInterferences {
         let mut list: Vec<Interference> = ctx.input("interferences")?;
         let mut also: Vec<Interference> = ctx.optional_input("also")?.unwrap_or_default();
         let recheck: Vec<Interference> = ctx.optional_input("recheck")?.unwrap_or_default();
+        if self.also_doubt_px > 0.0 && !also.is_empty() {
+            let kp: Keypoints = ctx.input("keypoints")?;
+            let quilt: Mask = ctx.input("quilt_mask")?;
+            let edge = QuiltEdge {
+                quilt: &quilt,
+                end_px: self.also_doubt_px,
+                shin_px: 0.0,
+            };
+            also.retain(|a| kp.doubts_freed(a.limb, self.min_score, Some(edge)));
+        }
         if !recheck.is_empty() {
             let kp: Keypoints = ctx.input("keypoints")?;
             let quilt: Option<Mask> = if self.edge_px > 0.0 {

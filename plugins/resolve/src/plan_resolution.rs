@@ -12,9 +12,11 @@ pub struct PlanResolution {
     params: PrimitiveParams,
     arms_first: bool,
     legs_together: bool,
+    legs_union: bool,
     arms_together: bool,
     keep_seen: bool,
     keep_seen_min: f32,
+    keep_seen_doubt_px: f64,
     retry_hidden: bool,
     retry_edge_px: f64,
     retry_shin_px: f64,
@@ -144,6 +146,11 @@ impl NodeType for PlanResolution {
             "legs, auto: when both legs lie on the quilt, one pull clears it from under both",
         )
         .param(
+            "legs_union",
+            false,
+            "legs, auto: a pull for one leg also clears the other leg, when that one has been seen on the quilt before (its pixels join the pull's, so the pull does not drag the quilt toward it); its tries are not counted",
+        )
+        .param(
             "between_headward_m",
             d.between_headward_m,
             "both legs, first try: lift the quilt from between the thighs and carry it this far toward the head (0: the auto pull)",
@@ -171,6 +178,12 @@ impl NodeType for PlanResolution {
             "with `keep_seen`: only a sighting whose envelopment (0..1) is at least this is kept; a limb barely inside the quilt's hull is mostly a false alarm, whose drag moves the quilt under a leg already freed",
         )
         .range(0.0, 1.0)
+        .param(
+            "keep_seen_doubt_px",
+            0.0,
+            "with `keep_seen`: an out-of-view sighting is kept only while the limb's keypoints hide it or its hand or foot lies within this many pixels of the quilt mask; a limb seen off the quilt, away from it, is taken as freed (another limb's pull freed it); 0 keeps every sighting",
+        )
+        .range(0.0, 50.0)
         .param(
             "retry_hidden",
             false,
@@ -219,9 +232,11 @@ impl NodeType for PlanResolution {
             },
             arms_first: p.get::<String>("first")? == "arms",
             legs_together: p.get("legs_together")?,
+            legs_union: p.get("legs_union")?,
             arms_together: p.get("arms_together")?,
             keep_seen: p.get("keep_seen")?,
             keep_seen_min: p.get::<f64>("keep_seen_min")? as f32,
+            keep_seen_doubt_px: p.get("keep_seen_doubt_px")?,
             retry_hidden: p.get("retry_hidden")?,
             retry_edge_px: p.get("retry_edge_px")?,
             retry_shin_px: p.get("retry_shin_px")?,
@@ -253,6 +268,28 @@ impl Node for PlanResolution {
             self.sightings.retain(|s| s.limb != seen.limb);
             self.sightings.push(seen.clone());
         }
+        let doubt_view: Option<(tuck_api::Keypoints, tuck_api::Mask)> =
+            if self.keep_seen && self.keep_seen_doubt_px > 0.0 {
+                Some((ctx.input("keypoints")?, ctx.input("quilt_mask")?))
+            } else {
+                None
+            };
+        // With `keep_seen_doubt_px`, an out-of-view sighting stays only while its keypoints hide the
+        // limb or its hand or foot is at the quilt's edge.
+        let (doubt_px, min_score) = (self.keep_seen_doubt_px, self.params.min_score);
+        let doubted = |s: &Interference| {
+            doubt_view.as_ref().is_none_or(|(kp, quilt)| {
+                kp.doubts_freed(
+                    s.limb,
+                    min_score,
+                    Some(tuck_api::QuiltEdge {
+                        quilt,
+                        end_px: doubt_px,
+                        shin_px: 0.0,
+                    }),
+                )
+            })
+        };
         if self.keep_seen {
             // Out of view is not freed: a limb no plan has been made for lies where it was. Measured
             // (resolve_high_lift.ron, 128 episodes): 6 of the 23 episodes left unfreed had a limb seen on the
@@ -260,6 +297,7 @@ impl Node for PlanResolution {
             let unresolved: Vec<Interference> = self
                 .untried_sightings()
                 .filter(|s| !list.iter().any(|i| i.limb == s.limb))
+                .filter(|s| doubted(s))
                 .cloned()
                 .collect();
             if !unresolved.is_empty() {
@@ -358,7 +396,31 @@ impl Node for PlanResolution {
         let scene = Scene::read(ctx)?;
         let view = scene.view();
         let target = &list[0];
-        let legs: Vec<&Interference> = list.iter().filter(|i| !i.limb.is_upper()).collect();
+        let mut legs: Vec<&Interference> = list.iter().filter(|i| !i.limb.is_upper()).collect();
+        let listed_legs: Vec<Limb> = legs.iter().map(|l| l.limb).collect();
+        // The other leg as the camera sees it now, not as its old mask had it.
+        let other_leg: Option<Interference> = (self.legs_union
+            && self.legs_together
+            && self.params.pull == LegPull::Auto
+            && !target.limb.is_upper()
+            && legs.len() == 1)
+            .then(|| {
+                self.sightings
+                    .iter()
+                    .find(|s| !s.limb.is_upper() && s.limb != target.limb)
+                    .map(|s| Interference {
+                        mask: None,
+                        ..s.clone()
+                    })
+            })
+            .flatten();
+        if let Some(other) = &other_leg {
+            ctx.log(&format!(
+                "the pull also clears {:?}, seen on the quilt before",
+                other.limb
+            ));
+            legs.push(other);
+        }
         let together = self.legs_together
             && !target.limb.is_upper()
             && legs.len() > 1
@@ -396,7 +458,7 @@ impl Node for PlanResolution {
             resolve(&view, target, &params)
         };
         let planned_for: Vec<Limb> = if together {
-            legs.iter().map(|l| l.limb).collect()
+            listed_legs
         } else if arms_together {
             arms.iter().map(|l| l.limb).collect()
         } else {
@@ -415,6 +477,8 @@ impl Node for PlanResolution {
         }
         ctx.output("given_up", given_up(&self.tries))?;
         let pending: Vec<Interference> = if self.keep_seen {
+            // Unfiltered: the loop's condition judges them on the next frame (HasInterferences'
+            // `also_doubt_px`).
             self.untried_sightings().cloned().collect()
         } else {
             Vec::new()

@@ -67,6 +67,19 @@ fn run_edits(
     run(&tree, scenario, seed, log)
 }
 
+/// `edits` on the tree as it was before `legs_union` and the doubt tests on kept sightings
+/// (`keep_seen_doubt_px`, `also_doubt_px`): the episodes pinned below for the retries and the five
+/// tries were found on it, and those switches change which pulls the legs get.
+fn on_the_tree_before_union<'a>(edits: &[(&'a str, &'a str)]) -> Vec<(&'a str, &'a str)> {
+    let mut all = vec![
+        ("legs_union: true,", "legs_union: false,"),
+        ("keep_seen_doubt_px: 10.0,", "keep_seen_doubt_px: 0.0,"),
+        ("also_doubt_px: 10.0,", "also_doubt_px: 0.0,"),
+    ];
+    all.extend_from_slice(edits);
+    all
+}
+
 /// One episode of `tree`, logged in `runs/LOG`.
 fn run(tree: &std::path::Path, scenario: &str, seed: u64, log: &str) -> serde_json::Value {
     let mut c = RunConfig::new(tree);
@@ -214,9 +227,9 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
     // is pulled again, and that pull leaves the left leg on the quilt.
     // Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
     let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
-    let r = run_edited(
+    let r = run_edits(
         "resolve_high_lift.ron",
-        edge_off,
+        &on_the_tree_before_union(&[edge_off]),
         "both_feet",
         17,
         "high-lift-no-edge-both_feet-17",
@@ -228,9 +241,9 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
         "the hidden leg was resolved again"
     );
     let edit = ("retry_hidden: true,", "retry_hidden: false,");
-    let r = run_edited(
+    let r = run_edits(
         "resolve_high_lift.ron",
-        edit,
+        &on_the_tree_before_union(&[edit]),
         "both_feet",
         17,
         "high-lift-no-recheck-both_feet-17",
@@ -276,13 +289,19 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
     // retry) frees it. The committed tree's pull alone, without the lift between the thighs (the test
     // above), takes all five. With the three tries the tree had before, the loop gives it up (8 interference scenarios × seeds 0–47: 352
     // of 383 freed with five, against 340 with three).
-    let r = high_lift("both_feet", 8);
+    let r = run_edits(
+        "resolve_high_lift.ron",
+        &on_the_tree_before_union(&[]),
+        "both_feet",
+        8,
+        "high-lift-before-union-both_feet-8",
+    );
     assert_result_freed(&r, &["left_leg", "right_leg"], 5);
     assert_eq!(r["actions"], serde_json::json!(5), "{r}");
     let three = ("max_tries: 5,", "max_tries: 3,");
-    let r = run_edited(
+    let r = run_edits(
         "resolve_high_lift.ron",
-        three,
+        &on_the_tree_before_union(&[three]),
         "both_feet",
         8,
         "high-lift-three-tries-both_feet-8",
@@ -347,9 +366,15 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
     // lies on the quilt's edge (within 10 px of the mask); pulled again, it is freed. Without the edge
     // retry the loop ends with the left leg on the quilt (8 interference scenarios × 32 seeds: 225 of
     // 255 freed against 220).
-    let r = high_lift("all_limbs", 9);
+    let r = run_edits(
+        "resolve_high_lift.ron",
+        &on_the_tree_before_union(&[]),
+        "all_limbs",
+        9,
+        "high-lift-before-union-all_limbs-9",
+    );
     assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
-    let events = last_run_events("resolve_high_lift-all_limbs-9");
+    let events = last_run_events("high-lift-before-union-all_limbs-9");
     assert!(
         events.contains(
             "the quilt's edge still at its hand, foot or shin after its resolution: LeftLeg"
@@ -358,9 +383,9 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
     );
     // Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
     let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
-    let r = run_edited(
+    let r = run_edits(
         "resolve_high_lift.ron",
-        edge_off,
+        &on_the_tree_before_union(&[edge_off]),
         "all_limbs",
         9,
         "high-lift-no-edge-all_limbs-9",
@@ -441,7 +466,13 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
     // has the quilt's edge under its shin, away from its foot, and the loop ends after the one pull. The
     // shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line; off in the committed tree,
     // which it did not improve on fresh seeds) pulls it again: freed in 3.
-    let r = high_lift("both_feet", 13);
+    let r = run_edits(
+        "resolve_high_lift.ron",
+        &on_the_tree_before_union(&[]),
+        "both_feet",
+        13,
+        "high-lift-before-union-both_feet-13",
+    );
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["right_leg"]),
@@ -450,7 +481,7 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
     assert_eq!(r["actions"], serde_json::json!(1), "{r}");
     let r = run_edits(
         "resolve_high_lift.ron",
-        &[
+        &on_the_tree_before_union(&[
             (
                 "retry_edge_px: 10.0,",
                 "retry_edge_px: 10.0, retry_shin_px: 14.0,",
@@ -459,7 +490,7 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
                 r#"quilt_mask: "{quilt}", edge_px: 10.0,"#,
                 r#"quilt_mask: "{quilt}", edge_px: 10.0, shin_px: 14.0,"#,
             ),
-        ],
+        ]),
         "both_feet",
         13,
         "high-lift-shin-retry-both_feet-13",
@@ -474,31 +505,108 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
     );
 }
 
+/// Both doubt tests on kept sightings off: PlanResolution's `keep_seen_doubt_px` and the loop's
+/// `also_doubt_px` (the tree before they were added).
+const KEEP_EVERY_SIGHTING: [(&str, &str); 2] = [
+    ("keep_seen_doubt_px: 10.0,", "keep_seen_doubt_px: 0.0,"),
+    ("also_doubt_px: 10.0,", "also_doubt_px: 0.0,"),
+];
+
 #[test]
-fn with_keep_seen_min_a_barely_enveloped_arm_that_drops_out_of_view_is_not_dragged_for() {
+fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
     // both_feet seed 408: the first frame also lists the left arm, 0.41 inside the quilt's hull (a false
-    // alarm: no arm lies on the quilt). The legs' pull frees both legs and the arm drops out of view. The
-    // committed tree keeps that sighting: the arm's drag toward the feet moves the quilt back under the
-    // left leg, which four more pulls leave on it. With `keep_seen_min: 0.55` (off in the tree: on seeds
-    // 300-331 it frees 5 fewer, real arms barely inside the hull) one manipulation frees both legs.
+    // alarm: no arm lies on the quilt). The legs' pull frees both legs; the arm is then seen with its
+    // wrist and guessed hand more than 10 px from the quilt. Kept regardless (the tree before
+    // `keep_seen_doubt_px`), its drag toward the feet moves the quilt back under the left leg, which four
+    // more pulls leave on it; `keep_seen_min: 0.55` (off in the tree) also drops that sighting.
     let r = high_lift("both_feet", 408);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
+    let events = last_run_events("resolve_high_lift-both_feet-408");
+    assert!(
+        !events.contains("out of view, not yet resolved: LeftArm"),
+        "the arm's sighting was dropped"
+    );
+    let r = run_edits(
+        "resolve_high_lift.ron",
+        &KEEP_EVERY_SIGHTING,
+        "both_feet",
+        408,
+        "high-lift-keep-every-sighting-both_feet-408",
+    );
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_leg"]),
         "{r}"
     );
-    let events = last_run_events("resolve_high_lift-both_feet-408");
+    let events = last_run_events("high-lift-keep-every-sighting-both_feet-408");
     assert!(
         events.contains("out of view, not yet resolved: LeftArm"),
         "the arm's sighting was kept"
     );
-    let keep_enveloped = ("keep_seen: true,", "keep_seen: true, keep_seen_min: 0.55,");
-    let r = run_edited(
+    let mut keep_enveloped = KEEP_EVERY_SIGHTING.to_vec();
+    keep_enveloped.push(("keep_seen: true,", "keep_seen: true, keep_seen_min: 0.55,"));
+    let r = run_edits(
         "resolve_high_lift.ron",
-        keep_enveloped,
+        &keep_enveloped,
         "both_feet",
         408,
         "high-lift-keep-enveloped-both_feet-408",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 1);
+}
+
+#[test]
+fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_puts_its_hand_back() {
+    // all_limbs seed 217: the legs' pull frees both arms (seen away from the quilt: not dragged for) and
+    // the right leg. The left leg's second pull moves the quilt under the left hand (7 particles), whose
+    // guessed centre then lies 6 px from the quilt: the sighting, kept, is judged again on that frame, by
+    // the loop's condition too, and the arm's drag frees it. That drag moves the quilt under the left
+    // shin, which one more pull frees.
+    // Without `legs_union`, on which this episode was found (with it the legs' pulls take other ways).
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        ("legs_union: true,", "legs_union: false,"),
+        "all_limbs",
+        217,
+        "high-lift-no-union-all_limbs-217",
+    );
+    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 4);
+    let events = last_run_events("high-lift-no-union-all_limbs-217");
+    assert_eq!(events.matches("resolving LeftArm").count(), 1, "one drag");
+    let second_leg_pull = events.match_indices("resolving LeftLeg").nth(1).unwrap().0;
+    let kept = events
+        .find("out of view, not yet resolved: LeftArm")
+        .unwrap();
+    assert!(
+        kept > second_leg_pull,
+        "the arm was doubted only after the leg's second pull"
+    );
+}
+
+#[test]
+fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under_it() {
+    // both_feet seed 508: the legs' pull frees both; the quilt's edge is left at the right foot, so the
+    // edge retry pulls for it. With `legs_union` the left leg's pixels join that pull's (it was seen on
+    // the quilt), and the way chosen drags no quilt toward either leg: freed in 2. Planned for the right
+    // leg alone, the pull leaves a particle under the right foot and three more pulls end with the right
+    // leg on the quilt.
+    let r = high_lift("both_feet", 508);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 2);
+    let events = last_run_events("resolve_high_lift-both_feet-508");
+    assert!(
+        events.contains("the pull also clears LeftLeg, seen on the quilt before"),
+        "the union"
+    );
+    let r = run_edited(
+        "resolve_high_lift.ron",
+        ("legs_union: true,", "legs_union: false,"),
+        "both_feet",
+        508,
+        "high-lift-no-union-both_feet-508",
+    );
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["right_leg"]),
+        "{r}"
+    );
 }
