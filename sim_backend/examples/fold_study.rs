@@ -1,0 +1,184 @@
+//! Pull from in front of the legs, or fold from behind them? A ground-truth study over both legs on the
+//! quilt: for each of 16 directions (none toward the head), (a) grasp the quilt just in front of the legs
+//! and pull it as far as the quilt lies behind them plus a margin, as the `auto` pull does, or (b) grasp
+//! the quilt's trailing edge behind the legs and carry it over them to the same margin past their front.
+//! `cargo run --release -p tuck-sim --example fold_study -- both_feet SEEDS FIRST_SEED [STEPS…]`: the
+//! optional pick-and-places (`GX,GY,RX,RY,LIFT`) are applied first.
+use tuck_api::Limb;
+use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
+use tuck_sim::body::Part;
+use tuck_sim::geometry::Shape;
+use tuck_sim::world::World;
+
+mod common;
+
+const MARGIN_M: f32 = 0.2;
+
+/// For one direction: the pull from in front frees both legs, the fold does, the quilt behind the legs
+/// (metres), the direction's component toward the feet.
+type Outcome = (bool, bool, f32, f32);
+const LIFT_M: f32 = 0.4;
+
+/// Points on the outline of both shins and feet, on the bed.
+fn leg_points(world: &World) -> Vec<[f32; 2]> {
+    [
+        Part::LeftShin,
+        Part::RightShin,
+        Part::LeftFoot,
+        Part::RightFoot,
+    ]
+    .iter()
+    .flat_map(|&part| match world.body.shape(part) {
+        Shape::Capsule { a, b, radius } => (0..=8)
+            .flat_map(|k| {
+                let t = k as f32 / 8.0;
+                let c = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+                let r = *radius;
+                [
+                    [c[0] - r, c[1]],
+                    [c[0] + r, c[1]],
+                    [c[0], c[1] - r],
+                    [c[0], c[1] + r],
+                ]
+            })
+            .collect::<Vec<_>>(),
+        other => {
+            let (lo, hi) = other.aabb();
+            vec![
+                [lo[0], lo[1]],
+                [hi[0], hi[1]],
+                [lo[0], hi[1]],
+                [hi[0], lo[1]],
+            ]
+        }
+    })
+    .collect()
+}
+
+/// `to`, brought back along the way from `from` to stay 3 cm inside the bed.
+fn clip(world: &World, from: [f32; 2], to: [f32; 2]) -> [f32; 2] {
+    let ws = &world.workspace;
+    let half = (ws.size / 2.0) as f32 - 0.03;
+    let (cx, cy) = (ws.center_x as f32, ws.center_y as f32);
+    let mut t: f32 = 1.0;
+    for (i, c) in [(0, cx), (1, cy)] {
+        let d = to[i] - from[i];
+        if d.abs() < 1e-9 {
+            continue;
+        }
+        let lim = if d > 0.0 { c + half } else { c - half };
+        t = t.min(((lim - from[i]) / d).max(0.0));
+    }
+    [
+        from[0] + t * (to[0] - from[0]),
+        from[1] + t * (to[1] - from[1]),
+    ]
+}
+
+fn legs_freed(w: &World) -> bool {
+    let on = w.limbs_on_quilt();
+    !on.contains(&Limb::LeftLeg) && !on.contains(&Limb::RightLeg)
+}
+
+/// One outcome per direction not toward the head.
+fn study(world: &World) -> Vec<Outcome> {
+    let feet = world.feet_direction();
+    let legs = leg_points(world);
+    let dot = |p: [f32; 2], v: [f32; 2]| p[0] * v[0] + p[1] * v[1];
+    let mut out = Vec::new();
+    for k in 0..16 {
+        let a = k as f32 * std::f32::consts::PI / 8.0;
+        let d = [a.cos(), a.sin()];
+        if dot(d, feet) < -0.3 {
+            continue;
+        }
+        let side = [-d[1], d[0]];
+        let (mut lo, mut hi, mut back, mut lead) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+        for &q in &legs {
+            lo = lo.min(dot(q, side));
+            hi = hi.max(dot(q, side));
+            back = back.min(dot(q, d));
+            lead = lead.max(dot(q, d));
+        }
+        let mid = (lo + hi) / 2.0;
+        // The quilt's trailing edge behind the legs, within their band across the direction.
+        let trailing = world
+            .cloth
+            .pos
+            .iter()
+            .map(|p| [p[0], p[1]])
+            .filter(|&p| (lo..=hi).contains(&dot(p, side)) && dot(p, d) < back)
+            .map(|p| dot(p, d))
+            .fold(back, f32::min);
+        let behind = back - trailing;
+        let at = |along: f32| [d[0] * along + side[0] * mid, d[1] * along + side[1] * mid];
+        let front = {
+            let mut w = world.clone();
+            let g = at(lead + 0.05);
+            let r = clip(world, g, at(lead + 0.05 + behind + MARGIN_M));
+            if let Some(p) = w.grasp(g[0], g[1], GRASP_RADIUS_M) {
+                w.run(pick_place(p, r, LIFT_M, 0.3));
+            }
+            legs_freed(&w)
+        };
+        let fold = {
+            let mut w = world.clone();
+            let g = at(trailing + 0.03);
+            let r = clip(world, g, at(lead + MARGIN_M));
+            match w.nearest_particle(g[0], g[1]) {
+                Some(p) => {
+                    w.run(pick_place(p, r, LIFT_M, 0.3));
+                    legs_freed(&w)
+                }
+                None => false,
+            }
+        };
+        out.push((front, fold, behind, dot(feet, d)));
+    }
+    out
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let scenario = args.get(1).map_or("both_feet", |s| s.as_str());
+    let seeds: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(16);
+    let first: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let sc = match tuck_sim::scenario::load(scenario) {
+        Ok(sc) => sc,
+        Err(e) => {
+            eprintln!("{e}");
+            std::process::exit(2);
+        }
+    };
+    let run_seed = |seed: u64| {
+        let mut world =
+            World::from_scenario(&sc, first + seed, Default::default()).unwrap_or_else(|e| {
+                eprintln!("{e}");
+                std::process::exit(2);
+            });
+        common::replay(&mut world, args.iter().skip(4));
+        (first + seed, study(&world))
+    };
+    let mut results: Vec<(u64, Vec<Outcome>)> = std::thread::scope(|s| {
+        let odd = s.spawn(|| (1..seeds).step_by(2).map(run_seed).collect::<Vec<_>>());
+        let mut all: Vec<_> = (0..seeds).step_by(2).map(run_seed).collect();
+        all.extend(odd.join().unwrap_or_default());
+        all
+    });
+    results.sort_by_key(|r| r.0);
+    let (mut any_front, mut any_fold) = (0, 0);
+    for (seed, dirs) in &results {
+        let front = dirs.iter().filter(|x| x.0).count();
+        let fold = dirs.iter().filter(|x| x.1).count();
+        any_front += usize::from(front > 0);
+        any_fold += usize::from(fold > 0);
+        println!(
+            "seed {seed}: the pull from in front frees both legs in {front} of {n} directions, the fold in {fold}",
+            n = dirs.len()
+        );
+    }
+    println!(
+        "some direction frees both legs: pull from in front {any_front}, fold {any_fold}, of {}",
+        results.len()
+    );
+}
