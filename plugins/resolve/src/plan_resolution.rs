@@ -268,27 +268,33 @@ impl Node for PlanResolution {
             self.sightings.retain(|s| s.limb != seen.limb);
             self.sightings.push(seen.clone());
         }
-        let doubt_view: Option<(tuck_api::Keypoints, tuck_api::Mask)> =
-            if self.keep_seen && self.keep_seen_doubt_px > 0.0 {
-                Some((ctx.input("keypoints")?, ctx.input("quilt_mask")?))
+        // The keypoints and the quilt, read once for both doubt tests that need them.
+        let doubt_kept = self.keep_seen && self.keep_seen_doubt_px > 0.0;
+        let kp: Option<tuck_api::Keypoints> = if doubt_kept || self.retry_hidden {
+            Some(ctx.input("keypoints")?)
+        } else {
+            None
+        };
+        let quilt: Option<tuck_api::Mask> =
+            if doubt_kept || (self.retry_hidden && self.retry_edge_px > 0.0) {
+                Some(ctx.input("quilt_mask")?)
             } else {
                 None
             };
         // With `keep_seen_doubt_px`, an out-of-view sighting stays only while its keypoints hide the
         // limb or its hand or foot is at the quilt's edge.
-        let (doubt_px, min_score) = (self.keep_seen_doubt_px, self.params.min_score);
-        let doubted = |s: &Interference| {
-            doubt_view.as_ref().is_none_or(|(kp, quilt)| {
-                kp.doubts_freed(
-                    s.limb,
-                    min_score,
-                    Some(tuck_api::QuiltEdge {
-                        quilt,
-                        end_px: doubt_px,
-                        shin_px: 0.0,
-                    }),
-                )
-            })
+        let min_score = self.params.min_score;
+        let doubted = |s: &Interference| match (doubt_kept, &kp, &quilt) {
+            (true, Some(kp), Some(quilt)) => kp.doubts_freed(
+                s.limb,
+                min_score,
+                Some(tuck_api::QuiltEdge {
+                    quilt,
+                    end_px: self.keep_seen_doubt_px,
+                    shin_px: 0.0,
+                }),
+            ),
+            _ => true,
         };
         if self.keep_seen {
             // Out of view is not freed: a limb no plan has been made for lies where it was. Measured
@@ -310,19 +316,15 @@ impl Node for PlanResolution {
             }
             list.extend(unresolved);
         }
-        if self.retry_hidden {
-            let kp: tuck_api::Keypoints = ctx.input("keypoints")?;
-            let min_score = self.params.min_score;
-            let quilt: Option<tuck_api::Mask> = if self.retry_edge_px > 0.0 {
-                Some(ctx.input("quilt_mask")?)
-            } else {
-                None
-            };
-            let edge = quilt.as_ref().map(|q| tuck_api::QuiltEdge {
-                quilt: q,
-                end_px: self.retry_edge_px,
-                shin_px: self.retry_shin_px,
-            });
+        if let (true, Some(kp)) = (self.retry_hidden, &kp) {
+            let edge = quilt
+                .as_ref()
+                .filter(|_| self.retry_edge_px > 0.0)
+                .map(|q| tuck_api::QuiltEdge {
+                    quilt: q,
+                    end_px: self.retry_edge_px,
+                    shin_px: self.retry_shin_px,
+                });
             let hidden: Vec<Interference> = self
                 .sightings
                 .iter()
@@ -399,21 +401,20 @@ impl Node for PlanResolution {
         let mut legs: Vec<&Interference> = list.iter().filter(|i| !i.limb.is_upper()).collect();
         let listed_legs: Vec<Limb> = legs.iter().map(|l| l.limb).collect();
         // The other leg as the camera sees it now, not as its old mask had it.
-        let other_leg: Option<Interference> = (self.legs_union
-            && self.legs_together
-            && self.params.pull == LegPull::Auto
-            && !target.limb.is_upper()
-            && legs.len() == 1)
-            .then(|| {
-                self.sightings
-                    .iter()
-                    .find(|s| !s.limb.is_upper() && s.limb != target.limb)
-                    .map(|s| Interference {
-                        mask: None,
-                        ..s.clone()
-                    })
-            })
-            .flatten();
+        let legs_in_one_pull =
+            self.legs_together && !target.limb.is_upper() && self.params.pull == LegPull::Auto;
+        let other_leg: Option<Interference> =
+            (self.legs_union && legs_in_one_pull && legs.len() == 1)
+                .then(|| {
+                    self.sightings
+                        .iter()
+                        .find(|s| !s.limb.is_upper() && s.limb != target.limb)
+                        .map(|s| Interference {
+                            mask: None,
+                            ..s.clone()
+                        })
+                })
+                .flatten();
         if let Some(other) = &other_leg {
             ctx.log(&format!(
                 "the pull also clears {:?}, seen on the quilt before",
@@ -421,10 +422,7 @@ impl Node for PlanResolution {
             ));
             legs.push(other);
         }
-        let together = self.legs_together
-            && !target.limb.is_upper()
-            && legs.len() > 1
-            && self.params.pull == LegPull::Auto;
+        let together = legs_in_one_pull && legs.len() > 1;
         let arms: Vec<&Interference> = list.iter().filter(|i| i.limb.is_upper()).collect();
         let arms_together = self.arms_together && target.limb.is_upper() && arms.len() > 1;
         let retry = !target.limb.is_upper()

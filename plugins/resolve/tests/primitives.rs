@@ -67,15 +67,19 @@ fn run_edits(
     run(&tree, scenario, seed, log)
 }
 
+/// Both doubt tests on kept sightings off: PlanResolution's `keep_seen_doubt_px` and the loop's
+/// `also_doubt_px` (the tree before they were added).
+const KEEP_EVERY_SIGHTING: [(&str, &str); 2] = [
+    ("keep_seen_doubt_px: 10.0,", "keep_seen_doubt_px: 0.0,"),
+    ("also_doubt_px: 10.0,", "also_doubt_px: 0.0,"),
+];
+
 /// `edits` on the tree as it was before `legs_union` and the doubt tests on kept sightings
 /// (`keep_seen_doubt_px`, `also_doubt_px`): the episodes pinned below for the retries and the five
 /// tries were found on it, and those switches change which pulls the legs get.
 fn on_the_tree_before_union<'a>(edits: &[(&'a str, &'a str)]) -> Vec<(&'a str, &'a str)> {
-    let mut all = vec![
-        ("legs_union: true,", "legs_union: false,"),
-        ("keep_seen_doubt_px: 10.0,", "keep_seen_doubt_px: 0.0,"),
-        ("also_doubt_px: 10.0,", "also_doubt_px: 0.0,"),
-    ];
+    let mut all = vec![("legs_union: true,", "legs_union: false,")];
+    all.extend_from_slice(&KEEP_EVERY_SIGHTING);
     all.extend_from_slice(edits);
     all
 }
@@ -504,13 +508,6 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
         "the shin retry"
     );
 }
-
-/// Both doubt tests on kept sightings off: PlanResolution's `keep_seen_doubt_px` and the loop's
-/// `also_doubt_px` (the tree before they were added).
-const KEEP_EVERY_SIGHTING: [(&str, &str); 2] = [
-    ("keep_seen_doubt_px: 10.0,", "keep_seen_doubt_px: 0.0,"),
-    ("also_doubt_px: 10.0,", "also_doubt_px: 0.0,"),
-];
 
 #[test]
 fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
