@@ -6,8 +6,6 @@
 //! optional pick-and-places (`GX,GY,RX,RY,LIFT`) are applied first.
 use tuck_api::Limb;
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
-use tuck_sim::body::Part;
-use tuck_sim::geometry::Shape;
 use tuck_sim::world::World;
 
 mod common;
@@ -19,62 +17,6 @@ const MARGIN_M: f32 = 0.2;
 type Outcome = (bool, bool, f32, f32);
 const LIFT_M: f32 = 0.4;
 
-/// Points on the outline of both shins and feet, on the bed.
-fn leg_points(world: &World) -> Vec<[f32; 2]> {
-    [
-        Part::LeftShin,
-        Part::RightShin,
-        Part::LeftFoot,
-        Part::RightFoot,
-    ]
-    .iter()
-    .flat_map(|&part| match world.body.shape(part) {
-        Shape::Capsule { a, b, radius } => (0..=8)
-            .flat_map(|k| {
-                let t = k as f32 / 8.0;
-                let c = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-                let r = *radius;
-                [
-                    [c[0] - r, c[1]],
-                    [c[0] + r, c[1]],
-                    [c[0], c[1] - r],
-                    [c[0], c[1] + r],
-                ]
-            })
-            .collect::<Vec<_>>(),
-        other => {
-            let (lo, hi) = other.aabb();
-            vec![
-                [lo[0], lo[1]],
-                [hi[0], hi[1]],
-                [lo[0], hi[1]],
-                [hi[0], lo[1]],
-            ]
-        }
-    })
-    .collect()
-}
-
-/// `to`, brought back along the way from `from` to stay 3 cm inside the bed.
-fn clip(world: &World, from: [f32; 2], to: [f32; 2]) -> [f32; 2] {
-    let ws = &world.workspace;
-    let half = (ws.size / 2.0) as f32 - 0.03;
-    let (cx, cy) = (ws.center_x as f32, ws.center_y as f32);
-    let mut t: f32 = 1.0;
-    for (i, c) in [(0, cx), (1, cy)] {
-        let d = to[i] - from[i];
-        if d.abs() < 1e-9 {
-            continue;
-        }
-        let lim = if d > 0.0 { c + half } else { c - half };
-        t = t.min(((lim - from[i]) / d).max(0.0));
-    }
-    [
-        from[0] + t * (to[0] - from[0]),
-        from[1] + t * (to[1] - from[1]),
-    ]
-}
-
 fn legs_freed(w: &World) -> bool {
     let on = w.limbs_on_quilt();
     !on.contains(&Limb::LeftLeg) && !on.contains(&Limb::RightLeg)
@@ -83,7 +25,7 @@ fn legs_freed(w: &World) -> bool {
 /// One outcome per direction not toward the head.
 fn study(world: &World) -> Vec<Outcome> {
     let feet = world.feet_direction();
-    let legs = leg_points(world);
+    let legs = common::leg_points(world);
     let dot = |p: [f32; 2], v: [f32; 2]| p[0] * v[0] + p[1] * v[1];
     let mut out = Vec::new();
     for k in 0..16 {
@@ -115,7 +57,7 @@ fn study(world: &World) -> Vec<Outcome> {
         let front = {
             let mut w = world.clone();
             let g = at(lead + 0.05);
-            let r = clip(world, g, at(lead + 0.05 + behind + MARGIN_M));
+            let r = common::clip(world, g, at(lead + 0.05 + behind + MARGIN_M), 0.03);
             if let Some(p) = w.grasp(g[0], g[1], GRASP_RADIUS_M) {
                 w.run(pick_place(p, r, LIFT_M, 0.3));
             }
@@ -124,7 +66,7 @@ fn study(world: &World) -> Vec<Outcome> {
         let fold = {
             let mut w = world.clone();
             let g = at(trailing + 0.03);
-            let r = clip(world, g, at(lead + MARGIN_M));
+            let r = common::clip(world, g, at(lead + MARGIN_M), 0.03);
             match w.nearest_particle(g[0], g[1]) {
                 Some(p) => {
                     w.run(pick_place(p, r, LIFT_M, 0.3));

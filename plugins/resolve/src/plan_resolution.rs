@@ -103,6 +103,18 @@ impl NodeType for PlanResolution {
         .param("grasps", d.grasps as i64, "legs, auto: one grasp in front of the leg, or two")
         .range(1.0, 2.0)
         .param(
+            "leg_ahead_m",
+            d.leg_ahead_m,
+            "legs, auto, one grasp: the grasp lies this far in front of the legs along the pull, metres",
+        )
+        .range(0.0, 0.3)
+        .param(
+            "min_travel_m",
+            d.min_travel_m,
+            "legs, auto: a direction whose pull the bed's edge cuts below this, metres, is taken only when no other is left",
+        )
+        .range(0.0, 0.3)
+        .param(
             "arm_grasps",
             d.arm_grasps as i64,
             "arms: two drags, one each side of the arm (the paper's), or one in front of its lowest point as long as the quilt behind it plus margin_m",
@@ -224,6 +236,8 @@ impl NodeType for PlanResolution {
                 tube_m: p.get("tube_m")?,
                 inset_px: p.get("inset_px")?,
                 grasps: p.get::<i64>("grasps")?.clamp(1, 2) as usize,
+                leg_ahead_m: p.get("leg_ahead_m")?,
+                min_travel_m: p.get("min_travel_m")?,
                 arm_grasps: p.get::<i64>("arm_grasps")?.clamp(1, 2) as usize,
                 speed_mps: p.get("speed_mps")?,
                 between_headward_m: p.get("between_headward_m")?,

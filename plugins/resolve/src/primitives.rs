@@ -170,6 +170,11 @@ pub struct PrimitiveParams {
     pub inset_px: i64,
     /// Lower limb, `Auto`: one grasp (in front of the leg's middle) or two.
     pub grasps: usize,
+    /// Lower limb, `Auto`, one grasp: the grasp lies this far in front of the leg along the pull, metres.
+    pub leg_ahead_m: f64,
+    /// Lower limb, `Auto`: a direction whose pull the bed's edge cuts below this, metres, is taken only
+    /// when no other is left (a pull of a centimetre or two frees nothing).
+    pub min_travel_m: f64,
     /// Upper limb: two drags, one on each side of the arm (the paper's), or one in front of the arm's
     /// lowest point, as long as the quilt behind the arm plus `margin_m`.
     pub arm_grasps: usize,
@@ -198,6 +203,8 @@ impl Default for PrimitiveParams {
             tube_m: 0.05,
             inset_px: 3,
             grasps: 2,
+            leg_ahead_m: 0.05,
+            min_travel_m: 0.0,
             arm_grasps: 2,
             between_headward_m: 0.0,
             between_lift_m: 0.25,
@@ -366,6 +373,7 @@ pub fn upper_limb(
         let single = PrimitiveParams {
             grasps: 1,
             leg_lift_m: p.lift_m,
+            leg_ahead_m: p.side_offset_m,
             ..p.clone()
         };
         return pull_clear(view, &[limb], &single, &feet, Some(feet));
@@ -645,8 +653,9 @@ fn pull_clear(
             lead = lead.max(a);
         }
         if p.grasps < 2 {
-            let at = lead + p.side_offset_m;
-            vec![d * at + side * ((lo + hi) / 2.0)]
+            // Kept on the bed: a grasp past its edge is refused by the safety envelope.
+            let front = d * lead + side * ((lo + hi) / 2.0);
+            vec![clipped(view, front, d, p.leg_ahead_m)]
         } else if hi - lo > 2.0 * p.side_offset_m {
             let at = lead + p.side_offset_m;
             [lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]
@@ -687,13 +696,15 @@ fn pull_clear(
             .iter()
             .map(|(s, r)| length - (r - s).norm())
             .fold(0.0, f64::max);
+        let cramped = moves.iter().any(|(s, r)| (r - s).norm() < p.min_travel_m);
         let near_face = moves
             .iter()
             .any(|(_, r)| face.iter().any(|f| (r - f).norm() < p.face_clear_m));
         let cost = behind
             + p.head_penalty_m * (-d.dot(feet)).max(0.0)
             + 3.0 * short
-            + if near_face { 10.0 } else { 0.0 };
+            + if near_face { 10.0 } else { 0.0 }
+            + if cramped { 5.0 } else { 0.0 };
         if best.is_none_or(|b| cost < b.0) {
             best = Some((cost, d, length));
         }
@@ -771,5 +782,137 @@ pub fn resolve(
         upper_limb(view, limb, p)
     } else {
         lower_limb(view, limb, p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_scene::{camera, flat_depth, px, quilt};
+    use tuck_api::Keypoint;
+
+    /// Head up (+y); only the feet seen, ankles at y −0.36, toes at −0.41, 4 cm inside the bed's foot
+    /// edge (y −0.45).
+    fn infant() -> Keypoints {
+        let mut points = vec![
+            Keypoint {
+                x: 0.0,
+                y: 0.0,
+                score: 0.0
+            };
+            23
+        ];
+        for (k, x, y) in [
+            (0, 0.0, 0.25),
+            (5, -0.07, 0.15),
+            (6, 0.07, 0.15),
+            (15, 0.05, -0.36),
+            (16, -0.05, -0.36),
+            (17, 0.05, -0.41),
+            (20, -0.05, -0.41),
+        ] {
+            let (u, v) = px(x, y);
+            points[k] = Keypoint {
+                x: u as f32,
+                y: v as f32,
+                score: 1.0,
+            };
+        }
+        Keypoints { points }
+    }
+
+    fn foot(limb: Limb, kp: &Keypoints) -> Interference {
+        let (ankle, toe) = if limb == Limb::LeftLeg {
+            (15, 17)
+        } else {
+            (16, 20)
+        };
+        let at = |k: usize| kp.seen(k, 0.5).map(|p| [p[0] as f32, p[1] as f32]);
+        let (ankle, toe) = (at(ankle).unwrap(), at(toe).unwrap());
+        Interference {
+            limb,
+            envelopment: 1.0,
+            points: vec![ankle, toe],
+            mask: None,
+            lowest: toe,
+        }
+    }
+
+    /// Both legs' one pull, the feet on a strip of quilt along the bed's foot edge (2 cm inside it) that
+    /// runs past the bed's sides: (grasp, release) of its one step.
+    fn both_legs_pull(p: &PrimitiveParams) -> (Vector2<f64>, Vector2<f64>) {
+        let (cam, depth, kp) = (camera(), flat_depth(), infant());
+        let mut quilt_mask = quilt(&[(-0.6, -0.43, 0.6, -0.33)]);
+        // The camera sees the feet, not the quilt under them.
+        let feet = quilt(&[(0.03, -0.42, 0.07, -0.35), (-0.07, -0.42, -0.03, -0.35)]);
+        for (q, f) in quilt_mask.data.iter_mut().zip(&feet.data) {
+            *q &= 1 - f;
+        }
+        let workspace = Workspace {
+            center_x: 0.0,
+            center_y: 0.0,
+            size: 0.9,
+        };
+        let view = View {
+            camera: &cam,
+            depth: &depth,
+            keypoints: &kp,
+            quilt: &quilt_mask,
+            infant: &feet,
+            workspace: &workspace,
+        };
+        let (l, r) = (foot(Limb::LeftLeg, &kp), foot(Limb::RightLeg, &kp));
+        let plan = lower_limbs_together(&view, &[&l, &r], p).unwrap();
+        assert_eq!(plan.len(), 1);
+        let point = |t: &Target| match *t {
+            Target::World { x, y, .. } => Vector2::new(x, y),
+            _ => panic!("not a world target: {t:?}"),
+        };
+        (point(&plan[0].grasp), point(&plan[0].release))
+    }
+
+    fn one_grasp() -> PrimitiveParams {
+        PrimitiveParams {
+            grasps: 1,
+            margin_m: 0.2,
+            ..PrimitiveParams::default()
+        }
+    }
+
+    #[test]
+    fn a_pull_the_beds_edge_cuts_to_nothing_is_not_taken_with_min_travel() {
+        // Toward the feet the least quilt lies behind the feet, but the bed ends 2 cm past them.
+        let (g, r) = both_legs_pull(&one_grasp());
+        assert!((r - g).norm() < 0.03, "{g:?} → {r:?}");
+        let p = PrimitiveParams {
+            min_travel_m: 0.08,
+            ..one_grasp()
+        };
+        let (g, r) = both_legs_pull(&p);
+        assert!((r - g).norm() >= 0.08, "{g:?} → {r:?}");
+    }
+
+    #[test]
+    fn the_grasp_lies_leg_ahead_m_in_front_of_the_legs_and_on_the_bed() {
+        let at = |ahead: f64| {
+            let p = PrimitiveParams {
+                min_travel_m: 0.08,
+                leg_ahead_m: ahead,
+                ..one_grasp()
+            };
+            both_legs_pull(&p)
+        };
+        let (near, r_near) = at(0.05);
+        let (far, r_far) = at(0.15);
+        let d = (r_near - near).normalize();
+        assert!((r_far - far).normalize().dot(&d) > 0.99, "the same way");
+        let ahead = (far - near).dot(&d);
+        assert!((ahead - 0.1).abs() < 0.02, "{near:?} then {far:?}");
+        // Far past the bed's side, the spot is brought back onto it.
+        let (edge, _) = at(0.3);
+        assert!(
+            edge.x.abs() <= 0.43 + 1e-9 && edge.y.abs() <= 0.43 + 1e-9,
+            "{edge:?}"
+        );
     }
 }

@@ -3,6 +3,8 @@
 // Each example is its own crate and uses only part of this.
 #![allow(dead_code)]
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
+use tuck_sim::body::Part;
+use tuck_sim::geometry::Shape;
 use tuck_sim::world::World;
 
 /// Applies pick-and-places given as `GX,GY,RX,RY,LIFT` (world metres), as a run executed them; exits
@@ -75,4 +77,60 @@ pub fn executed_before(run_dir: &str, until_key: &str) -> Vec<String> {
         }
     }
     steps
+}
+
+/// Points on the outline of both shins and feet, on the bed.
+pub fn leg_points(world: &World) -> Vec<[f32; 2]> {
+    [
+        Part::LeftShin,
+        Part::RightShin,
+        Part::LeftFoot,
+        Part::RightFoot,
+    ]
+    .iter()
+    .flat_map(|&part| match world.body.shape(part) {
+        Shape::Capsule { a, b, radius } => (0..=8)
+            .flat_map(|k| {
+                let t = k as f32 / 8.0;
+                let c = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+                let r = *radius;
+                [
+                    [c[0] - r, c[1]],
+                    [c[0] + r, c[1]],
+                    [c[0], c[1] - r],
+                    [c[0], c[1] + r],
+                ]
+            })
+            .collect::<Vec<_>>(),
+        other => {
+            let (lo, hi) = other.aabb();
+            vec![
+                [lo[0], lo[1]],
+                [hi[0], hi[1]],
+                [lo[0], hi[1]],
+                [hi[0], lo[1]],
+            ]
+        }
+    })
+    .collect()
+}
+
+/// `to`, brought back along the way from `from` to stay `margin` metres inside the bed.
+pub fn clip(world: &World, from: [f32; 2], to: [f32; 2], margin: f32) -> [f32; 2] {
+    let ws = &world.workspace;
+    let half = (ws.size / 2.0) as f32 - margin;
+    let (cx, cy) = (ws.center_x as f32, ws.center_y as f32);
+    let mut t: f32 = 1.0;
+    for (i, c) in [(0, cx), (1, cy)] {
+        let d = to[i] - from[i];
+        if d.abs() < 1e-9 {
+            continue;
+        }
+        let lim = if d > 0.0 { c + half } else { c - half };
+        t = t.min(((lim - from[i]) / d).max(0.0));
+    }
+    [
+        from[0] + t * (to[0] - from[0]),
+        from[1] + t * (to[1] - from[1]),
+    ]
 }
