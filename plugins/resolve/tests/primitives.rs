@@ -25,15 +25,28 @@ fn high_lift(scenario: &str, seed: u64) -> serde_json::Value {
     run(&committed("resolve_high_lift.ron"), scenario, seed, &log)
 }
 
-/// One episode of `trees/resolve_high_lift.ron` without `keep_seen` (nor `retry_hidden`, which also
-/// resolves limbs out of view), logged in `runs/high-lift-unseen-SCENARIO-SEED`.
+/// One episode of `trees/resolve_high_lift.ron` as it was before the legs' grasp moved ahead
+/// ([`BEFORE_AHEAD`]), logged in `runs/high-lift-before-ahead-SCENARIO-SEED`.
+fn high_lift_before_ahead(scenario: &str, seed: u64) -> serde_json::Value {
+    let log = format!("high-lift-before-ahead-{scenario}-{seed}");
+    run_edits("resolve_high_lift.ron", &BEFORE_AHEAD, scenario, seed, &log)
+}
+
+/// [`high_lift_before_ahead`] without `keep_seen` (nor `retry_hidden`, which also resolves limbs out of
+/// view), logged in `runs/high-lift-unseen-SCENARIO-SEED`.
 fn high_lift_without_keep_seen(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("high-lift-unseen-{scenario}-{seed}");
     let edit = (
         "keep_seen: true, retry_hidden: true,",
         "keep_seen: false, retry_hidden: false,",
     );
-    run_edited("resolve_high_lift.ron", edit, scenario, seed, &log)
+    run_edits(
+        "resolve_high_lift.ron",
+        &on_the_tree_before_ahead(&[edit]),
+        scenario,
+        seed,
+        &log,
+    )
 }
 
 /// One episode of a committed tree with one edit (`from` → `to`, which must occur), written to
@@ -67,6 +80,22 @@ fn run_edits(
     run(&tree, scenario, seed, log)
 }
 
+/// The legs' one grasp back to 5 cm in front of them, no least travel, five tries in nine rounds: the
+/// tree before `leg_ahead_m` and `min_travel_m`. The episodes pinned below from before those were found on
+/// it; the grasp 15 cm ahead takes the legs' pulls other ways.
+const BEFORE_AHEAD: [(&str, &str); 3] = [
+    ("leg_ahead_m: 0.15, min_travel_m: 0.08, ", ""),
+    ("max_tries: 9,", "max_tries: 5,"),
+    ("max_iterations: 14,", "max_iterations: 9,"),
+];
+
+/// [`BEFORE_AHEAD`], then `edits`.
+fn on_the_tree_before_ahead<'a>(edits: &[(&'a str, &'a str)]) -> Vec<(&'a str, &'a str)> {
+    let mut all = BEFORE_AHEAD.to_vec();
+    all.extend_from_slice(edits);
+    all
+}
+
 /// Both doubt tests on kept sightings off: PlanResolution's `keep_seen_doubt_px` and the loop's
 /// `also_doubt_px` (the tree before they were added).
 const KEEP_EVERY_SIGHTING: [(&str, &str); 2] = [
@@ -74,11 +103,12 @@ const KEEP_EVERY_SIGHTING: [(&str, &str); 2] = [
     ("also_doubt_px: 10.0,", "also_doubt_px: 0.0,"),
 ];
 
-/// `edits` on the tree as it was before `legs_union` and the doubt tests on kept sightings
+/// `edits` on the tree as it was before `leg_ahead_m`, `legs_union` and the doubt tests on kept sightings
 /// (`keep_seen_doubt_px`, `also_doubt_px`): the episodes pinned below for the retries and the five
 /// tries were found on it, and those switches change which pulls the legs get.
 fn on_the_tree_before_union<'a>(edits: &[(&'a str, &'a str)]) -> Vec<(&'a str, &'a str)> {
-    let mut all = vec![("legs_union: true,", "legs_union: false,")];
+    let mut all = BEFORE_AHEAD.to_vec();
+    all.push(("legs_union: true,", "legs_union: false,"));
     all.extend_from_slice(&KEEP_EVERY_SIGHTING);
     all.extend_from_slice(edits);
     all
@@ -349,9 +379,9 @@ fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
     // that the left hand, still on it, is no longer seen. Without `keep_seen` the loop ended there with
     // the arm on the quilt (1 manipulation); with it the arm gets its drag from its last sighting.
     // (5 manipulations since the recognition's arm cues: a second pull on the left leg; 4 before.)
-    let r = high_lift("all_limbs", 12);
+    let r = high_lift_before_ahead("all_limbs", 12);
     assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 5);
-    let events = last_run_events("resolve_high_lift-all_limbs-12");
+    let events = last_run_events("high-lift-before-ahead-all_limbs-12");
     assert!(
         events.contains("out of view, not yet resolved: LeftArm"),
         "the arm was resolved from its last sighting"
@@ -516,16 +546,16 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
     // wrist and guessed hand more than 10 px from the quilt. Kept regardless (the tree before
     // `keep_seen_doubt_px`), its drag toward the feet moves the quilt back under the left leg, which four
     // more pulls leave on it; `keep_seen_min: 0.55` (off in the tree) also drops that sighting.
-    let r = high_lift("both_feet", 408);
+    let r = high_lift_before_ahead("both_feet", 408);
     assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("resolve_high_lift-both_feet-408");
+    let events = last_run_events("high-lift-before-ahead-both_feet-408");
     assert!(
         !events.contains("out of view, not yet resolved: LeftArm"),
         "the arm's sighting was dropped"
     );
     let r = run_edits(
         "resolve_high_lift.ron",
-        &KEEP_EVERY_SIGHTING,
+        &on_the_tree_before_ahead(&KEEP_EVERY_SIGHTING),
         "both_feet",
         408,
         "high-lift-keep-every-sighting-both_feet-408",
@@ -540,7 +570,7 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
         events.contains("out of view, not yet resolved: LeftArm"),
         "the arm's sighting was kept"
     );
-    let mut keep_enveloped = KEEP_EVERY_SIGHTING.to_vec();
+    let mut keep_enveloped = on_the_tree_before_ahead(&KEEP_EVERY_SIGHTING);
     keep_enveloped.push(("keep_seen: true,", "keep_seen: true, keep_seen_min: 0.55,"));
     let r = run_edits(
         "resolve_high_lift.ron",
@@ -560,9 +590,9 @@ fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_put
     // the loop's condition too, and the arm's drag frees it. That drag moves the quilt under the left
     // shin, which one more pull frees.
     // Without `legs_union`, on which this episode was found (with it the legs' pulls take other ways).
-    let r = run_edited(
+    let r = run_edits(
         "resolve_high_lift.ron",
-        ("legs_union: true,", "legs_union: false,"),
+        &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "all_limbs",
         217,
         "high-lift-no-union-all_limbs-217",
@@ -587,16 +617,16 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
     // the quilt), and the way chosen drags no quilt toward either leg: freed in 2. Planned for the right
     // leg alone, the pull leaves a particle under the right foot and three more pulls end with the right
     // leg on the quilt.
-    let r = high_lift("both_feet", 508);
+    let r = high_lift_before_ahead("both_feet", 508);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("resolve_high_lift-both_feet-508");
+    let events = last_run_events("high-lift-before-ahead-both_feet-508");
     assert!(
         events.contains("the pull also clears LeftLeg, seen on the quilt before"),
         "the union"
     );
-    let r = run_edited(
+    let r = run_edits(
         "resolve_high_lift.ron",
-        ("legs_union: true,", "legs_union: false,"),
+        &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "both_feet",
         508,
         "high-lift-no-union-both_feet-508",
@@ -604,6 +634,22 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["right_leg"]),
+        "{r}"
+    );
+}
+
+#[test]
+fn the_legs_quilt_grasped_farther_in_front_of_them_comes_out_from_under_both() {
+    // both_feet seed 727: the legs' pull toward the bed's side edge grasped 15 cm in front of the left
+    // leg (`leg_ahead_m`) frees both legs; the left leg is then listed again (a false alarm), and its
+    // pull leaves both free. Grasped 5 cm in front, as before, the same pull leaves the left leg on the
+    // quilt, and five more leave it there (README, "The legs' grasp farther ahead").
+    let r = high_lift("both_feet", 727);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 2);
+    let r = high_lift_before_ahead("both_feet", 727);
+    assert_eq!(
+        r["interferences_final"],
+        serde_json::json!(["left_leg"]),
         "{r}"
     );
 }
