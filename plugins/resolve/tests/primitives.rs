@@ -653,3 +653,37 @@ fn the_legs_quilt_grasped_farther_in_front_of_them_comes_out_from_under_both() {
         "{r}"
     );
 }
+
+#[test]
+fn a_face_the_quilt_covers_from_the_start_is_uncovered_first() {
+    // left_arm seed 615 starts with the quilt's top edge over the face. The recognition lists nothing
+    // (the forearm on the quilt goes unseen), so the loop alone never acts and the face stays covered;
+    // the face guard pulls the quilt back toward the feet before anything else.
+    let r = high_lift("left_arm", 615);
+    assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
+    let events = last_run_events("resolve_high_lift-left_arm-615");
+    assert!(events.contains(r#"/uncover""#), "the face guard planned");
+    let without: Vec<String> = [12, 20]
+        .iter()
+        .map(|&indent| {
+            let pad = " ".repeat(indent);
+            format!(
+                "{pad}ForceSuccess(SubTree(id: \"guard_face\", remap: {{\n\
+                 {pad}    \"rgb\": \"{{rgb}}\", \"depth\": \"{{depth}}\", \"camera\": \"{{camera}}\", \"workspace\": \"{{workspace}}\",\n\
+                 {pad}    \"truth\": \"{{truth}}\", \"kp\": \"{{kp}}\", \"infant\": \"{{infant}}\", \"quilt\": \"{{quilt}}\",\n\
+                 {pad}    \"interferences\": \"{{interferences}}\",\n\
+                 {pad}}})),\n"
+            )
+        })
+        .collect();
+    let edits: Vec<(&str, &str)> = without.iter().map(|b| (b.as_str(), "")).collect();
+    let r = run_edits(
+        "resolve_high_lift.ron",
+        &edits,
+        "left_arm",
+        615,
+        "high-lift-no-face-guard-left_arm-615",
+    );
+    assert_eq!(r["face_covered"], serde_json::json!(true), "{r}");
+    assert_eq!(r["actions"], serde_json::json!(0), "{r}");
+}
