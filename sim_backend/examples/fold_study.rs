@@ -34,26 +34,9 @@ fn study(world: &World) -> Vec<Outcome> {
         if dot(d, feet) < -0.3 {
             continue;
         }
-        let side = [-d[1], d[0]];
-        let (mut lo, mut hi, mut back, mut lead) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-        for &q in &legs {
-            lo = lo.min(dot(q, side));
-            hi = hi.max(dot(q, side));
-            back = back.min(dot(q, d));
-            lead = lead.max(dot(q, d));
-        }
-        let mid = (lo + hi) / 2.0;
-        // The quilt's trailing edge behind the legs, within their band across the direction.
-        let trailing = world
-            .cloth
-            .pos
-            .iter()
-            .map(|p| [p[0], p[1]])
-            .filter(|&p| (lo..=hi).contains(&dot(p, side)) && dot(p, d) < back)
-            .map(|p| dot(p, d))
-            .fold(back, f32::min);
-        let behind = back - trailing;
-        let at = |along: f32| [d[0] * along + side[0] * mid, d[1] * along + side[1] * mid];
+        let band = common::band(world, &legs, d);
+        let (lead, behind, trailing) = (band.lead, band.behind(), band.trailing);
+        let at = |along: f32| band.at(along);
         let front = {
             let mut w = world.clone();
             let g = at(lead + 0.05);

@@ -52,25 +52,9 @@ fn pulls(world: &World) -> Vec<Pull> {
         if dot(d, feet) < -0.2 {
             continue;
         }
-        let side = [-d[1], d[0]];
-        let (mut lo, mut hi, mut back, mut lead) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-        for &q in &legs {
-            lo = lo.min(dot(q, side));
-            hi = hi.max(dot(q, side));
-            back = back.min(dot(q, d));
-            lead = lead.max(dot(q, d));
-        }
-        let mid = (lo + hi) / 2.0;
-        let trailing = world
-            .cloth
-            .pos
-            .iter()
-            .map(|p| [p[0], p[1]])
-            .filter(|&p| (lo..=hi).contains(&dot(p, side)) && dot(p, d) < back)
-            .map(|p| dot(p, d))
-            .fold(back, f32::min);
-        let behind = back - trailing;
-        let at = |along: f32| [d[0] * along + side[0] * mid, d[1] * along + side[1] * mid];
+        let band = common::band(world, &legs, d);
+        let (lead, behind) = (band.lead, band.behind());
+        let at = |along: f32| band.at(along);
         let (margin, lift, speed, offset) = (
             knob("MARGIN", 0.2),
             knob("LIFT", 0.4),

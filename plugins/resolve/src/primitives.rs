@@ -788,37 +788,23 @@ pub fn resolve(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scene::{camera, flat_depth, px, quilt};
-    use tuck_api::Keypoint;
+    use crate::test_scene::{camera, flat_depth, keypoints, quilt};
 
     /// Head up (+y); only the feet seen, ankles at y −0.36, toes at −0.41, 4 cm inside the bed's foot
     /// edge (y −0.45).
     fn infant() -> Keypoints {
-        let mut points = vec![
-            Keypoint {
-                x: 0.0,
-                y: 0.0,
-                score: 0.0
-            };
-            23
-        ];
-        for (k, x, y) in [
-            (0, 0.0, 0.25),
-            (5, -0.07, 0.15),
-            (6, 0.07, 0.15),
-            (15, 0.05, -0.36),
-            (16, -0.05, -0.36),
-            (17, 0.05, -0.41),
-            (20, -0.05, -0.41),
-        ] {
-            let (u, v) = px(x, y);
-            points[k] = Keypoint {
-                x: u as f32,
-                y: v as f32,
-                score: 1.0,
-            };
-        }
-        Keypoints { points }
+        keypoints(
+            23,
+            &[
+                (0, 0.0, 0.25),
+                (5, -0.07, 0.15),
+                (6, 0.07, 0.15),
+                (15, 0.05, -0.36),
+                (16, -0.05, -0.36),
+                (17, 0.05, -0.41),
+                (20, -0.05, -0.41),
+            ],
+        )
     }
 
     fn foot(limb: Limb, kp: &Keypoints) -> Interference {

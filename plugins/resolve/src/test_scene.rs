@@ -1,7 +1,7 @@
 //! Test fixtures: a camera 1.15 m above a flat mattress looking straight down, and quilt masks painted
 //! in world coordinates.
 
-use tuck_api::{Camera, DepthImage, Mask};
+use tuck_api::{Camera, DepthImage, Keypoint, Keypoints, Mask};
 
 /// World (x, y) → pixel (320 + 520 x / 1.15, 240 − 520 y / 1.15) at mattress height.
 pub fn camera() -> Camera {
@@ -51,4 +51,25 @@ pub fn quilt(rects: &[(f64, f64, f64, f64)]) -> Mask {
         }
     }
     m
+}
+
+/// `n` keypoints, unscored but for those given as (index, world x, world y) at mattress height, scored 1.
+pub fn keypoints(n: usize, seen: &[(usize, f64, f64)]) -> Keypoints {
+    let mut points = vec![
+        Keypoint {
+            x: 0.0,
+            y: 0.0,
+            score: 0.0
+        };
+        n
+    ];
+    for &(k, x, y) in seen {
+        let (u, v) = px(x, y);
+        points[k] = Keypoint {
+            x: u as f32,
+            y: v as f32,
+            score: 1.0,
+        };
+    }
+    Keypoints { points }
 }

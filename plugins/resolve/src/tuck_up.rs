@@ -180,36 +180,23 @@ impl Node for TuckUp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scene::{camera, flat_depth, px, quilt};
-    use tuck_api::{Keypoint, Keypoints, Workspace};
+    use crate::test_scene::{camera, flat_depth, keypoints, quilt};
+    use tuck_api::{Keypoints, Workspace};
 
     /// Head up (+y): nose at y 0.25, shoulders at 0.15, hips at −0.05.
     fn infant() -> Keypoints {
-        let mut points = vec![
-            Keypoint {
-                x: 0.0,
-                y: 0.0,
-                score: 0.0
-            };
-            13
-        ];
-        for (k, x, y) in [
-            (0, 0.0, 0.25),
-            (1, -0.02, 0.27),
-            (2, 0.02, 0.27),
-            (5, -0.07, 0.15),
-            (6, 0.07, 0.15),
-            (11, -0.05, -0.05),
-            (12, 0.05, -0.05),
-        ] {
-            let (u, v) = px(x, y);
-            points[k] = Keypoint {
-                x: u as f32,
-                y: v as f32,
-                score: 1.0,
-            };
-        }
-        Keypoints { points }
+        keypoints(
+            13,
+            &[
+                (0, 0.0, 0.25),
+                (1, -0.02, 0.27),
+                (2, 0.02, 0.27),
+                (5, -0.07, 0.15),
+                (6, 0.07, 0.15),
+                (11, -0.05, -0.05),
+                (12, 0.05, -0.05),
+            ],
+        )
     }
 
     fn plan(quilt_mask: &Mask) -> Result<(Vector2<f64>, Vector2<f64>), String> {

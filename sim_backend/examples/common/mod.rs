@@ -134,3 +134,57 @@ pub fn clip(world: &World, from: [f32; 2], to: [f32; 2], margin: f32) -> [f32; 2
         from[1] + t * (to[1] - from[1]),
     ]
 }
+
+/// The legs seen along a pull direction `d`: their band across it, their back and front along it, and the
+/// quilt's trailing edge behind them within that band (world metres, along `d`).
+pub struct Band {
+    pub d: [f32; 2],
+    pub side: [f32; 2],
+    pub mid: f32,
+    pub back: f32,
+    pub lead: f32,
+    pub trailing: f32,
+}
+
+impl Band {
+    /// The quilt lying behind the legs along the direction.
+    pub fn behind(&self) -> f32 {
+        self.back - self.trailing
+    }
+
+    /// The point `along` the direction, on the band's middle line.
+    pub fn at(&self, along: f32) -> [f32; 2] {
+        [
+            self.d[0] * along + self.side[0] * self.mid,
+            self.d[1] * along + self.side[1] * self.mid,
+        ]
+    }
+}
+
+pub fn band(world: &World, legs: &[[f32; 2]], d: [f32; 2]) -> Band {
+    let dot = |p: [f32; 2], v: [f32; 2]| p[0] * v[0] + p[1] * v[1];
+    let side = [-d[1], d[0]];
+    let (mut lo, mut hi, mut back, mut lead) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
+    for &q in legs {
+        lo = lo.min(dot(q, side));
+        hi = hi.max(dot(q, side));
+        back = back.min(dot(q, d));
+        lead = lead.max(dot(q, d));
+    }
+    let trailing = world
+        .cloth
+        .pos
+        .iter()
+        .map(|p| [p[0], p[1]])
+        .filter(|&p| (lo..=hi).contains(&dot(p, side)) && dot(p, d) < back)
+        .map(|p| dot(p, d))
+        .fold(back, f32::min);
+    Band {
+        d,
+        side,
+        mid: (lo + hi) / 2.0,
+        back,
+        lead,
+        trailing,
+    }
+}
