@@ -114,6 +114,33 @@ fn on_the_tree_before_union<'a>(edits: &[(&'a str, &'a str)]) -> Vec<(&'a str, &
     all
 }
 
+/// The two calls of the face guard in `trees/resolve_high_lift.ron` (before the loop and in its body), to
+/// be edited out: the episodes pinned before it was added ran without it.
+fn face_guard_calls() -> Vec<String> {
+    [12, 20]
+        .iter()
+        .map(|&indent| {
+            let pad = " ".repeat(indent);
+            format!(
+                "{pad}ForceSuccess(SubTree(id: \"guard_face\", remap: {{\n\
+                 {pad}    \"rgb\": \"{{rgb}}\", \"depth\": \"{{depth}}\", \"camera\": \"{{camera}}\", \"workspace\": \"{{workspace}}\",\n\
+                 {pad}    \"truth\": \"{{truth}}\", \"kp\": \"{{kp}}\", \"infant\": \"{{infant}}\", \"quilt\": \"{{quilt}}\",\n\
+                 {pad}    \"interferences\": \"{{interferences}}\",\n\
+                 {pad}}})),\n"
+            )
+        })
+        .collect()
+}
+
+/// One episode of `trees/resolve_high_lift.ron` without its face guard, logged in
+/// `runs/high-lift-no-face-guard-SCENARIO-SEED`.
+fn high_lift_without_face_guard(scenario: &str, seed: u64) -> serde_json::Value {
+    let calls = face_guard_calls();
+    let edits: Vec<(&str, &str)> = calls.iter().map(|c| (c.as_str(), "")).collect();
+    let log = format!("high-lift-no-face-guard-{scenario}-{seed}");
+    run_edits("resolve_high_lift.ron", &edits, scenario, seed, &log)
+}
+
 /// One episode of `tree`, logged in `runs/LOG`.
 fn run(tree: &std::path::Path, scenario: &str, seed: u64, log: &str) -> serde_json::Value {
     let mut c = RunConfig::new(tree);
@@ -464,25 +491,27 @@ fn an_arm_along_the_quilts_top_edge_with_its_wrist_at_the_cloth_is_dragged() {
 fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
     // both_arms seed 21: the drag frees the right arm; the left hand (no hand keypoint seen) is left on
     // the quilt's edge 24 px past the wrist, beyond the 10 px edge retry from the wrist. Its guessed
-    // centre, half a forearm past the wrist, is within 10 px: the edge retry drags it again.
-    let r = high_lift("both_arms", 21);
+    // centre, half a forearm past the wrist, is within 10 px: the edge retry drags it again. Without the
+    // face guard, which pulls the quilt from the head first on this seed (then one plan frees both arms).
+    let r = high_lift_without_face_guard("both_arms", 21);
     assert_result_freed(&r, &["left_arm", "right_arm"], 3);
-    let events = last_run_events("resolve_high_lift-both_arms-21");
+    let events = last_run_events("high-lift-no-face-guard-both_arms-21");
     assert_eq!(
         events.matches("resolving LeftArm").count(),
         2,
         "the left arm resolved twice"
     );
     // Both edge retries off: PlanResolution's `retry_edge_px` and the loop's `edge_px`.
+    let calls = face_guard_calls();
+    let mut edits: Vec<(&str, &str)> = calls.iter().map(|c| (c.as_str(), "")).collect();
+    edits.push(("retry_edge_px: 10.0,", "retry_edge_px: 0.0,"));
+    edits.push((
+        r#"quilt_mask: "{quilt}", edge_px: 10.0,"#,
+        r#"quilt_mask: "{quilt}", edge_px: 0.0,"#,
+    ));
     let r = run_edits(
         "resolve_high_lift.ron",
-        &[
-            ("retry_edge_px: 10.0,", "retry_edge_px: 0.0,"),
-            (
-                r#"quilt_mask: "{quilt}", edge_px: 10.0,"#,
-                r#"quilt_mask: "{quilt}", edge_px: 0.0,"#,
-            ),
-        ],
+        &edits,
         "both_arms",
         21,
         "high-lift-no-edge-retry-both_arms-21",
@@ -663,27 +692,7 @@ fn a_face_the_quilt_covers_from_the_start_is_uncovered_first() {
     assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
     let events = last_run_events("resolve_high_lift-left_arm-615");
     assert!(events.contains(r#"/uncover""#), "the face guard planned");
-    let without: Vec<String> = [12, 20]
-        .iter()
-        .map(|&indent| {
-            let pad = " ".repeat(indent);
-            format!(
-                "{pad}ForceSuccess(SubTree(id: \"guard_face\", remap: {{\n\
-                 {pad}    \"rgb\": \"{{rgb}}\", \"depth\": \"{{depth}}\", \"camera\": \"{{camera}}\", \"workspace\": \"{{workspace}}\",\n\
-                 {pad}    \"truth\": \"{{truth}}\", \"kp\": \"{{kp}}\", \"infant\": \"{{infant}}\", \"quilt\": \"{{quilt}}\",\n\
-                 {pad}    \"interferences\": \"{{interferences}}\",\n\
-                 {pad}}})),\n"
-            )
-        })
-        .collect();
-    let edits: Vec<(&str, &str)> = without.iter().map(|b| (b.as_str(), "")).collect();
-    let r = run_edits(
-        "resolve_high_lift.ron",
-        &edits,
-        "left_arm",
-        615,
-        "high-lift-no-face-guard-left_arm-615",
-    );
+    let r = high_lift_without_face_guard("left_arm", 615);
     assert_eq!(r["face_covered"], serde_json::json!(true), "{r}");
     assert_eq!(r["actions"], serde_json::json!(0), "{r}");
 }
