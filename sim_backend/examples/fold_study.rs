@@ -26,21 +26,14 @@ fn legs_freed(w: &World) -> bool {
 fn study(world: &World) -> Vec<Outcome> {
     let feet = world.feet_direction();
     let legs = common::leg_points(world);
-    let dot = |p: [f32; 2], v: [f32; 2]| p[0] * v[0] + p[1] * v[1];
     let mut out = Vec::new();
-    for k in 0..16 {
-        let a = k as f32 * std::f32::consts::PI / 8.0;
-        let d = [a.cos(), a.sin()];
-        if dot(d, feet) < -0.3 {
-            continue;
-        }
+    for (_, d) in common::pull_directions(feet, 0.3) {
         let band = common::band(world, &legs, d);
         let (lead, behind, trailing) = (band.lead, band.behind(), band.trailing);
-        let at = |along: f32| band.at(along);
         let front = {
             let mut w = world.clone();
-            let g = at(lead + 0.05);
-            let r = common::clip(world, g, at(lead + 0.05 + behind + MARGIN_M), 0.03);
+            let g = band.at(lead + 0.05);
+            let r = common::clip(world, g, band.at(lead + 0.05 + behind + MARGIN_M), 0.03);
             if let Some(p) = w.grasp(g[0], g[1], GRASP_RADIUS_M) {
                 w.run(pick_place(p, r, LIFT_M, 0.3));
             }
@@ -48,8 +41,8 @@ fn study(world: &World) -> Vec<Outcome> {
         };
         let fold = {
             let mut w = world.clone();
-            let g = at(trailing + 0.03);
-            let r = common::clip(world, g, at(lead + MARGIN_M), 0.03);
+            let g = band.at(trailing + 0.03);
+            let r = common::clip(world, g, band.at(lead + MARGIN_M), 0.03);
             match w.nearest_particle(g[0], g[1]) {
                 Some(p) => {
                     w.run(pick_place(p, r, LIFT_M, 0.3));
@@ -58,7 +51,7 @@ fn study(world: &World) -> Vec<Outcome> {
                 None => false,
             }
         };
-        out.push((front, fold, behind, dot(feet, d)));
+        out.push((front, fold, behind, common::dot(feet, d)));
     }
     out
 }
@@ -75,22 +68,14 @@ fn main() {
             std::process::exit(2);
         }
     };
-    let run_seed = |seed: u64| {
-        let mut world =
-            World::from_scenario(&sc, first + seed, Default::default()).unwrap_or_else(|e| {
-                eprintln!("{e}");
-                std::process::exit(2);
-            });
+    let results: Vec<(u64, Vec<Outcome>)> = common::per_seed(first, seeds, |seed| {
+        let mut world = World::from_scenario(&sc, seed, Default::default()).unwrap_or_else(|e| {
+            eprintln!("{e}");
+            std::process::exit(2);
+        });
         common::replay(&mut world, args.iter().skip(4));
-        (first + seed, study(&world))
-    };
-    let mut results: Vec<(u64, Vec<Outcome>)> = std::thread::scope(|s| {
-        let odd = s.spawn(|| (1..seeds).step_by(2).map(run_seed).collect::<Vec<_>>());
-        let mut all: Vec<_> = (0..seeds).step_by(2).map(run_seed).collect();
-        all.extend(odd.join().unwrap_or_default());
-        all
+        (seed, study(&world))
     });
-    results.sort_by_key(|r| r.0);
     let (mut any_front, mut any_fold) = (0, 0);
     for (seed, dirs) in &results {
         let front = dirs.iter().filter(|x| x.0).count();

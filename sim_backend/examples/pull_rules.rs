@@ -18,6 +18,27 @@ fn knob(name: &str, default: f32) -> f32 {
         .unwrap_or(default)
 }
 
+/// The pull's settings, from the environment: `MARGIN` past the quilt behind the legs, `LIFT`, `SPEED`,
+/// and the grasp's distance in front of the legs, `OFFSET` (metres, m/s).
+#[derive(Clone, Copy)]
+struct Knobs {
+    margin: f32,
+    lift: f32,
+    speed: f32,
+    offset: f32,
+}
+
+impl Knobs {
+    fn from_env() -> Knobs {
+        Knobs {
+            margin: knob("MARGIN", 0.2),
+            lift: knob("LIFT", 0.4),
+            speed: knob("SPEED", 0.3),
+            offset: knob("OFFSET", 0.05),
+        }
+    }
+}
+
 struct Pull {
     k: usize,
     behind: f32,
@@ -28,7 +49,7 @@ struct Pull {
     release_edge: f32,
     grasp: [f32; 2],
     release: [f32; 2],
-    freed: bool,
+    /// Legs still on the quilt after the pull.
     left: usize,
     face: bool,
 }
@@ -38,49 +59,35 @@ fn legs_left(w: &World) -> usize {
     usize::from(on.contains(&Limb::LeftLeg)) + usize::from(on.contains(&Limb::RightLeg))
 }
 
-fn pulls(world: &World) -> Vec<Pull> {
+fn pulls(world: &World, knobs: Knobs) -> Vec<Pull> {
     let feet = world.feet_direction();
     let legs = common::leg_points(world);
-    let dot = |p: [f32; 2], v: [f32; 2]| p[0] * v[0] + p[1] * v[1];
     let ws = &world.workspace;
     let half = (ws.size / 2.0) as f32;
     let (cx, cy) = (ws.center_x as f32, ws.center_y as f32);
     let mut out = Vec::new();
-    for k in 0..16 {
-        let a = k as f32 * std::f32::consts::PI / 8.0;
-        let d = [a.cos(), a.sin()];
-        if dot(d, feet) < -0.2 {
-            continue;
-        }
+    for (k, d) in common::pull_directions(feet, 0.2) {
         let band = common::band(world, &legs, d);
-        let (lead, behind) = (band.lead, band.behind());
-        let at = |along: f32| band.at(along);
-        let (margin, lift, speed, offset) = (
-            knob("MARGIN", 0.2),
-            knob("LIFT", 0.4),
-            knob("SPEED", 0.3),
-            knob("OFFSET", 0.05),
-        );
-        let g = at(lead + offset);
-        let length = behind + margin;
-        let r = common::clip(world, g, at(lead + offset + length), 0.02);
+        let behind = band.behind();
+        let g = band.at(band.lead + knobs.offset);
+        let length = behind + knobs.margin;
+        let r = common::clip(world, g, band.at(band.lead + knobs.offset + length), 0.02);
         let travel = ((r[0] - g[0]).powi(2) + (r[1] - g[1]).powi(2)).sqrt();
         let release_edge = (half - (r[0] - cx).abs()).min(half - (r[1] - cy).abs());
         let mut w = world.clone();
         if let Some(p) = w.grasp(g[0], g[1], GRASP_RADIUS_M) {
-            w.run(pick_place(p, r, lift, speed));
+            w.run(pick_place(p, r, knobs.lift, knobs.speed));
         }
         out.push(Pull {
             k,
             behind,
             length,
             travel,
-            along: dot(d, feet),
+            along: common::dot(d, feet),
             across: -d[0] * feet[1] + d[1] * feet[0],
             release_edge,
             grasp: g,
             release: r,
-            freed: legs_left(&w) == 0,
             left: legs_left(&w),
             face: w.coverage().face_covered,
         });
@@ -103,6 +110,7 @@ fn main() {
         eprintln!("{e}");
         std::process::exit(2);
     });
+    let knobs = Knobs::from_env();
     let run_seed = |seed: u64| {
         let world = World::from_scenario(&sc, seed, Default::default()).unwrap_or_else(|e| {
             eprintln!("{e}");
@@ -117,22 +125,17 @@ fn main() {
         let lc = [lc[0] / legs.len() as f32, lc[1] / legs.len() as f32];
         let legs_across = -(lc[0] - torso[0]) * feet[1] + (lc[1] - torso[1]) * feet[0];
         let mut rows = Vec::new();
-        let start = pulls(&world);
+        let start = pulls(&world, knobs);
         let chosen = start
             .iter()
             .min_by(|a, b| current_rule(a).total_cmp(&current_rule(b)));
         let retry = match chosen {
-            Some(c) if !c.freed => {
+            Some(c) if c.left > 0 => {
                 let mut w = world.clone();
                 if let Some(p) = w.grasp(c.grasp[0], c.grasp[1], GRASP_RADIUS_M) {
-                    w.run(pick_place(
-                        p,
-                        c.release,
-                        knob("LIFT", 0.4),
-                        knob("SPEED", 0.3),
-                    ));
+                    w.run(pick_place(p, c.release, knobs.lift, knobs.speed));
                 }
-                (legs_left(&w) > 0).then(|| pulls(&w))
+                (legs_left(&w) > 0).then(|| pulls(&w, knobs))
             }
             _ => None,
         };
@@ -142,27 +145,17 @@ fn main() {
                     "{seed},{stage},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{},{}",
                     p.k, p.behind, p.length, p.travel, p.along, p.across, p.release_edge,
                     legs_across, p.grasp[0], p.grasp[1], p.release[0],
-                    u8::from(p.freed), p.left, u8::from(p.face)
+                    u8::from(p.left == 0), p.left, u8::from(p.face)
                 ));
             }
         }
         rows
     };
     println!("seed,stage,k,behind,length,travel,along,across,release_edge,legs_across,gx,gy,rx,freed,left,face");
-    let rows: Vec<String> = std::thread::scope(|s| {
-        let odd = s.spawn(|| {
-            (1..seeds)
-                .step_by(2)
-                .flat_map(|k| run_seed(first + k))
-                .collect::<Vec<_>>()
-        });
-        let mut all: Vec<String> = (0..seeds)
-            .step_by(2)
-            .flat_map(|k| run_seed(first + k))
-            .collect();
-        all.extend(odd.join().unwrap_or_default());
-        all
-    });
+    let rows: Vec<String> = common::per_seed(first, seeds, run_seed)
+        .into_iter()
+        .flatten()
+        .collect();
     for r in rows {
         println!("{r}");
     }

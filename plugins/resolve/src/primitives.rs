@@ -788,7 +788,7 @@ pub fn resolve(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scene::{camera, flat_depth, keypoints, quilt};
+    use crate::test_scene::{bed, camera, flat_depth, keypoints, quilt};
 
     /// Head up (+y); only the feet seen, ankles at y −0.36, toes at −0.41, 4 cm inside the bed's foot
     /// edge (y −0.45).
@@ -834,11 +834,7 @@ mod tests {
         for (q, f) in quilt_mask.data.iter_mut().zip(&feet.data) {
             *q &= 1 - f;
         }
-        let workspace = Workspace {
-            center_x: 0.0,
-            center_y: 0.0,
-            size: 0.9,
-        };
+        let workspace = bed();
         let view = View {
             camera: &cam,
             depth: &depth,

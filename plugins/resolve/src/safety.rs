@@ -283,11 +283,7 @@ mod tests {
 
     fn envelope() -> SafetyEnvelope {
         SafetyEnvelope {
-            workspace: Workspace {
-                center_x: 0.0,
-                center_y: 0.0,
-                size: 0.9,
-            },
+            workspace: crate::test_scene::bed(),
             margin_m: 0.0,
             min_lift_m: 0.02,
             max_lift_m: 0.4,

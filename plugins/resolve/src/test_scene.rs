@@ -1,7 +1,7 @@
 //! Test fixtures: a camera 1.15 m above a flat mattress looking straight down, and quilt masks painted
 //! in world coordinates.
 
-use tuck_api::{Camera, DepthImage, Keypoint, Keypoints, Mask};
+use tuck_api::{Camera, DepthImage, Keypoint, Keypoints, Mask, Workspace};
 
 /// World (x, y) → pixel (320 + 520 x / 1.15, 240 − 520 y / 1.15) at mattress height.
 pub fn camera() -> Camera {
@@ -18,6 +18,15 @@ pub fn camera() -> Camera {
             [0.0, 0.0, -1.0, 1.15],
             [0.0, 0.0, 0.0, 1.0],
         ],
+    }
+}
+
+/// The bed: 0.9 m square, centred under the camera.
+pub fn bed() -> Workspace {
+    Workspace {
+        center_x: 0.0,
+        center_y: 0.0,
+        size: 0.9,
     }
 }
 

@@ -180,8 +180,8 @@ impl Node for TuckUp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scene::{camera, flat_depth, keypoints, quilt};
-    use tuck_api::{Keypoints, Workspace};
+    use crate::test_scene::{bed, camera, flat_depth, keypoints, quilt};
+    use tuck_api::Keypoints;
 
     /// Head up (+y): nose at y 0.25, shoulders at 0.15, hips at −0.05.
     fn infant() -> Keypoints {
@@ -203,11 +203,7 @@ mod tests {
         let (cam, kp) = (camera(), infant());
         let depth = flat_depth();
         let infant_mask = quilt(&[]);
-        let workspace = Workspace {
-            center_x: 0.0,
-            center_y: 0.0,
-            size: 0.9,
-        };
+        let workspace = bed();
         let view = View {
             camera: &cam,
             depth: &depth,

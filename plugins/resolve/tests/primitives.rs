@@ -132,13 +132,24 @@ fn face_guard_calls() -> Vec<String> {
         .collect()
 }
 
+/// [`run_edits`] on `trees/resolve_high_lift.ron` with its face guard edited out first.
+fn run_without_face_guard(
+    edits: &[(&str, &str)],
+    scenario: &str,
+    seed: u64,
+    log: &str,
+) -> serde_json::Value {
+    let calls = face_guard_calls();
+    let mut all: Vec<(&str, &str)> = calls.iter().map(|c| (c.as_str(), "")).collect();
+    all.extend_from_slice(edits);
+    run_edits("resolve_high_lift.ron", &all, scenario, seed, log)
+}
+
 /// One episode of `trees/resolve_high_lift.ron` without its face guard, logged in
 /// `runs/high-lift-no-face-guard-SCENARIO-SEED`.
 fn high_lift_without_face_guard(scenario: &str, seed: u64) -> serde_json::Value {
-    let calls = face_guard_calls();
-    let edits: Vec<(&str, &str)> = calls.iter().map(|c| (c.as_str(), "")).collect();
     let log = format!("high-lift-no-face-guard-{scenario}-{seed}");
-    run_edits("resolve_high_lift.ron", &edits, scenario, seed, &log)
+    run_without_face_guard(&[], scenario, seed, &log)
 }
 
 /// One episode of `tree`, logged in `runs/LOG`.
@@ -502,16 +513,14 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
         "the left arm resolved twice"
     );
     // Both edge retries off: PlanResolution's `retry_edge_px` and the loop's `edge_px`.
-    let calls = face_guard_calls();
-    let mut edits: Vec<(&str, &str)> = calls.iter().map(|c| (c.as_str(), "")).collect();
-    edits.push(("retry_edge_px: 10.0,", "retry_edge_px: 0.0,"));
-    edits.push((
-        r#"quilt_mask: "{quilt}", edge_px: 10.0,"#,
-        r#"quilt_mask: "{quilt}", edge_px: 0.0,"#,
-    ));
-    let r = run_edits(
-        "resolve_high_lift.ron",
-        &edits,
+    let r = run_without_face_guard(
+        &[
+            ("retry_edge_px: 10.0,", "retry_edge_px: 0.0,"),
+            (
+                r#"quilt_mask: "{quilt}", edge_px: 10.0,"#,
+                r#"quilt_mask: "{quilt}", edge_px: 0.0,"#,
+            ),
+        ],
         "both_arms",
         21,
         "high-lift-no-edge-retry-both_arms-21",

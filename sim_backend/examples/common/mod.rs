@@ -162,7 +162,6 @@ impl Band {
 }
 
 pub fn band(world: &World, legs: &[[f32; 2]], d: [f32; 2]) -> Band {
-    let dot = |p: [f32; 2], v: [f32; 2]| p[0] * v[0] + p[1] * v[1];
     let side = [-d[1], d[0]];
     let (mut lo, mut hi, mut back, mut lead) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
     for &q in legs {
@@ -187,4 +186,44 @@ pub fn band(world: &World, legs: &[[f32; 2]], d: [f32; 2]) -> Band {
         lead,
         trailing,
     }
+}
+
+pub fn dot(p: [f32; 2], v: [f32; 2]) -> f32 {
+    p[0] * v[0] + p[1] * v[1]
+}
+
+/// The 16 pull directions (`k` × 22.5°, world frame), without those leaning toward the head more than
+/// `headward` (the cosine with the head direction, `-feet`).
+pub fn pull_directions(feet: [f32; 2], headward: f32) -> Vec<(usize, [f32; 2])> {
+    (0..16)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::PI / 8.0;
+            (k, [a.cos(), a.sin()])
+        })
+        .filter(|&(_, d)| dot(d, feet) >= -headward)
+        .collect()
+}
+
+/// `run(seed)` for seeds `first..first + seeds`, on two threads (even and odd), in seed order.
+pub fn per_seed<T: Send>(first: u64, seeds: u64, run: impl Fn(u64) -> T + Sync) -> Vec<T> {
+    let run = &run;
+    let (even, odd) = std::thread::scope(|s| {
+        let odd = s.spawn(move || {
+            (1..seeds)
+                .step_by(2)
+                .map(|k| run(first + k))
+                .collect::<Vec<_>>()
+        });
+        let even: Vec<T> = (0..seeds).step_by(2).map(|k| run(first + k)).collect();
+        (even, odd.join().unwrap_or_default())
+    });
+    let mut out = Vec::with_capacity(even.len() + odd.len());
+    let (mut e, mut o) = (even.into_iter(), odd.into_iter());
+    loop {
+        match (e.next(), o.next()) {
+            (None, None) => break,
+            (a, b) => out.extend(a.into_iter().chain(b)),
+        }
+    }
+    out
 }
