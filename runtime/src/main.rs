@@ -374,6 +374,9 @@ fn validate(path: &std::path::Path, plugins: &[PathBuf]) -> u8 {
     };
     match tree::load(path, &mut registry) {
         Ok(t) => {
+            for w in &t.warnings {
+                eprintln!("warning: {w}");
+            }
             println!(
                 "ok: {} (main \"{}\", {} trees)",
                 path.display(),

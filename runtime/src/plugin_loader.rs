@@ -19,11 +19,10 @@ pub fn load_plugin(registry: &mut Registry, path: &Path) -> Result<(), PluginErr
         return Ok(());
     }
     let bytes = std::fs::read(&canonical).map_err(|e| open_error(e.to_string()))?;
-    if !bytes.starts_with(b"\x7fELF") {
+    if let Err(reason) = tuck_api::shared_library::check_elf(&bytes) {
         return Err(PluginError::NotAPlugin {
             path: path.to_path_buf(),
-            reason: "not a shared library (no ELF header); plugins are built as cdylib crates"
-                .into(),
+            reason: format!("{reason}; plugins are built as cdylib crates"),
         });
     }
     // SAFETY: loading a library runs its initialisers. A tuck plugin's are Rust statics with none; the file

@@ -149,7 +149,7 @@ fn the_run_log_records_transitions_writes_faults_and_a_summary() {
         blackboard: { "goal": 3 },
         trees: { "t": Sequence([
             SetValue(value: "hello", output: "{greeting}"),
-            Fallback([Compare(a: "{missing}", b: 1), LogMessage(message: "recovered")]),
+            Fallback([Compare(a: "{missing}", b: 1), LogMessage(message: "recovered"), SetValue(value: 1, output: "{missing}")]),
         ]) },
     )"#;
     let path = common::tree_file("cli_log", text);

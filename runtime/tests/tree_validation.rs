@@ -252,11 +252,118 @@ fn a_key_read_as_one_type_and_written_as_another_is_refused() {
     );
 
     let text = tree_with(
-        r#"Sequence([Takes(model: "m", rgb: "{a}", out: "{k}"), Compare(a: "{k}", b: 1), Echo(input: 1, output: "{k}")])"#,
+        r#"Sequence([Echo(input: 1, output: "{a}"), Takes(model: "m", rgb: "{a}", out: "{k}"), Compare(a: "{k}", b: 1), Echo(input: 1, output: "{k}")])"#,
     );
     let path = tree_file("types_ok", &text);
     let reg = registry();
     tree::read_header(&path)
         .and_then(|raw| tree::validate(&raw, &reg))
         .expect("Int widens to Float; Any matches anything");
+}
+
+#[test]
+fn a_required_input_that_nothing_writes_is_refused_and_an_optional_one_warned() {
+    let text = tree_with(
+        r#"Sequence([Echo(input: 1, output: "{grid}"), Echo(input: "{gird}", output: "{x}")])"#,
+    );
+    let (l, c, m) = error_of("unwritten", &text);
+    assert_eq!((l, c), pos_of(&text, r#"Echo(input: "{gird}""#));
+    assert!(
+        m.contains(
+            "`{gird}` is read here but no node, initial blackboard value or remap writes it"
+        ),
+        "{m}"
+    );
+
+    // Written by an initial value, by a node, or through a remap: fine.
+    let text = "(\n  main: \"t\",\n  trees: {\n    \"t\": Sequence([SubTree(id: \"s\", remap: {\"v\": \"{w}\"}), Echo(input: \"{b}\", output: \"{c}\")]),\n    \"s\": Echo(input: \"{v}\", output: \"{o}\"),\n  },\n  blackboard: { \"w\": 3, \"b\": 1 },\n)\n";
+    let path = tree_file("written", text);
+    let t = tree::read_header(&path)
+        .and_then(|raw| tree::validate(&raw, &registry()))
+        .expect("every read key has a writer");
+    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+
+    // An optional input nothing writes loads, with a warning at the reader.
+    let text = tree_with(
+        r#"Sequence([Echo(input: 1, output: "{img}"), Takes(model: "m", rgb: "{img}", n: "{count}")])"#,
+    );
+    let path = tree_file("unwritten_optional", &text);
+    let t = tree::read_header(&path)
+        .and_then(|raw| tree::validate(&raw, &registry()))
+        .expect("an optional input may stay unset");
+    let (l, c) = pos_of(&text, "Takes");
+    assert_eq!(t.warnings.len(), 1, "{:?}", t.warnings);
+    assert!(
+        t.warnings[0].starts_with(&format!(
+            "{}:{l}:{c}: optional input `{{count}}`",
+            path.display()
+        )),
+        "{:?}",
+        t.warnings
+    );
+}
+
+#[test]
+fn planner_and_model_names_are_checked_against_the_registry() {
+    let spreading = |planner: &str, model: &str| {
+        tree_with(&format!(
+            r#"PlanSpreading(planner: "{planner}", model: "{model}", grid: "{{g}}", keypoints: "{{k}}", depth: "{{d}}", camera: "{{c}}", workspace: "{{w}}", infant_mask: "{{i}}", plan: "{{p}}")"#
+        ))
+    };
+    let (l, c, m) = error_of("planner", &spreading("gq", "emd.depth"));
+    assert_eq!((l, c), pos_of(&spreading("gq", "emd.depth"), r#""gq""#));
+    assert!(
+        m.contains(r#"parameter `planner` of PlanSpreading: no planner "gq" is registered (did you mean `ga`?)"#)
+            && m.contains("known: cem, ga, gradient, oracle, pso, random"),
+        "{m}"
+    );
+    let (_, _, m) = error_of("model", &spreading("ga", "emd.nosuch"));
+    assert!(
+        m.contains(r#"no forward model "emd.nosuch" is registered"#) && m.contains("backend, "),
+        "{m}"
+    );
+    // `backend` (the simulator's own model) is a name too; the keys here are unwritten, so only the names
+    // are under test: the first error must be about a key.
+    let (_, _, m) = error_of("backend_model", &spreading("oracle", "backend"));
+    assert!(m.contains("is read here but no node"), "{m}");
+}
+
+#[test]
+fn near_misses_of_ports_and_choices_get_a_suggestion() {
+    let text = tree_with(r#"Takes(model: "m", rbg: "{img}")"#);
+    let (_, _, m) = error_of("port_hint", &text);
+    assert!(m.contains("`rbg` for Takes (did you mean `rgb`?)"), "{m}");
+    let text = tree_with(
+        r#"RecognizeState(segment: "segment.clasical", rgb: "{r}", depth: "{d}", keypoints: "{k}", infant_mask: "{i}", quilt_mask: "{q}", interferences: "{f}")"#,
+    );
+    let (_, _, m) = error_of("choice_hint", &text);
+    assert!(m.contains("(did you mean `segment.classical`?)"), "{m}");
+}
+
+#[test]
+fn invalid_utf8_is_reported_where_it_starts() {
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("trees");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("latin1.ron");
+    std::fs::write(
+        &path,
+        b"(main: \"t\",\n  trees: {\"t\": Wa\xefit(seconds: 1)})",
+    )
+    .unwrap();
+    let e = tree::read_header(&path).unwrap_err();
+    assert_eq!((e.pos.line, e.pos.col), (2, 18), "{e}");
+    assert!(e.message.contains("invalid UTF-8 (byte 0xef)"), "{e}");
+}
+
+#[test]
+fn a_tree_path_that_is_not_a_regular_file_or_too_large_is_refused() {
+    let e = tree::read_header(std::path::Path::new("/dev/zero")).unwrap_err();
+    assert!(e.message.contains("not a regular file"), "{e}");
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("trees");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("huge.ron");
+    let f = std::fs::File::create(&path).unwrap();
+    f.set_len(tuck_runtime::tree::MAX_TREE_BYTES + 1).unwrap();
+    let e = tree::read_header(&path).unwrap_err();
+    assert!(e.message.contains("larger than 4 MiB"), "{e}");
 }

@@ -47,6 +47,7 @@ impl NodeType for PredictPlan {
         )
         .output(Self::PREDICTED, Ty::Grid, "the predicted grid after the last step")
         .param(Self::MODEL, "emd.depth", "registered forward model to use")
+        .refers(tuck_api::Refers::ForwardModel)
     }
 
     fn create(params: &Params) -> Result<Self, NodeError> {
@@ -83,6 +84,10 @@ pub fn grid_action(
 }
 
 impl Node for PredictPlan {
+    fn uses(&self) -> Vec<(tuck_api::Refers, String)> {
+        vec![(tuck_api::Refers::ForwardModel, self.model.clone())]
+    }
+
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let grid: tuck_api::Grid = ctx.input(Self::GRID)?;
         let plan: Option<Plan> = ctx.optional_input(Self::PLAN)?;

@@ -179,6 +179,16 @@ pub fn environment() -> Result<&'static Environment, OnnxError> {
 }
 
 fn build_environment(path: &Path) -> Result<Environment, OnnxError> {
+    // A truncated library would crash the process inside dlopen (SIGBUS), not fail it.
+    let bytes = std::fs::read(path).map_err(|e| OnnxError::RuntimeUnloadable {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })?;
+    tuck_api::shared_library::check_elf(&bytes).map_err(|reason| OnnxError::RuntimeUnloadable {
+        path: path.to_path_buf(),
+        reason,
+    })?;
+    drop(bytes);
     // ort reports most load failures as errors, but a few paths (e.g. a library whose OrtApi
     // table is missing) `expect`/`assert` inside `ort::api()`; turn those into errors too.
     let attempt = panic::catch_unwind(AssertUnwindSafe(|| -> Result<Environment, String> {

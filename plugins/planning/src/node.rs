@@ -7,8 +7,8 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 use tuck_api::{
     Camera, Context, DepthImage, Grid, Keypoints, Manifest, Manipulation, Mask, Node, NodeError,
-    NodeResult, NodeType, Params, Plan, SpreadingProblem, Status, Target, Ty, Value, Workspace,
-    GRID_LEVELS,
+    NodeResult, NodeType, Params, Plan, Refers, SpreadingProblem, Status, Target, Ty, Value,
+    Workspace, GRID_LEVELS,
 };
 use tuck_resolve::geometry::{grid_from_depth, pixel_to_world};
 use tuck_resolve::safety::{depth_at, FaceRegion};
@@ -91,6 +91,7 @@ impl NodeType for PlanSpreading {
             "coverage objective: the cover score the quilt as it lies gives the body parts seen (0..100)",
         )
         .param("planner", "ga", "planner: ga, pso, cem, gradient, random, oracle, or a plugin's")
+        .refers(Refers::Planner)
         .param(
             "objective",
             "coverage",
@@ -98,6 +99,7 @@ impl NodeType for PlanSpreading {
         )
         .choices(&["coverage", "mse"])
         .param("model", "emd.depth", "forward model (`backend`: the backend's own; the oracle uses it always)")
+        .refers(Refers::ForwardModel)
         .param("steps", 1, "actions per plan, chained through the model")
         .range(1.0, 3.0)
         .param("seed", 0, "the planner's random seed (each call adds its count)")
@@ -209,6 +211,15 @@ fn median_depth(depth: &DepthImage) -> f64 {
 }
 
 impl PlanSpreading {
+    /// The forward model the planner runs with: the oracle plans with the simulator itself.
+    fn model_used(&self) -> &str {
+        if self.planner == "oracle" {
+            "backend"
+        } else {
+            &self.model
+        }
+    }
+
     fn problem(&self, ctx: &mut dyn Context) -> Result<Option<SpreadingProblem>, NodeError> {
         let state: Grid = ctx.input("grid")?;
         let kp: Keypoints = ctx.input("keypoints")?;
@@ -307,6 +318,13 @@ fn to_grid(levels: &[f32]) -> Grid {
 }
 
 impl Node for PlanSpreading {
+    fn uses(&self) -> Vec<(Refers, String)> {
+        vec![
+            (Refers::Planner, self.planner.clone()),
+            (Refers::ForwardModel, self.model_used().to_string()),
+        ]
+    }
+
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         self.runs += 1;
         let Some(problem) = self.problem(ctx)? else {
@@ -327,21 +345,10 @@ impl Node for PlanSpreading {
                 return Ok(Status::Failure);
             }
         }
-        // The oracle plans with the simulator itself.
-        let model = if self.planner == "oracle" {
-            "backend"
-        } else {
-            self.model.as_str()
-        };
         let start = Instant::now();
-        let plan = match ctx.plan_spreading(&self.planner, model, &problem) {
-            Ok(p) => p,
-            Err(NodeError::Model(e)) => {
-                ctx.log(&format!("{}: {e}", self.planner));
-                return Ok(Status::Failure);
-            }
-            Err(e) => return Err(e),
-        };
+        // A model or planner error is a broken installation or a bug, never what the world did: it stays an
+        // error (a fault), so no ForceSuccess above can turn it into "done spreading".
+        let plan = ctx.plan_spreading(&self.planner, self.model_used(), &problem)?;
         let plan_s = start.elapsed().as_secs_f64();
         // A planner from a plugin is not trusted with the rules: its plan is checked again here.
         if let Err(why) = crate::search::check_plan(&plan, &problem) {

@@ -10,11 +10,12 @@ pub mod model;
 pub mod node;
 pub mod planner;
 pub mod plugin;
+pub mod shared_library;
 pub mod value;
 
 pub use backend::{Backend, BackendOptions, Motion, Observation};
 pub use error::{BackendError, ModelError, NodeError, RegisterError};
-pub use manifest::{Manifest, NodeKind, ParamSpec, Params, PortSpec};
+pub use manifest::{Manifest, NodeKind, ParamSpec, Params, PortSpec, Refers};
 pub use model::{ForwardModel, GridAction, Latent, LevelMap};
 pub use node::{Context, Node, NodeResult, NodeType, Status};
 pub use planner::{CoverPart, Planner, SpreadingPlan, SpreadingProblem};

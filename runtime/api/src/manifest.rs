@@ -36,6 +36,30 @@ pub struct ParamSpec {
     pub range: Option<(f64, f64)>,
     /// Allowed values of a `Text` parameter; empty means any.
     pub choices: Vec<String>,
+    /// A `Text` parameter that names a planner or forward model: the loader checks the name against the
+    /// registry, and the executor builds what it names before the first tick.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refers: Option<Refers>,
+}
+
+/// What registry entry a parameter names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Refers {
+    /// A spreading planner (`Registrar::planner`).
+    Planner,
+    /// A forward model (`Registrar::forward_model`), or `backend`: the backend's own.
+    ForwardModel,
+}
+
+impl Refers {
+    /// The word messages use for the entry.
+    pub fn what(self) -> &'static str {
+        match self {
+            Refers::Planner => "planner",
+            Refers::ForwardModel => "forward model",
+        }
+    }
 }
 
 /// A node type's self-description; `tuck nodes` prints these and the loader validates trees against them.
@@ -114,6 +138,7 @@ impl Manifest {
             default: Some(default),
             range: None,
             choices: Vec::new(),
+            refers: None,
         });
         self
     }
@@ -127,6 +152,7 @@ impl Manifest {
             default: None,
             range: None,
             choices: Vec::new(),
+            refers: None,
         });
         self
     }
@@ -143,6 +169,14 @@ impl Manifest {
     pub fn choices(mut self, words: &[&str]) -> Self {
         if let Some(p) = self.params.last_mut() {
             p.choices = words.iter().map(|w| w.to_string()).collect();
+        }
+        self
+    }
+
+    /// Marks the last added text parameter as the name of a registry entry of that kind.
+    pub fn refers(mut self, kind: Refers) -> Self {
+        if let Some(p) = self.params.last_mut() {
+            p.refers = Some(kind);
         }
         self
     }

@@ -3,7 +3,7 @@
 
 use crate::backend::Backend;
 use crate::error::NodeError;
-use crate::manifest::{Manifest, Params};
+use crate::manifest::{Manifest, Params, Refers};
 use crate::model::ForwardModel;
 use crate::planner::{SpreadingPlan, SpreadingProblem};
 use crate::value::{FromValue, Value};
@@ -120,6 +120,14 @@ pub trait Node: Send {
 
     fn on_halted(&mut self, _ctx: &mut dyn Context) -> Result<(), NodeError> {
         Ok(())
+    }
+
+    /// The planners and forward models this node will call through its [`Context`], by name. The executor
+    /// builds each before the first tick, so a missing model file or a broken ONNX Runtime stops the run
+    /// before the robot moves instead of failing a node mid-task. `backend` (the backend's own model)
+    /// counts as a forward model.
+    fn uses(&self) -> Vec<(Refers, String)> {
+        Vec::new()
     }
 }
 

@@ -18,7 +18,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// First bytes of every tuck plugin header.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"TUCKPLG\0";
 /// Bumped on every change to the Rust types that cross the plugin boundary.
-pub const API_VERSION: u32 = 5;
+pub const API_VERSION: u32 = 6;
 /// The compiler that built this copy of tuck-api (host and plugin must agree: Rust has no stable ABI).
 pub const RUSTC_VERSION: &str = env!("TUCK_RUSTC_VERSION");
 /// This crate's version.
@@ -344,6 +344,9 @@ impl<N: Node> Node for Guarded<N> {
     }
     fn on_halted(&mut self, ctx: &mut dyn Context) -> Result<(), NodeError> {
         guard(|| self.0.on_halted(ctx)).map_err(NodeError::Panic)?
+    }
+    fn uses(&self) -> Vec<(crate::Refers, String)> {
+        guard(|| self.0.uses()).unwrap_or_default()
     }
 }
 

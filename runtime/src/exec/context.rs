@@ -7,8 +7,8 @@ use crate::observer::Observer;
 use crate::registry::Registry;
 use std::collections::BTreeMap;
 use tuck_api::{
-    Backend, Context, ForwardModel, Manifest, NodeError, Planner, SpreadingPlan, SpreadingProblem,
-    Value,
+    Backend, Context, ForwardModel, Manifest, NodeError, Planner, Refers, SpreadingPlan,
+    SpreadingProblem, Value,
 };
 
 /// Index of a blackboard entry; entries are interned per (scope, key) while the tree is lowered.
@@ -64,6 +64,50 @@ pub struct World<'r> {
 impl World<'_> {
     pub fn now(&self) -> f64 {
         self.clock.now_s()
+    }
+
+    /// Builds the planner or forward model `name` into the run's cache (checks that the backend has its own
+    /// model, for `backend`), so what a node is configured with fails before the first tick, not mid-task.
+    pub fn prepare(&mut self, kind: Refers, name: &str) -> Result<(), String> {
+        match kind {
+            Refers::ForwardModel if name == "backend" => match self.backend.as_deref_mut() {
+                Some(b) => match b.forward_model() {
+                    Some(_) => Ok(()),
+                    None => Err(format!(
+                        "forward model `backend`: the `{}` backend offers no forward model of its own (only a simulator can)",
+                        b.name()
+                    )),
+                },
+                None => Err(
+                    "forward model `backend`: the backend's own model needs a backend; run with --backend sim"
+                        .into(),
+                ),
+            },
+            Refers::ForwardModel if !self.models.contains_key(name) => {
+                let entry = self.registry.models.get(name).ok_or_else(|| {
+                    format!(
+                        "no forward model `{name}` is registered; known: {}",
+                        names(&self.registry.models)
+                    )
+                })?;
+                let model =
+                    (entry.factory)().map_err(|e| format!("forward model `{name}`: {e}"))?;
+                self.models.insert(name.to_string(), model);
+                Ok(())
+            }
+            Refers::Planner if !self.planners.contains_key(name) => {
+                let entry = self.registry.planners.get(name).ok_or_else(|| {
+                    format!(
+                        "no planner `{name}` is registered; known: {} (load another with --plugin)",
+                        names(&self.registry.planners)
+                    )
+                })?;
+                let planner = (entry.factory)().map_err(|e| format!("planner `{name}`: {e}"))?;
+                self.planners.insert(name.to_string(), planner);
+                Ok(())
+            }
+            _ => Ok(()),
+        }
     }
 
     pub fn set(&mut self, id: EntryId, value: Value) {

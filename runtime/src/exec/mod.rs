@@ -36,7 +36,8 @@ use clock::{Clock, WallClock};
 pub use context::Blackboard;
 use context::{Bindings, EntryId, LeafCtx, Resolved, World};
 use std::collections::BTreeMap;
-use tuck_api::{Backend, BackendError, Node, NodeError, NodeKind, Status, Value};
+use std::path::Path;
+use tuck_api::{Backend, BackendError, Node, NodeError, NodeKind, Refers, Status, Value};
 
 /// Index of a node in the executor's table (tree order: a node's descendants follow it).
 pub type NodeId = usize;
@@ -127,6 +128,8 @@ struct Lowering<'a, 'r> {
     slots: Vec<Slot>,
     blackboard: Blackboard,
     instances: BTreeMap<String, usize>,
+    /// What each leaf said it will use, with the leaf's position and name: built before the first tick.
+    uses: Vec<(Pos, String, Refers, String)>,
 }
 
 impl<'r> Executor<'r> {
@@ -142,6 +145,7 @@ impl<'r> Executor<'r> {
             slots: Vec::new(),
             blackboard: Blackboard::default(),
             instances: BTreeMap::new(),
+            uses: Vec::new(),
         };
         let main_scope = Scope {
             prefix: String::new(),
@@ -156,6 +160,7 @@ impl<'r> Executor<'r> {
         let Lowering {
             slots,
             mut blackboard,
+            uses,
             ..
         } = lowering;
         let initial: Vec<(EntryId, Value)> = tree
@@ -172,6 +177,15 @@ impl<'r> Executor<'r> {
             clock: options.clock,
             observers: options.observers,
         };
+        for (pos, node, kind, name) in &uses {
+            world.prepare(*kind, name).map_err(|message| LoadError {
+                file: pos
+                    .file
+                    .map_or_else(|| tree.path.clone(), Path::to_path_buf),
+                pos: *pos,
+                message: format!("cannot build {node}: {message}"),
+            })?;
+        }
         for (id, value) in initial {
             world.set(id, value);
         }
@@ -468,6 +482,9 @@ impl<'r> Lowering<'_, 'r> {
                 let node = (entry.factory)(&leaf.params).map_err(|e| {
                     self.error(spec.pos, format!("cannot build {}: {e}", leaf.name))
                 })?;
+                for (kind, name) in node.uses() {
+                    self.uses.push((spec.pos, leaf.name.clone(), kind, name));
+                }
                 let mut inputs = BTreeMap::new();
                 for (port, binding) in &leaf.inputs {
                     let resolved = match binding {

@@ -10,7 +10,7 @@ use crate::error::{LoadError, RunError};
 use crate::registry::Registry;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use tuck_api::{Params, Ty, Value};
+use tuck_api::{Params, Refers, Ty, Value};
 
 /// A parsed tree file, its includes read in, whose nodes are not checked yet: enough to know which plugins it
 /// needs.
@@ -66,14 +66,58 @@ pub fn load(path: &Path, registry: &mut Registry) -> Result<TreeFile, RunError> 
     Ok(validate(&raw, registry)?)
 }
 
+/// Tree files are written by hand: one this large is a mistake, and the cap keeps a wrong path from being
+/// read until memory runs out.
+pub const MAX_TREE_BYTES: u64 = 4 << 20;
+
 /// Reads and parses `path` and the files it includes: top-level fields checked, trees not yet.
 pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|e| LoadError {
+    let text = read_tree_text(path).map_err(|(pos, message)| LoadError {
         file: path.to_path_buf(),
-        pos: Pos::default(),
-        message: format!("cannot read the tree file: {e}"),
+        pos,
+        message: format!("cannot read the tree file: {message}"),
     })?;
     parse_header(&text, path)
+}
+
+/// The text of a tree file: a regular file of at most [`MAX_TREE_BYTES`], in UTF-8. A device or pipe could
+/// block the read forever or never end; invalid UTF-8 is reported where it starts.
+fn read_tree_text(path: &Path) -> Result<String, (Pos, String)> {
+    use std::io::Read as _;
+    let nowhere = |m: String| (Pos::default(), m);
+    let meta = std::fs::metadata(path).map_err(|e| nowhere(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(nowhere("not a regular file".into()));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_TREE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| nowhere(e.to_string()))?;
+    if bytes.len() as u64 > MAX_TREE_BYTES {
+        return Err(nowhere(format!(
+            "larger than {} MiB; a tree file is text written by hand",
+            MAX_TREE_BYTES >> 20
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        // Valid up to here, so this prefix decodes.
+        let before = std::str::from_utf8(valid).unwrap_or_default();
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        let pos = Pos {
+            line: line as u32,
+            col: col as u32,
+            file: None,
+        };
+        (
+            pos,
+            format!(
+                "invalid UTF-8 (byte 0x{:02x}); tree files are UTF-8 text",
+                e.as_bytes()[valid.len()]
+            ),
+        )
+    })
 }
 
 /// Parses tree-file `text` as if read from `path` (which names errors and anchors relative plugin and include
@@ -381,13 +425,18 @@ impl Reader {
                 includer,
             ));
         }
-        // A device or pipe could block the read forever.
-        match std::fs::metadata(&canonical) {
-            Ok(meta) if meta.is_file() => {}
-            Ok(_) => return Err(unreadable("not a regular file".into())),
-            Err(e) => return Err(unreadable(e.to_string())),
-        }
-        let text = std::fs::read_to_string(&canonical).map_err(|e| unreadable(e.to_string()))?;
+        let text = read_tree_text(&canonical).map_err(|(at, reason)| {
+            if at == Pos::default() {
+                unreadable(reason)
+            } else {
+                // Bad bytes are the included file's to fix: point there.
+                LoadError {
+                    file: target.clone(),
+                    pos: at,
+                    message: reason,
+                }
+            }
+        })?;
         self.stack.push((canonical.clone(), target.clone()));
         let header = self.file(&text, &target, false)?;
         self.stack.pop();
@@ -429,8 +478,13 @@ pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadErro
     }
     check_recursion(&trees).map_err(|(p, m)| at(p, m))?;
     check_remaps(&trees).map_err(|(p, m)| at(p, m))?;
-    check_types(&trees, &raw.main.0, &raw.blackboard, registry).map_err(|(p, m)| at(p, m))?;
+    let warnings = check_types(&trees, &raw.main.0, &raw.blackboard, registry)
+        .map_err(|(p, m)| at(p, m))?
+        .into_iter()
+        .map(|(p, m)| at(p, m).to_string())
+        .collect();
     Ok(TreeFile {
+        warnings,
         path: raw.path.clone(),
         main: raw.main.0.clone(),
         trees,
@@ -602,6 +656,25 @@ impl Checker<'_> {
         Ok(NodeSpecKind::SubTree { id, remap })
     }
 
+    /// A parameter's word must name a registered planner or forward model (`backend`: the backend's own).
+    fn check_reference(&self, kind: Refers, word: &str) -> Result<(), String> {
+        let known: Vec<&str> = match kind {
+            Refers::Planner => self.registry.planners.keys().map(String::as_str).collect(),
+            Refers::ForwardModel => std::iter::once("backend")
+                .chain(self.registry.models.keys().map(String::as_str))
+                .collect(),
+        };
+        if known.contains(&word) {
+            return Ok(());
+        }
+        let hint = closest(word, known.iter().copied());
+        Err(format!(
+            "no {} \"{word}\" is registered{hint}; known: {} (`tuck nodes` lists them; a plugin's come with --plugin)",
+            kind.what(),
+            list(known.iter())
+        ))
+    }
+
     fn leaf(&self, name: &str, args: &[Arg], pos: Pos) -> Result<LeafSpec, Fail> {
         let Some(manifest) = self.registry.manifest(name) else {
             let hint = closest(
@@ -666,9 +739,22 @@ impl Checker<'_> {
                     return Err((v.pos, format!("parameter `{arg_name}` of {name} takes a literal, not a blackboard key (parameters are fixed when the tree loads)")));
                 }
                 let value = literal(v)?;
-                param
-                    .check(&value)
-                    .map_err(|e| (v.pos, format!("parameter `{arg_name}` of {name}: {e}")))?;
+                param.check(&value).map_err(|e| {
+                    let hint = match &value {
+                        Value::Text(word) => {
+                            closest(word, param.choices.iter().map(String::as_str))
+                        }
+                        _ => String::new(),
+                    };
+                    (
+                        v.pos,
+                        format!("parameter `{arg_name}` of {name}: {e}{hint}"),
+                    )
+                })?;
+                if let (Some(kind), Value::Text(word)) = (param.refers, &value) {
+                    self.check_reference(kind, word)
+                        .map_err(|e| (v.pos, format!("parameter `{arg_name}` of {name}: {e}")))?;
+                }
                 let value = value.coerce(param.ty).ok_or_else(|| {
                     (
                         v.pos,
@@ -696,9 +782,18 @@ impl Checker<'_> {
                 } else {
                     format!("expected one of: {}", expected.join(", "))
                 };
+                let hint = closest(
+                    arg_name,
+                    manifest
+                        .inputs
+                        .iter()
+                        .chain(&manifest.outputs)
+                        .map(|p| p.name.as_str())
+                        .chain(manifest.params.iter().map(|p| p.name.as_str())),
+                );
                 return Err((
                     arg_pos,
-                    format!("unknown port or parameter `{arg_name}` for {name}; {expected}"),
+                    format!("unknown port or parameter `{arg_name}` for {name}{hint}; {expected}"),
                 ));
             }
         }
@@ -719,6 +814,15 @@ impl Checker<'_> {
             }
             match &param.default {
                 Some(default) => {
+                    // A default is the plugin's word, but it must name something this registry has too.
+                    if let (Some(kind), Value::Text(word)) = (param.refers, default) {
+                        self.check_reference(kind, word).map_err(|e| {
+                            (
+                                pos,
+                                format!("parameter `{}` of {name} (default): {e}", param.name),
+                            )
+                        })?;
+                    }
                     spec.params
                         .values
                         .insert(param.name.clone(), default.clone());
@@ -1044,6 +1148,8 @@ struct KeyUse {
     ty: Ty,
     pos: Pos,
     write: bool,
+    /// A read through a required input port.
+    required: bool,
 }
 
 /// Every reader of a blackboard entry must accept what its writers write, and writers must agree, across
@@ -1053,7 +1159,7 @@ fn check_types(
     main: &str,
     initial: &BTreeMap<String, (Value, Pos)>,
     registry: &Registry,
-) -> Result<(), Fail> {
+) -> Result<Vec<Fail>, Fail> {
     enum Source {
         Entry(String),
         Literal(Ty),
@@ -1079,6 +1185,7 @@ fn check_types(
             ty: Ty,
             pos: Pos,
             write: bool,
+            required: bool,
         ) -> Result<(), Fail> {
             match Self::resolve(scope, key) {
                 Source::Entry(entry) => {
@@ -1087,6 +1194,7 @@ fn check_types(
                         ty,
                         pos,
                         write,
+                        required,
                     });
                     Ok(())
                 }
@@ -1114,12 +1222,12 @@ fn check_types(
                         if let (Binding::Key(key), Some(spec)) =
                             (binding, manifest.find_input(port))
                         {
-                            self.note(scope, key, spec.ty, node.pos, false)?;
+                            self.note(scope, key, spec.ty, node.pos, false, spec.required)?;
                         }
                     }
                     for (port, key) in &leaf.outputs {
                         if let Some(spec) = manifest.find_output(port) {
-                            self.note(scope, key, spec.ty, node.pos, true)?;
+                            self.note(scope, key, spec.ty, node.pos, true, false)?;
                         }
                     }
                     Ok(())
@@ -1152,10 +1260,33 @@ fn check_types(
             ty: value.ty(),
             pos: *pos,
             write: true,
+            required: false,
         });
     }
     walk.walk(&trees[main], &(String::new(), BTreeMap::new()))?;
+    let mut warnings = Vec::new();
     for uses in walk.uses.values() {
+        // A key nothing writes can only be read as missing: a run would fail there, after the robot moved.
+        if !uses.iter().any(|u| u.write) {
+            if let Some(r) = uses.iter().find(|u| u.required) {
+                return Err((
+                    r.pos,
+                    format!(
+                        "`{{{}}}` is read here but no node, initial blackboard value or remap writes it",
+                        r.key
+                    ),
+                ));
+            }
+            if let Some(r) = uses.iter().find(|u| !u.write) {
+                warnings.push((
+                    r.pos,
+                    format!(
+                        "optional input `{{{}}}` is read here but no node, initial blackboard value or remap writes it",
+                        r.key
+                    ),
+                ));
+            }
+        }
         let writers: Vec<&KeyUse> = uses.iter().filter(|u| u.write && u.ty != Ty::Any).collect();
         if let Some(first) = writers.first() {
             if let Some(other) = writers
@@ -1189,5 +1320,5 @@ fn check_types(
             }
         }
     }
-    Ok(())
+    Ok(warnings)
 }

@@ -4,7 +4,7 @@
 mod load;
 pub mod syntax;
 
-pub use load::{load, parse_header, read_header, validate, RawTree};
+pub use load::{load, parse_header, read_header, validate, RawTree, MAX_TREE_BYTES};
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -50,6 +50,9 @@ pub struct TreeFile {
     /// Initial values of the main tree's blackboard.
     pub blackboard: BTreeMap<String, Value>,
     pub on_error: ErrorPolicy,
+    /// What the checks found questionable but not wrong (`file:line:col: …`): `tuck validate` and
+    /// `tuck run` print them.
+    pub warnings: Vec<String>,
 }
 
 #[derive(Clone, Debug)]
