@@ -64,11 +64,27 @@ mod tests {
         assert_eq!(check_elf(&own_binary()), Ok(()));
     }
 
+    /// One past the last byte any loadable segment of this (64-bit) binary reads from the file.
+    fn loadable_end(bytes: &[u8]) -> usize {
+        let header = FileHeader64::<Endianness>::parse(bytes).unwrap();
+        let endian = header.endian().unwrap();
+        header
+            .program_headers(endian, bytes)
+            .unwrap()
+            .iter()
+            .filter(|s| s.p_type(endian) == PT_LOAD)
+            .map(|s| (s.p_offset(endian) + s.p_filesz(endian)) as usize)
+            .max()
+            .unwrap()
+    }
+
     #[test]
     fn a_truncated_one_names_the_segment_past_the_end() {
         let bytes = own_binary();
-        let cut = &bytes[..bytes.len() / 3];
-        let e = check_elf(cut).unwrap_err();
+        // Debug sections after the segments may go without harm; one byte of a segment may not.
+        let end = loadable_end(&bytes);
+        assert_eq!(check_elf(&bytes[..end]), Ok(()));
+        let e = check_elf(&bytes[..end - 1]).unwrap_err();
         assert!(
             e.contains("loadable segment") && e.contains("truncated"),
             "{e}"
