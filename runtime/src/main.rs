@@ -2,11 +2,12 @@
 
 use clap::{Parser, Subcommand};
 use serde_json::json;
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use tuck_api::{Manifest, Value};
@@ -390,12 +391,33 @@ fn validate(path: &std::path::Path, plugins: &[PathBuf]) -> u8 {
 }
 
 fn run(config: &RunConfig, as_json: bool) -> u8 {
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
-        eprintln!("warning: Ctrl-C will not stop the tree cleanly: {e}");
+    if let Some(dir) = &config.log_dir {
+        if let Err(e) = tuck_runtime::run::check_log_dir_unused(dir) {
+            eprintln!("error: {e}");
+            return 2;
+        }
     }
-    let report = run_episode(config, Registry::with_builtins(), &stop);
+    // SIGTERM (a service manager's stop, `kill`) and SIGHUP (a closed terminal) stop the tree as Ctrl-C
+    // does: the default action would end the process with the arm still moving and the log open.
+    let stop = Arc::new(AtomicBool::new(false));
+    let signal = Arc::new(AtomicUsize::new(0));
+    for sig in [SIGINT, SIGTERM, SIGHUP] {
+        // Which signal first, then the flag: actions run in the order registered, so whoever sees the flag
+        // finds the signal recorded.
+        let registered = signal_hook::flag::register_usize(sig, signal.clone(), sig as usize)
+            .and_then(|_| signal_hook::flag::register(sig, stop.clone()));
+        if let Err(e) = registered {
+            eprintln!(
+                "warning: {} will not stop the tree cleanly: {e}",
+                tuck_runtime::run::signal_name(sig as usize)
+            );
+        }
+    }
+    let config = RunConfig {
+        stop_signal: Some(signal.clone()),
+        ..config.clone()
+    };
+    let report = run_episode(&config, Registry::with_builtins(), &stop);
     if let Some(e) = &report.error {
         eprintln!("error: {e}");
     }
@@ -415,7 +437,11 @@ fn run(config: &RunConfig, as_json: bool) -> u8 {
         );
     }
     if report.interrupted {
-        130
+        // The shell's convention: 128 + the signal's number (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
+        match signal.load(Ordering::SeqCst) {
+            0 => 130,
+            n => (128 + n).min(255) as u8,
+        }
     } else {
         report.status.exit_code() as u8
     }

@@ -8,7 +8,7 @@ use crate::runlog::RunLog;
 use crate::tree;
 use serde_json::json;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -46,6 +46,9 @@ pub struct RunConfig {
     pub verbose: bool,
     /// Backend settings by name (the zenoh backend's `connect`, `listen`, `robot`, …).
     pub backend_settings: std::collections::BTreeMap<String, String>,
+    /// The number of the signal that set the stop flag (0: none yet), so the log and the error can name it;
+    /// `tuck run` sets it, library callers that stop a run by other means leave it `None`.
+    pub stop_signal: Option<Arc<AtomicUsize>>,
 }
 
 impl RunConfig {
@@ -62,6 +65,7 @@ impl RunConfig {
             max_ticks: None,
             verbose: false,
             backend_settings: Default::default(),
+            stop_signal: None,
         }
     }
 }
@@ -182,44 +186,108 @@ fn error_report(started: Instant, log: Option<PathBuf>, error: String) -> RunRep
     }
 }
 
-/// Runs one episode. `stop` is polled between ticks (Ctrl-C sets it): running nodes are halted, the backend
-/// stopped, the log closed.
-pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool) -> RunReport {
-    let started = Instant::now();
-    for plugin in &config.plugins {
-        if let Err(e) = crate::plugin_loader::load_plugin(&mut registry, plugin) {
-            return error_report(started, None, e.to_string());
-        }
+/// A signal's name, as `kill -l` spells it.
+pub fn signal_name(signal: usize) -> String {
+    match signal {
+        1 => "SIGHUP".into(),
+        2 => "SIGINT".into(),
+        15 => "SIGTERM".into(),
+        n => format!("signal {n}"),
     }
-    let tree = match tree::load(&config.tree, &mut registry) {
-        Ok(t) => t,
-        Err(e) => return error_report(started, None, e.to_string()),
-    };
+}
+
+/// Refuses a `--log` folder that already holds something: a second run appended to the first's
+/// `events.jsonl` (and overwriting its `summary.json`) would make both unreadable. A missing or empty folder
+/// is fine.
+pub fn check_log_dir_unused(dir: &std::path::Path) -> Result<(), String> {
+    match std::fs::read_dir(dir).map(|mut entries| entries.next().is_some()) {
+        Ok(true) => Err(format!(
+            "the log folder {} is not empty (a run log is never appended to); give --log a new or empty folder, or leave --log out for a fresh one under runs/",
+            dir.display()
+        )),
+        Ok(false) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(format!("the log folder {}: {e}", dir.display())),
+    }
+}
+
+/// The plugins, the tree and the backend, in that order; the error says which failed and why.
+fn prepare(
+    config: &RunConfig,
+    registry: &mut Registry,
+) -> Result<(tree::TreeFile, Option<Box<dyn tuck_api::Backend>>), String> {
+    for plugin in &config.plugins {
+        crate::plugin_loader::load_plugin(registry, plugin).map_err(|e| e.to_string())?;
+    }
+    let tree = tree::load(&config.tree, registry).map_err(|e| e.to_string())?;
     let backend = match config.backend.as_deref() {
         None | Some("none") => None,
         Some(name) => {
             let Some(entry) = registry.backends.get(name) else {
                 let known: Vec<&str> = registry.backends.keys().map(String::as_str).collect();
-                return error_report(
-                    started,
-                    None,
-                    format!(
-                        "unknown backend `{name}`; available: none{}",
-                        known.iter().map(|k| format!(", {k}")).collect::<String>()
-                    ),
-                );
+                return Err(format!(
+                    "unknown backend `{name}`; available: none{}",
+                    known.iter().map(|k| format!(", {k}")).collect::<String>()
+                ));
             };
             let options = BackendOptions {
                 scenario: config.scenario.clone(),
                 seed: config.seed,
                 settings: config.backend_settings.clone(),
             };
-            match (entry.factory)(&options) {
-                Ok(b) => Some(b),
-                Err(e) => return error_report(started, None, format!("backend `{name}`: {e}")),
-            }
+            Some((entry.factory)(&options).map_err(|e| format!("backend `{name}`: {e}"))?)
         }
     };
+    Ok((tree, backend))
+}
+
+/// Closes the log: the `end` event and `summary.json` (the report's JSON with the tree, the faults and how
+/// the run was stopped). Every path out of a run whose log exists goes through here.
+fn close(
+    log: &SharedLog,
+    config: &RunConfig,
+    report: RunReport,
+    faults: &[crate::exec::Fault],
+    signal: Option<&str>,
+) -> RunReport {
+    let faults: Vec<serde_json::Value> = faults
+        .iter()
+        .map(|f| json!({ "t": f.t, "path": f.path, "message": f.message }))
+        .collect();
+    let mut summary = report.to_json();
+    summary["tree"] = json!(config.tree.display().to_string());
+    summary["fault_list"] = json!(faults);
+    summary["interrupted"] = json!(report.interrupted);
+    if let Some(signal) = signal {
+        summary["signal"] = json!(signal);
+    }
+    log.with(|l| {
+        l.line(
+            report.wall_s,
+            "end",
+            json!({ "status": report.status.as_str(), "error": report.error }),
+        );
+        if let Err(e) = l.write_summary(&summary) {
+            eprintln!(
+                "warning: cannot write {}: {e}",
+                l.dir().join("summary.json").display()
+            );
+        }
+        if let Some(e) = l.error() {
+            eprintln!("warning: the run log lost events: {e}");
+        }
+    });
+    report
+}
+
+/// Runs one episode. `stop` is polled between ticks (`tuck run` sets it on SIGINT, SIGTERM and SIGHUP):
+/// running nodes are halted, the backend stopped, the log closed.
+///
+/// The log is opened first, so every run leaves a closed one (`start`, `end`, `summary.json`) — one whose
+/// plugin, tree, backend or node could not be made too. Only a log folder that cannot be created leaves none
+/// (the error names it).
+pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool) -> RunReport {
+    let started = Instant::now();
     let dir = config
         .log_dir
         .clone()
@@ -234,16 +302,21 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
             )
         }
     };
+    let prepared = prepare(config, &mut registry);
     log.with(|l| {
         l.line(0.0, "start", json!({
             "tree": config.tree.display().to_string(),
-            "main": tree.main,
+            "main": prepared.as_ref().ok().map(|(t, _)| t.main.clone()),
             "backend": config.backend.as_deref().unwrap_or("none"),
             "scenario": config.scenario,
             "seed": config.seed,
             "plugins": registry.loaded.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         }))
     });
+    let (tree, backend) = match prepared {
+        Ok(p) => p,
+        Err(e) => return close(&log, config, error_report(started, Some(dir), e), &[], None),
+    };
     let options = ExecOptions {
         backend,
         observers: vec![
@@ -257,21 +330,27 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
     let mut exec = match Executor::new(&tree, &registry, options) {
         Ok(e) => e,
         Err(e) => {
-            log.with(|l| {
-                l.line(
-                    0.0,
-                    "end",
-                    json!({ "status": "error", "error": e.to_string() }),
-                )
-            });
-            return error_report(started, Some(dir), e.to_string());
+            let report = error_report(started, Some(dir), e.to_string());
+            return close(&log, config, report, &[], None);
         }
     };
     let mut interrupted = false;
+    let mut signal = None;
     let outcome = loop {
         if stop.load(Ordering::SeqCst) {
             interrupted = true;
-            exec.stop("interrupted (Ctrl-C): running nodes halted, backend stopped");
+            signal = config
+                .stop_signal
+                .as_ref()
+                .map(|s| s.load(Ordering::SeqCst))
+                .filter(|&n| n != 0)
+                .map(signal_name);
+            let by = signal
+                .as_deref()
+                .map_or(String::new(), |s| format!(" by {s}"));
+            exec.stop(&format!(
+                "interrupted{by}: running nodes halted, backend stopped"
+            ));
             break exec.outcome().clone();
         }
         if config.max_ticks.is_some_and(|max| exec.ticks() >= max) {
@@ -295,36 +374,10 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         backend_report,
         ticks: exec.ticks(),
         wall_s: started.elapsed().as_secs_f64(),
-        log: Some(dir.clone()),
+        log: Some(dir),
         error,
         faults: exec.faults().len(),
         interrupted,
     };
-    let faults: Vec<serde_json::Value> = exec
-        .faults()
-        .iter()
-        .map(|f| json!({ "t": f.t, "path": f.path, "message": f.message }))
-        .collect();
-    let t_end = report.wall_s;
-    let mut summary = report.to_json();
-    summary["tree"] = json!(config.tree.display().to_string());
-    summary["fault_list"] = json!(faults);
-    summary["interrupted"] = json!(interrupted);
-    log.with(|l| {
-        l.line(
-            t_end,
-            "end",
-            json!({ "status": report.status.as_str(), "error": report.error }),
-        );
-        if let Err(e) = l.write_summary(&summary) {
-            eprintln!(
-                "warning: cannot write {}: {e}",
-                dir.join("summary.json").display()
-            );
-        }
-        if let Some(e) = l.error() {
-            eprintln!("warning: the run log lost events: {e}");
-        }
-    });
-    report
+    close(&log, config, report, exec.faults(), signal.as_deref())
 }

@@ -7,7 +7,6 @@ use clap::Parser;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::mpsc;
 use tuck_hw::link::{endpoint_list, LinkOptions};
 use tuck_hw::twin::{Twin, TwinOptions};
 
@@ -85,6 +84,17 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // Before the ready line, so a peer that stops the twin as soon as it is ready finds the handlers in place.
+    // SIGTERM (a service manager's stop) and SIGHUP (a closed terminal) end it as Ctrl-C does: the twin is
+    // dropped, so its nodes leave the network cleanly.
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = match signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: cannot handle SIGINT/SIGTERM/SIGHUP: {e}");
+            return ExitCode::from(2);
+        }
+    };
     let ready = serde_json::json!({
         "ready": true,
         "robot": args.robot,
@@ -94,13 +104,7 @@ fn main() -> ExitCode {
     });
     println!("{ready}");
     let _ = std::io::stdout().flush();
-    let (tx, rx) = mpsc::channel();
-    if let Err(e) = ctrlc::set_handler(move || {
-        let _ = tx.send(());
-    }) {
-        eprintln!("warning: no Ctrl-C handler: {e}");
-    }
-    let _ = rx.recv();
+    let _ = signals.forever().next();
     drop(twin);
     ExitCode::SUCCESS
 }
