@@ -90,7 +90,14 @@ fn run_json_reports_success_failure_and_error_with_exit_codes() {
         assert_eq!(report["log"], dir.to_str().unwrap());
     }
     let bad = common::tree_file("cli_run_bad", &common::single("Nope"));
-    let out = tuck(&["run", bad.to_str().unwrap(), "--json"]);
+    let dir = log_dir("bad_tree");
+    let out = tuck(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let report = last_json_line(&out);
     assert_eq!(report["status"], "error");
@@ -101,15 +108,105 @@ fn run_json_reports_success_failure_and_error_with_exit_codes() {
             .contains(":4:14: unknown node `Nope`"),
         "{report}"
     );
+    assert_closed_with_error(&dir, "unknown node `Nope`");
 
+    let dir = log_dir("bad_backend");
+    let good = common::tree_file("cli_run_backend", &common::single("Wait(seconds: 0.0)"));
     let out = tuck(&[
         "run",
-        bad.to_str().unwrap(),
+        good.to_str().unwrap(),
         "--backend",
         "warp-drive",
+        "--log",
+        dir.to_str().unwrap(),
         "--json",
     ]);
     assert_eq!(out.status.code(), Some(2));
+    assert_closed_with_error(&dir, "unknown backend `warp-drive`");
+}
+
+/// The run log of a run that never started ticking is closed all the same: a start and an end event, and
+/// a summary that says error and why.
+fn assert_closed_with_error(dir: &Path, why: &str) {
+    let ev = events(dir);
+    assert_eq!(ev.first().unwrap()["event"], "start", "{ev:?}");
+    let end = ev.last().unwrap();
+    assert_eq!(end["event"], "end", "{ev:?}");
+    assert_eq!(end["status"], "error", "{end}");
+    assert!(end["error"].as_str().unwrap().contains(why), "{end}");
+    let summary: Json =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "error", "{summary}");
+    assert!(
+        summary["error"].as_str().unwrap().contains(why),
+        "{summary}"
+    );
+}
+
+#[test]
+fn a_node_that_cannot_be_built_leaves_a_closed_log() {
+    // A model whose files are not there: the node fails when the tree is built, before the first tick.
+    let path = common::tree_file(
+        "cli_unbuildable",
+        &common::single(
+            r#"DetectPose(model: "pose.dwpose", detector: "/nope/yolox_l.onnx", pose: "/nope/dw-ll_ucoco_384.onnx", rgb: "{rgb}", keypoints: "{kp}")"#,
+        ),
+    );
+    let dir = log_dir("unbuildable");
+    let out = tuck(&[
+        "run",
+        path.to_str().unwrap(),
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(last_json_line(&out)["status"], "error");
+    assert_closed_with_error(&dir, "DetectPose");
+}
+
+#[test]
+fn a_used_log_folder_is_refused_and_the_first_run_is_left_alone() {
+    let path = common::tree_file("cli_reused_log", &common::single("Wait(seconds: 0.0)"));
+    let dir = log_dir("reused");
+    let run = || {
+        tuck(&[
+            "run",
+            path.to_str().unwrap(),
+            "--log",
+            dir.to_str().unwrap(),
+            "--json",
+        ])
+    };
+    assert_eq!(run().status.code(), Some(0));
+    let first = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let out = run();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains(&format!("the log folder {} is not empty", dir.display())),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("events.jsonl")).unwrap(),
+        first,
+        "the first run's log is untouched"
+    );
+    // An empty folder is as good as a new one.
+    let empty = log_dir("reused_empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = tuck(&[
+        "run",
+        path.to_str().unwrap(),
+        "--log",
+        empty.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
 }
 
 #[test]
@@ -350,6 +447,8 @@ fn a_run_on_the_simulator_reports_the_score_face_and_coverage() {
         "sim",
         "--scenario",
         "no_such_scenario",
+        "--log",
+        log_dir("sim_no_such_scenario").to_str().unwrap(),
         "--json",
     ]);
     assert_eq!(out.status.code(), Some(2));
