@@ -48,6 +48,8 @@ pub struct EvalArgs {
 struct Strategy {
     name: String,
     tree: PathBuf,
+    /// Its episodes' log folders go under `runs/<folder>/`.
+    folder: String,
 }
 
 #[derive(Clone)]
@@ -58,37 +60,156 @@ struct Episode {
     summary: Json,
 }
 
-fn strategies(args: &EvalArgs) -> Result<Vec<Strategy>, String> {
+impl Episode {
+    fn errored(&self) -> bool {
+        self.summary["status"] == "error"
+    }
+}
+
+/// The per-planner copies of the trees, removed when the evaluation ends (or fails before it starts).
+struct Copies(Vec<PathBuf>);
+
+impl Drop for Copies {
+    fn drop(&mut self) {
+        for path in &self.0 {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
+/// One label per tree: its file stem, unless another tree given shares it (a copy of a tree in another
+/// folder, whose main tree has the same name too) — then the path as given, and `#2`, `#3`, … after a path
+/// given twice. Without this, two files' episodes would merge into one strategy.
+fn tree_labels(trees: &[PathBuf]) -> Vec<String> {
+    let stem = |t: &PathBuf| {
+        t.file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "tree".into())
+    };
+    let stems: Vec<String> = trees.iter().map(stem).collect();
+    let mut labels: Vec<String> = trees
+        .iter()
+        .zip(&stems)
+        .map(|(t, s)| {
+            if stems.iter().filter(|o| *o == s).count() > 1 {
+                t.display().to_string()
+            } else {
+                s.clone()
+            }
+        })
+        .collect();
+    unique(&mut labels);
+    labels
+}
+
+/// Appends `#2`, `#3`, … to the second and later of equal strings.
+fn unique(names: &mut [String]) {
+    for i in 1..names.len() {
+        let mut n = 2;
+        let base = names[i].clone();
+        while names[..i].contains(&names[i]) {
+            names[i] = format!("{base}#{n}");
+            n += 1;
+        }
+    }
+}
+
+/// A strategy's name as a folder name: letters, digits, `_`, `.` and `-`; anything else becomes `-`.
+fn folder_name(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "_.-".contains(c) {
+                c
+            } else {
+                '-'
+            }
+        })
+        .collect::<String>()
+        .trim_start_matches(['-', '.'])
+        .to_string()
+}
+
+fn strategies(args: &EvalArgs, copies: &mut Copies) -> Result<Vec<Strategy>, String> {
     let trees = if args.trees.is_empty() {
         vec![PathBuf::from("trees/recover.ron")]
     } else {
         args.trees.clone()
     };
+    let labels = tree_labels(&trees);
     let mut out = Vec::new();
-    for tree in trees {
-        let stem = tree
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_else(|| "tree".into());
+    for (tree, label) in trees.into_iter().zip(labels) {
         if args.planners.is_empty() {
-            out.push(Strategy { name: stem, tree });
+            out.push(Strategy {
+                name: label,
+                tree,
+                folder: String::new(),
+            });
             continue;
         }
         let text =
             std::fs::read_to_string(&tree).map_err(|e| format!("{}: {e}", tree.display()))?;
+        if !text.contains("planner: \"") {
+            return Err(format!(
+                "{}: --planner replaces the tree's `planner: \"…\"`, and it names none",
+                tree.display()
+            ));
+        }
+        let stem = tree
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "tree".into());
         for p in &args.planners {
             // Written next to the original so relative plugin paths keep working.
             let dir = tree.parent().unwrap_or(Path::new("."));
             let path = dir.join(format!(".eval-{stem}-{p}.ron"));
+            copies.0.push(path.clone());
             std::fs::write(&path, tuck_runtime::tree::with_planner(&text, p))
                 .map_err(|e| format!("{}: {e}", path.display()))?;
             out.push(Strategy {
-                name: format!("{stem}/{p}"),
+                name: format!("{label}/{p}"),
                 tree: path,
+                folder: String::new(),
             });
         }
     }
+    let mut folders: Vec<String> = out.iter().map(|s| folder_name(&s.name)).collect();
+    unique(&mut folders);
+    for (s, f) in out.iter_mut().zip(folders) {
+        s.folder = f;
+    }
     Ok(out)
+}
+
+/// Everything that would make an episode meaningless, checked before any runs: the seeds, the scenarios,
+/// the planners (against the registry) and every strategy's tree (it must load).
+fn check(args: &EvalArgs, scenarios: &[String], strategies: &[Strategy]) -> Result<(), String> {
+    if args.seeds == 0 {
+        return Err("--seeds 0 runs nothing; give 1 or more".into());
+    }
+    if args.first_seed.checked_add(args.seeds).is_none() {
+        return Err(format!(
+            "--first-seed {} + --seeds {} overflows",
+            args.first_seed, args.seeds
+        ));
+    }
+    for sc in scenarios {
+        tuck_sim::scenario::load(sc).map_err(|e| format!("--scenarios: {e}"))?;
+    }
+    let registry = Registry::with_builtins();
+    for p in &args.planners {
+        if !registry.planners.contains_key(p) {
+            let known: Vec<&str> = registry.planners.keys().map(String::as_str).collect();
+            return Err(format!(
+                "unknown planner `{p}`; available: {}",
+                known.join(", ")
+            ));
+        }
+    }
+    for st in strategies {
+        tuck_runtime::tree::load(&st.tree, &mut Registry::with_builtins())
+            .map_err(|e| format!("strategy {}: {e}", st.name))?;
+    }
+    Ok(())
 }
 
 /// Every planning time the run log holds (one per `PlanSpreading` call), seconds.
@@ -416,8 +537,11 @@ fn plot_strategies(path: &Path, bars: &[(String, f64)]) -> Result<(), String> {
     draw_strategies(bars).canvas.write_png(path)
 }
 
-pub fn run(args: EvalArgs) -> Result<(), String> {
-    let strategies = strategies(&args)?;
+/// Runs the evaluation; the exit code is 0, or 2 when any episode ended in error (the results are written
+/// all the same, the errors counted in them). Bad arguments are an `Err` before any episode runs.
+pub fn run(args: EvalArgs) -> Result<u8, String> {
+    let mut copies = Copies(Vec::new());
+    let strategies = strategies(&args, &mut copies)?;
     let scenarios: Vec<String> = if args.scenarios == "all" {
         tuck_sim::scenario::names()
             .into_iter()
@@ -429,10 +553,11 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
             .map(|s| s.trim().to_string())
             .collect()
     };
+    check(&args, &scenarios, &strategies)?;
     let mut jobs = Vec::new();
     for st in &strategies {
         for sc in &scenarios {
-            for seed in args.first_seed..args.first_seed.saturating_add(args.seeds.max(1)) {
+            for seed in args.first_seed..args.first_seed + args.seeds {
                 jobs.push((st.clone(), sc.clone(), seed));
             }
         }
@@ -461,12 +586,15 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
                 c.seed = *seed;
                 c.backend_settings = settings.clone();
                 c.tick_period = std::time::Duration::ZERO;
-                c.log_dir = Some(
-                    args.out
-                        .join("runs")
-                        .join(st.name.replace('/', "-"))
-                        .join(format!("{sc}-{seed}")),
-                );
+                let log = args
+                    .out
+                    .join("runs")
+                    .join(&st.folder)
+                    .join(format!("{}-{seed}", folder_name(sc)));
+                // This evaluation's own folder from an earlier one: a run log is never appended to, and
+                // the plan times are read back from it.
+                let _ = std::fs::remove_dir_all(&log);
+                c.log_dir = Some(log);
                 let report = run_episode(&c, Registry::with_builtins(), &stop);
                 results.lock().expect("results").push(Episode {
                     strategy: st.name.clone(),
@@ -489,11 +617,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     episodes.sort_by(|a, b| {
         (&a.strategy, &a.scenario, a.seed).cmp(&(&b.strategy, &b.scenario, b.seed))
     });
-    for st in &strategies {
-        if !args.planners.is_empty() {
-            let _ = std::fs::remove_file(&st.tree);
-        }
-    }
+    drop(copies);
     // results.csv
     let mut csv = String::from(
         "strategy,scenario,seed,status,score,face_covered,actions,interferences_initial,interferences_final,wall_s,error\n",
@@ -534,7 +658,7 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
     write("results.csv", &csv)?;
     // results.md: scenario × strategy.
     let mut md = String::from(
-        "| scenario | strategy | episodes | success | mean score | mean actions | plan s | face violations |\n|---|---|---|---|---|---|---|---|\n",
+        "| scenario | strategy | episodes | errors | success | mean score | mean actions | plan s | face violations |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for sc in &scenarios {
         for st in &strategies {
@@ -544,9 +668,10 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
                 .collect();
             let n = rows.len();
             let ok = rows.iter().filter(|e| success(&e.summary)).count();
+            let errors = rows.iter().filter(|e| e.errored()).count();
             let _ = writeln!(
                 md,
-                "| {sc} | {} | {n} | {ok}/{n} | {:.1} | {:.1} | {:.3} | {} |",
+                "| {sc} | {} | {n} | {errors} | {ok}/{n} | {:.1} | {:.1} | {:.3} | {} |",
                 st.name,
                 mean(
                     &rows
@@ -596,6 +721,29 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
                 100.0 * lo,
                 100.0 * hi,
                 r.per_limb()
+            );
+        }
+    }
+    let errored: Vec<&Episode> = episodes.iter().filter(|e| e.errored()).collect();
+    if !errored.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n**{} of {} episodes ended in error** (their scores are not results):\n\n| strategy | scenario | seed | error |\n|---|---|---|---|",
+            errored.len(),
+            episodes.len()
+        );
+        for e in &errored {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} |",
+                e.strategy,
+                e.scenario,
+                e.seed,
+                e.summary["error"]
+                    .as_str()
+                    .unwrap_or("")
+                    .replace('|', "\\|")
+                    .replace('\n', " ")
             );
         }
     }
@@ -658,6 +806,10 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         "face_violations": episodes.iter().filter(|e| e.summary["face_covered"] == true).count(),
         "mean_actions": mean(&episodes.iter().map(|e| number(&e.summary["actions"])).collect::<Vec<_>>()),
         "mean_plan_s": mean(&episodes.iter().flat_map(|e| plan_times(&e.summary["log"])).collect::<Vec<_>>()),
+        "errors": errored.len(),
+        "error_episodes": errored.iter().map(|e| json!({
+            "strategy": e.strategy, "scenario": e.scenario, "seed": e.seed, "error": e.summary["error"],
+        })).collect::<Vec<_>>(),
         "strategies": strategies.iter().map(|s| s.name.clone()).collect::<Vec<_>>(),
         "out": args.out,
     });
@@ -665,7 +817,19 @@ pub fn run(args: EvalArgs) -> Result<(), String> {
         eprint!("{md}");
     }
     println!("{summary}");
-    Ok(())
+    if errored.is_empty() {
+        Ok(0)
+    } else {
+        eprintln!(
+            "error: {} of {n} episodes ended in error; results.md lists them (first: {} {} seed {}: {})",
+            errored.len(),
+            errored[0].strategy,
+            errored[0].scenario,
+            errored[0].seed,
+            errored[0].summary["error"].as_str().unwrap_or("")
+        );
+        Ok(2)
+    }
 }
 
 #[cfg(test)]
@@ -836,6 +1000,26 @@ mod tests {
         let r = resolution(&rows);
         assert_eq!((r.episodes, r.freed, r.limbs), (2, 1, 3));
         assert!((r.per_limb() - 5.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn trees_are_labelled_by_stem_unless_stems_clash_then_by_path() {
+        let labels = tree_labels(&[
+            PathBuf::from("trees/recover.ron"),
+            PathBuf::from("trees/resolve_high_lift.ron"),
+            PathBuf::from("mine/resolve_high_lift.ron"),
+            PathBuf::from("mine/resolve_high_lift.ron"),
+        ]);
+        assert_eq!(
+            labels,
+            [
+                "recover",
+                "trees/resolve_high_lift.ron",
+                "mine/resolve_high_lift.ron",
+                "mine/resolve_high_lift.ron#2"
+            ]
+        );
+        assert_eq!(folder_name("/tmp/a b/x.ron/ga"), "tmp-a-b-x.ron-ga");
     }
 
     #[test]

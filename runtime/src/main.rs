@@ -190,7 +190,7 @@ fn main() -> ExitCode {
             }
         },
         Command::Eval(args) => match eval_cli::run(args) {
-            Ok(()) => 0,
+            Ok(code) => code,
             Err(e) => {
                 eprintln!("error: {e}");
                 2

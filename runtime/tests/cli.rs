@@ -647,6 +647,132 @@ fn eval_passes_backend_settings_to_every_episode_and_names_a_bad_one() {
         "{csv}\n{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    // The errored episode is counted as an error, in the JSON, the table and the exit code.
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("error: 1 of 1 episodes ended in error"),
+        "{stderr}"
+    );
+    let j = last_json_line(&run);
+    assert_eq!(j["errors"], 1, "{j}");
+    assert_eq!(j["error_episodes"][0]["scenario"], "none", "{j}");
+    assert!(
+        j["error_episodes"][0]["error"]
+            .as_str()
+            .unwrap()
+            .contains("over_face:METRES"),
+        "{j}"
+    );
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.contains("| none | resolve | 1 | 1 | 0/1 |"), "{md}");
+    assert!(md.contains("**1 of 1 episodes ended in error**"), "{md}");
+}
+
+#[test]
+fn eval_refuses_bad_arguments_before_any_episode_runs() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval_bad_args");
+    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron");
+    let recover = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/recover.ron");
+    for (args, why) in [
+        (vec!["--tree", "/nope/missing.ron"], "/nope/missing.ron"),
+        (
+            vec!["--tree", tree, "--scenarios", "none,no_such_scenario"],
+            "unknown scenario `no_such_scenario`",
+        ),
+        (
+            vec!["--tree", recover, "--planner", "nosuch"],
+            "unknown planner `nosuch`; available: ",
+        ),
+        (
+            vec!["--tree", tree, "--planner", "ga"],
+            "--planner replaces the tree's `planner:",
+        ),
+        (
+            vec!["--tree", tree, "--seeds", "0"],
+            "--seeds 0 runs nothing",
+        ),
+    ] {
+        let _ = std::fs::remove_dir_all(&out);
+        let mut all = vec!["eval", "--out", out.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        if !args.contains(&"--scenarios") {
+            all.extend(["--scenarios", "none"]);
+        }
+        let run = tuck(&all);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(why), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?}: an episode ran: {stderr}");
+    }
+    // No per-planner copy of a tree is left behind by a refusal.
+    let trees = Path::new(recover).parent().unwrap();
+    let left: Vec<_> = std::fs::read_dir(trees)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("-nosuch"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn eval_keeps_two_files_with_the_same_name_apart() {
+    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval_same_name");
+    let _ = std::fs::remove_dir_all(&root);
+    // The same file name and the same main tree, in two folders: a copy being tried beside the original.
+    let mut trees = Vec::new();
+    for (folder, tree) in [
+        ("a", "Wait(seconds: 0.0)"),
+        ("b", "Compare(a: 1, op: \">\", b: 2)"),
+    ] {
+        let dir = root.join(folder);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("same.ron");
+        std::fs::write(&path, common::single(tree)).unwrap();
+        trees.push(path);
+    }
+    let out = root.join("out");
+    let run = tuck(&[
+        "eval",
+        "--tree",
+        trees[0].to_str().unwrap(),
+        "--tree",
+        trees[1].to_str().unwrap(),
+        "--scenarios",
+        "none",
+        "--seeds",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let j = last_json_line(&run);
+    let names: Vec<&str> = j["strategies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [trees[0].to_str().unwrap(), trees[1].to_str().unwrap()],
+        "{j}"
+    );
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    for (tree, status) in trees.iter().zip(["success", "failure"]) {
+        assert!(
+            csv.contains(&format!("{},none,0,{status},", tree.display())),
+            "{csv}"
+        );
+    }
+    // One log folder per strategy.
+    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 2);
 }
 
 #[test]
