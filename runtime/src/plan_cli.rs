@@ -7,7 +7,8 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use tuck_api::{Backend, BackendOptions, Value};
-use tuck_runtime::run::{run_episode, RunConfig, RunStatus};
+use tuck_runtime::plugin_loader::load_plugin;
+use tuck_runtime::run::{check_log_dir_unused, run_episode, RunConfig, RunStatus};
 use tuck_runtime::runlog::numbers_written;
 use tuck_runtime::Registry;
 
@@ -82,6 +83,31 @@ pub fn run(args: PlanArgs) -> Result<u8, String> {
     if !(1..=3).contains(&args.steps) {
         return Err(format!("--steps {} must be 1, 2 or 3", args.steps));
     }
+    if let Some(dir) = &args.log {
+        check_log_dir_unused(dir)?;
+    }
+    // The planner and the model by name, with the plugins loaded, before the simulator is even made: an
+    // unknown name is a mistake in the command, not a plan that failed (PlanSpreading would answer Failure).
+    let mut registry = Registry::with_builtins();
+    for plugin in &args.plugins {
+        load_plugin(&mut registry, plugin).map_err(|e| e.to_string())?;
+    }
+    if !registry.planners.contains_key(&args.planner) {
+        let known: Vec<&str> = registry.planners.keys().map(String::as_str).collect();
+        return Err(format!(
+            "unknown planner `{}`; available: {}",
+            args.planner,
+            known.join(", ")
+        ));
+    }
+    if args.model != "backend" && !registry.models.contains_key(&args.model) {
+        let known: Vec<&str> = registry.models.keys().map(String::as_str).collect();
+        return Err(format!(
+            "unknown forward model `{}`; available: backend, {}",
+            args.model,
+            known.join(", ")
+        ));
+    }
     let settings = BTreeMap::from([("interferences".to_string(), "resolved".to_string())]);
     let mut before = tuck_sim::SimBackend::new(&BackendOptions {
         scenario: Some(args.scenario.clone()),
@@ -101,11 +127,12 @@ pub fn run(args: PlanArgs) -> Result<u8, String> {
     config.backend = Some("sim".into());
     config.scenario = Some(args.scenario.clone());
     config.seed = args.seed;
-    config.plugins = args.plugins.clone();
+    // Already in `registry` (loading them again would register their names twice).
+    config.plugins = Vec::new();
     config.log_dir = args.log.clone();
     config.tick_period = std::time::Duration::ZERO;
     config.backend_settings = settings;
-    let report = run_episode(&config, Registry::with_builtins(), &AtomicBool::new(false));
+    let report = run_episode(&config, registry, &AtomicBool::new(false));
     let summary = report.to_json();
     let log = report.log.clone();
     let last = |key| {

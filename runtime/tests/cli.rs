@@ -833,3 +833,24 @@ fn replay_renders_a_run_log_into_frames() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nowhere/run"));
 }
+
+#[test]
+fn plan_with_an_unknown_planner_or_model_is_an_error_naming_it() {
+    for (args, why) in [
+        (
+            ["--planner", "nosuch"],
+            "unknown planner `nosuch`; available: cem, ga,",
+        ),
+        (
+            ["--model", "emd.nosuch"],
+            "unknown forward model `emd.nosuch`; available: backend, emd.cautious, emd.depth",
+        ),
+    ] {
+        let mut all = vec!["plan", "--scenario", "right_foot", "--json"];
+        all.extend(args);
+        let out = tuck(&all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(why), "{args:?}: {stderr}");
+    }
+}
