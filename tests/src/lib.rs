@@ -9,8 +9,8 @@ use tuck_runtime::Registry;
 /// Manipulations the tree can spend at most: 6 resolutions of 2, then 3 spreading actions.
 pub const ACTION_BUDGET: i64 = 6 * 2 + 3;
 
-/// The episode's summary (its run log under `logs`); `None` when ONNX Runtime is missing (the test says so and passes, as every model
-/// test does; CI fetches it).
+/// The episode's summary (its run log under `logs`); `None` when ONNX Runtime is missing (the test says so and
+/// passes, as every model test does), except under CI, where that panics as a broken library always does.
 pub fn recover(scenario: &str, seed: u64, logs: &std::path::Path) -> Option<serde_json::Value> {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     run(&root.join("trees/recover.ron"), scenario, seed, &[], logs)
@@ -64,7 +64,10 @@ fn run(
     settings: &[(&str, &str)],
     logs: &std::path::Path,
 ) -> Option<serde_json::Value> {
-    if !tuck_onnx::runtime_or_skip(&format!("recover {scenario}")).ok()? {
+    // A library that is there but broken fails the test (as does a missing one under CI): only a machine
+    // that never fetched ONNX Runtime skips.
+    let test = format!("recover {scenario}");
+    if !tuck_onnx::runtime_or_skip(&test).unwrap_or_else(|e| panic!("{test}: {e}")) {
         return None;
     }
     let mut c = RunConfig::new(tree);

@@ -554,12 +554,21 @@ impl Model {
 
 /// For model plugins' tests: `Ok(true)` when ONNX Runtime is usable; `Ok(false)` when the library is simply
 /// absent, after printing why the calling test is skipped (so `cargo test` passes on a machine that never
-/// fetched it; CI proves presence separately); `Err` when a library is there but fails to load.
+/// fetched it); `Err` when a library is there but fails to load.
+///
+/// Under CI (the `CI` environment variable set, to anything but empty, `0` or `false`, as CI services set
+/// it) nothing is skipped: an absent library panics with the reason, so a CI run cannot pass with the model
+/// tests skipped.
 pub fn runtime_or_skip(test: &str) -> Result<bool, OnnxError> {
     use std::io::Write;
     match environment() {
         Ok(_) => Ok(true),
         Err(e @ OnnxError::RuntimeMissing { .. }) => {
+            let ci =
+                std::env::var_os("CI").is_some_and(|v| !v.is_empty() && v != "0" && v != "false");
+            if ci {
+                panic!("{test}: CI is set, so a missing ONNX Runtime fails the test instead of skipping it: {e}");
+            }
             // Straight to stderr, bypassing the test harness's capture, so the note shows in a normal run.
             let _ = writeln!(std::io::stderr(), "note: skipping {test}: {e}");
             Ok(false)
