@@ -171,9 +171,11 @@ fn a_frozen_twin_is_a_timeout_not_a_hang() {
     );
     let wall = started.elapsed();
     twin.signal(libc::SIGKILL);
-    // The Execute node fails with the timeout (a fault, not a dead link: the tree may retry or give up).
-    assert_eq!(report.status, RunStatus::Failure, "{report:?}");
-    let summary = assert_log_intact(&dir, "failure");
+    // A robot that stopped answering is as dead as a dropped link: the run stops as an error (exit 2), not a
+    // failure of the task.
+    assert_eq!(report.status, RunStatus::Error, "{report:?}");
+    assert_eq!(report.status.exit_code(), 2);
+    let summary = assert_log_intact(&dir, "error");
     let f = faults(&summary);
     // Frozen before or after the arm accepted: either timeout, never a hang.
     assert!(

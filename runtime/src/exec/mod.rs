@@ -72,7 +72,7 @@ pub enum Outcome {
     Running,
     Success,
     Failure,
-    /// The run stopped without a verdict: an abort, a dead link, Ctrl-C, a spent tick budget.
+    /// The run stopped without a verdict: an abort, a dead link or silent robot, a signal, a spent tick budget.
     Error(String),
 }
 
@@ -322,8 +322,13 @@ impl<'r> Executor<'r> {
             Err(error) => {
                 let path = self.slots[id].path.clone();
                 self.record_fault(&path, &error.to_string());
-                let link_down = matches!(error, NodeError::Backend(BackendError::LinkDown(_)));
-                if self.policy == ErrorPolicy::AbortTree || link_down {
+                // A dead link, or a robot that stopped answering within its timeout (a frozen process keeps
+                // its link up): nothing the tree tries next can work, so the run stops as an error.
+                let backend_dead = matches!(
+                    error,
+                    NodeError::Backend(BackendError::LinkDown(_) | BackendError::Timeout(_))
+                );
+                if self.policy == ErrorPolicy::AbortTree || backend_dead {
                     self.abort = Some(format!("{path}: {error}"));
                 }
                 Status::Failure
