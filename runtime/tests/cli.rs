@@ -90,7 +90,14 @@ fn run_json_reports_success_failure_and_error_with_exit_codes() {
         assert_eq!(report["log"], dir.to_str().unwrap());
     }
     let bad = common::tree_file("cli_run_bad", &common::single("Nope"));
-    let out = tuck(&["run", bad.to_str().unwrap(), "--json"]);
+    let dir = log_dir("bad_tree");
+    let out = tuck(&[
+        "run",
+        bad.to_str().unwrap(),
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     let report = last_json_line(&out);
     assert_eq!(report["status"], "error");
@@ -101,15 +108,105 @@ fn run_json_reports_success_failure_and_error_with_exit_codes() {
             .contains(":4:14: unknown node `Nope`"),
         "{report}"
     );
+    assert_closed_with_error(&dir, "unknown node `Nope`");
 
+    let dir = log_dir("bad_backend");
+    let good = common::tree_file("cli_run_backend", &common::single("Wait(seconds: 0.0)"));
     let out = tuck(&[
         "run",
-        bad.to_str().unwrap(),
+        good.to_str().unwrap(),
         "--backend",
         "warp-drive",
+        "--log",
+        dir.to_str().unwrap(),
         "--json",
     ]);
     assert_eq!(out.status.code(), Some(2));
+    assert_closed_with_error(&dir, "unknown backend `warp-drive`");
+}
+
+/// The run log of a run that never started ticking is closed all the same: a start and an end event, and
+/// a summary that says error and why.
+fn assert_closed_with_error(dir: &Path, why: &str) {
+    let ev = events(dir);
+    assert_eq!(ev.first().unwrap()["event"], "start", "{ev:?}");
+    let end = ev.last().unwrap();
+    assert_eq!(end["event"], "end", "{ev:?}");
+    assert_eq!(end["status"], "error", "{end}");
+    assert!(end["error"].as_str().unwrap().contains(why), "{end}");
+    let summary: Json =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "error", "{summary}");
+    assert!(
+        summary["error"].as_str().unwrap().contains(why),
+        "{summary}"
+    );
+}
+
+#[test]
+fn a_node_that_cannot_be_built_leaves_a_closed_log() {
+    // A model whose files are not there: the node fails when the tree is built, before the first tick.
+    let path = common::tree_file(
+        "cli_unbuildable",
+        &common::single(
+            r#"DetectPose(model: "pose.dwpose", detector: "/nope/yolox_l.onnx", pose: "/nope/dw-ll_ucoco_384.onnx", rgb: "{rgb}", keypoints: "{kp}")"#,
+        ),
+    );
+    let dir = log_dir("unbuildable");
+    let out = tuck(&[
+        "run",
+        path.to_str().unwrap(),
+        "--log",
+        dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(last_json_line(&out)["status"], "error");
+    assert_closed_with_error(&dir, "DetectPose");
+}
+
+#[test]
+fn a_used_log_folder_is_refused_and_the_first_run_is_left_alone() {
+    let path = common::tree_file("cli_reused_log", &common::single("Wait(seconds: 0.0)"));
+    let dir = log_dir("reused");
+    let run = || {
+        tuck(&[
+            "run",
+            path.to_str().unwrap(),
+            "--log",
+            dir.to_str().unwrap(),
+            "--json",
+        ])
+    };
+    assert_eq!(run().status.code(), Some(0));
+    let first = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let out = run();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains(&format!("the log folder {} is not empty", dir.display())),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("events.jsonl")).unwrap(),
+        first,
+        "the first run's log is untouched"
+    );
+    // An empty folder is as good as a new one.
+    let empty = log_dir("reused_empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = tuck(&[
+        "run",
+        path.to_str().unwrap(),
+        "--log",
+        empty.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0));
 }
 
 #[test]
@@ -350,6 +447,8 @@ fn a_run_on_the_simulator_reports_the_score_face_and_coverage() {
         "sim",
         "--scenario",
         "no_such_scenario",
+        "--log",
+        log_dir("sim_no_such_scenario").to_str().unwrap(),
         "--json",
     ]);
     assert_eq!(out.status.code(), Some(2));
@@ -548,6 +647,132 @@ fn eval_passes_backend_settings_to_every_episode_and_names_a_bad_one() {
         "{csv}\n{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    // The errored episode is counted as an error, in the JSON, the table and the exit code.
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("error: 1 of 1 episodes ended in error"),
+        "{stderr}"
+    );
+    let j = last_json_line(&run);
+    assert_eq!(j["errors"], 1, "{j}");
+    assert_eq!(j["error_episodes"][0]["scenario"], "none", "{j}");
+    assert!(
+        j["error_episodes"][0]["error"]
+            .as_str()
+            .unwrap()
+            .contains("over_face:METRES"),
+        "{j}"
+    );
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.contains("| none | resolve | 1 | 1 | 0/1 |"), "{md}");
+    assert!(md.contains("**1 of 1 episodes ended in error**"), "{md}");
+}
+
+#[test]
+fn eval_refuses_bad_arguments_before_any_episode_runs() {
+    let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval_bad_args");
+    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron");
+    let recover = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/recover.ron");
+    for (args, why) in [
+        (vec!["--tree", "/nope/missing.ron"], "/nope/missing.ron"),
+        (
+            vec!["--tree", tree, "--scenarios", "none,no_such_scenario"],
+            "unknown scenario `no_such_scenario`",
+        ),
+        (
+            vec!["--tree", recover, "--planner", "nosuch"],
+            "unknown planner `nosuch`; available: ",
+        ),
+        (
+            vec!["--tree", tree, "--planner", "ga"],
+            "--planner replaces the tree's `planner:",
+        ),
+        (
+            vec!["--tree", tree, "--seeds", "0"],
+            "--seeds 0 runs nothing",
+        ),
+    ] {
+        let _ = std::fs::remove_dir_all(&out);
+        let mut all = vec!["eval", "--out", out.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        if !args.contains(&"--scenarios") {
+            all.extend(["--scenarios", "none"]);
+        }
+        let run = tuck(&all);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(why), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?}: an episode ran: {stderr}");
+    }
+    // No per-planner copy of a tree is left behind by a refusal.
+    let trees = Path::new(recover).parent().unwrap();
+    let left: Vec<_> = std::fs::read_dir(trees)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains("-nosuch"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn eval_keeps_two_files_with_the_same_name_apart() {
+    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval_same_name");
+    let _ = std::fs::remove_dir_all(&root);
+    // The same file name and the same main tree, in two folders: a copy being tried beside the original.
+    let mut trees = Vec::new();
+    for (folder, tree) in [
+        ("a", "Wait(seconds: 0.0)"),
+        ("b", "Compare(a: 1, op: \">\", b: 2)"),
+    ] {
+        let dir = root.join(folder);
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("same.ron");
+        std::fs::write(&path, common::single(tree)).unwrap();
+        trees.push(path);
+    }
+    let out = root.join("out");
+    let run = tuck(&[
+        "eval",
+        "--tree",
+        trees[0].to_str().unwrap(),
+        "--tree",
+        trees[1].to_str().unwrap(),
+        "--scenarios",
+        "none",
+        "--seeds",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let j = last_json_line(&run);
+    let names: Vec<&str> = j["strategies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [trees[0].to_str().unwrap(), trees[1].to_str().unwrap()],
+        "{j}"
+    );
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    for (tree, status) in trees.iter().zip(["success", "failure"]) {
+        assert!(
+            csv.contains(&format!("{},none,0,{status},", tree.display())),
+            "{csv}"
+        );
+    }
+    // One log folder per strategy.
+    assert_eq!(std::fs::read_dir(out.join("runs")).unwrap().count(), 2);
 }
 
 #[test]
@@ -607,4 +832,25 @@ fn replay_renders_a_run_log_into_frames() {
     let missing = tuck(&["replay", "/nowhere/run"]);
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nowhere/run"));
+}
+
+#[test]
+fn plan_with_an_unknown_planner_or_model_is_an_error_naming_it() {
+    for (args, why) in [
+        (
+            ["--planner", "nosuch"],
+            "unknown planner `nosuch`; available: cem, ga,",
+        ),
+        (
+            ["--model", "emd.nosuch"],
+            "unknown forward model `emd.nosuch`; available: backend, emd.cautious, emd.depth",
+        ),
+    ] {
+        let mut all = vec!["plan", "--scenario", "right_foot", "--json"];
+        all.extend(args);
+        let out = tuck(&all);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(why), "{args:?}: {stderr}");
+    }
 }
