@@ -311,8 +311,14 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
             "scenario": config.scenario,
             "seed": config.seed,
             "plugins": registry.loaded.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "warnings": prepared.as_ref().ok().map(|(t, _)| t.warnings.clone()),
         }))
     });
+    if let Ok((tree, _)) = &prepared {
+        for w in &tree.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     let (tree, backend) = match prepared {
         Ok(p) => p,
         Err(e) => return close(&log, config, error_report(started, Some(dir), e), &[], None),
