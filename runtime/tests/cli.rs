@@ -149,7 +149,7 @@ fn a_node_that_cannot_be_built_leaves_a_closed_log() {
     let path = common::tree_file(
         "cli_unbuildable",
         &common::single(
-            r#"DetectPose(model: "pose.dwpose", detector: "/nope/yolox_l.onnx", pose: "/nope/dw-ll_ucoco_384.onnx", rgb: "{rgb}", keypoints: "{kp}")"#,
+            r#"Sequence([Observe(rgb: "{rgb}"), DetectPose(model: "pose.dwpose", detector: "/nope/yolox_l.onnx", pose: "/nope/dw-ll_ucoco_384.onnx", rgb: "{rgb}", keypoints: "{kp}")])"#,
         ),
     );
     let dir = log_dir("unbuildable");

@@ -103,7 +103,7 @@ fn an_included_tree_runs_with_the_including_files_blackboard() {
         r#"(
     main: "copy",
     trees: { "copy": Echo(input: "{from}", output: "{to}") },
-    blackboard: { "seed": 1, "kept": "lib" },
+    blackboard: { "seed": 1, "kept": "lib", "from": 0 },
     on_error: "abort_tree",
 )"#,
     );

@@ -20,10 +20,22 @@ fn a_subtree_sees_only_its_own_keys_and_the_remapped_ones() {
             "child": Sequence([
                 Echo(input: "{x}", output: "{y}"),
                 Echo(input: "{n}", output: "{local}"),
-                Fallback([Echo(input: "{secret}", output: "{leak}"), SetValue(value: "isolated", output: "{leak}")]),
+                // The last child never runs: it only makes `secret` a key of the child's scope, so the tree
+                // loads and the read below finds the child's own (empty) entry, not the caller's.
+                Fallback([Echo(input: "{secret}", output: "{leak}"), SetValue(value: "isolated", output: "{leak}"), SetValue(value: "own", output: "{secret}")]),
             ]),
         },
     )"#;
+    // Without a writer in its own scope, the child's read of the caller's key is refused when it loads.
+    let unwritten = text.replace(r#", SetValue(value: "own", output: "{secret}")"#, "");
+    let path = common::tree_file("subtree_unwritten", &unwritten);
+    let e = tuck_runtime::tree::read_header(&path)
+        .and_then(|raw| tuck_runtime::tree::validate(&raw, &reg))
+        .unwrap_err();
+    assert!(
+        e.message.contains("`{secret}` is read here but no node"),
+        "{e}"
+    );
     let mut run = start(&reg, "subtree", text);
     assert_eq!(run.until_done(10, 0.0), Outcome::Success);
     let bb = run.exec.blackboard();

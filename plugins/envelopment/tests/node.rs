@@ -50,7 +50,8 @@ fn the_segment_node_answers_a_prompt() {
 
 #[test]
 fn segment_sam_with_missing_weights_fails_the_load_naming_the_file() {
-    let tree = r#"Segment(segment: "segment.sam", sam_encoder: "/nowhere/sam_encoder.onnx", sam_decoder: "/nowhere/sam_decoder.onnx", rgb: "{rgb}", positive: "{kp}", mask: "{m}")"#;
+    let tree = r#"Sequence([Observe(rgb: "{rgb}"), DetectPose(rgb: "{rgb}", keypoints: "{kp}"),
+        Segment(segment: "segment.sam", sam_encoder: "/nowhere/sam_encoder.onnx", sam_decoder: "/nowhere/sam_decoder.onnx", rgb: "{rgb}", positive: "{kp}", mask: "{m}")])"#;
     let report = run("sam_missing", "none", tree);
     assert_eq!(report.status, RunStatus::Error);
     let error = report.error.unwrap();

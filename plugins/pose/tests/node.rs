@@ -50,7 +50,7 @@ fn pose_sim_without_ground_truth_is_a_clear_fault() {
 fn pose_dwpose_with_missing_weights_fails_the_load_naming_the_file_and_the_fix() {
     let report = run(
         "dwpose_missing",
-        r#"DetectPose(model: "pose.dwpose", detector: "/nowhere/yolox_l.onnx", pose: "/nowhere/dw.onnx", rgb: "{rgb}", keypoints: "{kp}")"#,
+        r#"Sequence([Observe(rgb: "{rgb}"), DetectPose(model: "pose.dwpose", detector: "/nowhere/yolox_l.onnx", pose: "/nowhere/dw.onnx", rgb: "{rgb}", keypoints: "{kp}")])"#,
     );
     assert_eq!(report.status, RunStatus::Error);
     let error = report.error.unwrap();
