@@ -7,7 +7,7 @@
 
 use crate::link::{endpoint_list, LinkOptions};
 use crate::protocol::{
-    self, ArmMode, ArmState, CameraInfo, EStop, Encoding, ExecuteReply, ExecuteRequest,
+    self, ArmMode, ArmState, CameraInfo, Capture, EStop, Encoding, ExecuteReply, ExecuteRequest,
     ExecuteStatus, FrameHeader, Keys, Report, Truth, TruthRequest,
 };
 use std::collections::BTreeMap;
@@ -80,6 +80,10 @@ pub const SETTINGS: &[(&str, &str)] = &[
         "truth",
         "`auto` (default): ask a twin for ground truth; `off`: never",
     ),
+    (
+        "capture",
+        "`auto` (default): ask a twin for a fresh capture per observation, as the simulator renders one in process; `off`: take the newest streamed frame",
+    ),
 ];
 
 #[derive(Clone, Debug, PartialEq)]
@@ -94,6 +98,7 @@ pub struct ZenohSettings {
     pub action_timeout: Duration,
     pub stop_timeout: Duration,
     pub truth: bool,
+    pub capture: bool,
 }
 
 impl ZenohSettings {
@@ -128,6 +133,11 @@ impl ZenohSettings {
             Some("off") => false,
             Some(v) => return Err(format!("truth = `{v}`: expected auto or off")),
         };
+        let capture = match get("capture") {
+            None | Some("auto") => true,
+            Some("off") => false,
+            Some(v) => return Err(format!("capture = `{v}`: expected auto or off")),
+        };
         let robot = get("robot").unwrap_or("robot").to_string();
         Keys::new(&robot)?;
         Ok(ZenohSettings {
@@ -149,6 +159,7 @@ impl ZenohSettings {
             action_timeout: ms("action_timeout_ms", 120_000)?,
             stop_timeout: ms("stop_timeout_ms", 2000)?,
             truth,
+            capture,
         })
     }
 }
@@ -244,6 +255,8 @@ pub struct ZenohBackend {
     saw_camera: bool,
     /// Set once a twin answered for ground truth: no answer after that is a twin gone, not a real robot.
     truth_answered: bool,
+    /// The same for captures.
+    capture_answered: bool,
 }
 
 fn sample_bytes(sample: &Sample) -> Vec<u8> {
@@ -413,6 +426,7 @@ impl ZenohBackend {
             settled_ns: 0,
             saw_camera: false,
             truth_answered: false,
+            capture_answered: false,
         };
         backend.wait_for_camera()?;
         Ok(backend)
@@ -498,6 +512,39 @@ impl ZenohBackend {
         }
     }
 
+    /// Asks a twin for a fresh capture (see `twin.rs`, "Captures"); returns the first frame-set `seq` that shows
+    /// it, or `None` from a real robot (no twin answers), or when the twin cannot capture now (the arm moving):
+    /// the streamed frames are then served as from a robot.
+    fn capture(&mut self) -> Result<Option<u64>, BackendError> {
+        if !self.settings.capture {
+            return Ok(None);
+        }
+        let replies = self
+            .session
+            .get(self.keys.twin_capture())
+            .consolidation(ConsolidationMode::None)
+            // A twin renders before it answers: at least 2 s, as for ground truth.
+            .timeout(self.settings.frame_timeout.max(Duration::from_secs(2)))
+            .wait()
+            .map_err(|e| BackendError::LinkDown(format!("cannot ask for a capture: {e}")))?;
+        let Ok(reply) = replies.recv() else {
+            if self.capture_answered {
+                return Err(BackendError::LinkDown(format!(
+                    "the twin that answered captures earlier gives none now ({})",
+                    self.keys.twin_capture()
+                )));
+            }
+            return Ok(None);
+        };
+        self.capture_answered = true;
+        let Ok(sample) = reply.result() else {
+            return Ok(None);
+        };
+        let capture: Capture = protocol::decode(&sample_bytes(sample), "capture")
+            .map_err(|e| BackendError::Other(e.to_string()))?;
+        Ok(Some(capture.from_seq))
+    }
+
     fn truth_of(&mut self, seq: u64) -> Result<BTreeMap<String, Value>, BackendError> {
         if !self.settings.truth {
             return Ok(BTreeMap::new());
@@ -578,6 +625,7 @@ impl Backend for ZenohBackend {
     }
 
     fn observe(&mut self) -> Result<Observation, BackendError> {
+        let captured = self.capture()?;
         let deadline = Instant::now() + self.settings.frame_timeout;
         let mut st = self.shared.lock();
         let set = loop {
@@ -590,7 +638,9 @@ impl Backend for ZenohBackend {
                 )));
             }
             if let Some(set) = &st.latest {
-                if set.stamp_ns >= self.settled_ns && set.received.elapsed() <= self.settings.stale
+                if set.stamp_ns >= self.settled_ns
+                    && set.received.elapsed() <= self.settings.stale
+                    && captured.is_none_or(|from| set.seq >= from)
                 {
                     break set.clone();
                 }
@@ -600,6 +650,11 @@ impl Backend for ZenohBackend {
                 let ms = self.settings.frame_timeout.as_millis();
                 return Err(BackendError::Timeout(match &st.latest {
                     None => format!("no complete frame set within {ms} ms"),
+                    Some(l) if captured.is_some_and(|from| l.seq < from) => format!(
+                        "the twin's capture (frame set seq {}) did not arrive within {ms} ms (newest seq {})",
+                        captured.unwrap_or_default(),
+                        l.seq
+                    ),
                     Some(l) if l.stamp_ns < self.settled_ns => format!(
                         "no frame captured after the last manipulation settled within {ms} ms (newest frame seq {} is stamped {} ns, the arm settled at {} ns)",
                         l.seq, l.stamp_ns, self.settled_ns

@@ -75,6 +75,10 @@ impl Keys {
     pub fn twin_report(&self) -> String {
         self.key("twin/report")
     }
+    /// Twin only, queryable: empty in, [`Capture`] out (a fresh capture of the world, for one observation).
+    pub fn twin_capture(&self) -> String {
+        self.key("twin/capture")
+    }
 }
 
 /// How a frame's payload is laid out.
@@ -200,6 +204,14 @@ pub struct Truth {
     pub truth: Option<BTreeMap<String, Value>>,
 }
 
+/// Twin only: the answer to a capture request. The twin's simulator draws fresh sensor noise for every frame it
+/// renders, as the in-process simulator does for every observation; the frame sets with `seq ≥ from_seq` show
+/// this capture, so an observation over the twin sees the frame the same observation in process would.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Capture {
+    pub from_seq: u64,
+}
+
 /// Twin only: the simulator's episode figures.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Report {
@@ -293,6 +305,8 @@ mod tests {
             ]),
         };
         assert_eq!(decode(&encode(&report), "report"), Ok(report));
+        let capture = Capture { from_seq: 12 };
+        assert_eq!(decode(&encode(&capture), "capture"), Ok(capture));
     }
 
     #[test]

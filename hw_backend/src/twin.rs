@@ -8,21 +8,29 @@
 //! true). While the arm moves the camera sends nothing: rendering mid-motion at wall-clock times would make the
 //! simulated sensor noise, and with it perception, depend on timing; this way a run over the twin is as
 //! deterministic as one on the simulator.
+//!
+//! Captures. The simulator seeds each frame's sensor noise with the number of frames rendered before it, and
+//! in process it renders one per observation. So that an episode over the twin is the episode in process, a
+//! frame counts (advances that number) only when an observer claims it on `twin/capture`: the stream's own
+//! renders are drawn as the next capture would be and leave the count alone, and a second capture of an
+//! unchanged world renders afresh, as a second observation in process does.
 
 use crate::link::LinkOptions;
 use crate::protocol::{
-    self, ArmMode, ArmState, CameraInfo, Encoding, ExecuteReply, ExecuteRequest, ExecuteStatus,
+    self, ArmMode, ArmState, CameraInfo, Capture, Encoding, ExecuteReply, ExecuteRequest, ExecuteStatus,
     FrameHeader, Keys, Report, Truth, TruthRequest,
 };
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use tuck_api::{Backend, BackendOptions, Manipulation, Motion, Target, Value};
+use tuck_sim::world::World;
 use tuck_sim::SimBackend;
 use zenoh::bytes::ZBytes;
+use zenoh::pubsub::Publisher;
 use zenoh::qos::CongestionControl;
 use zenoh::query::Query;
 use zenoh::{Session, Wait};
@@ -70,6 +78,8 @@ struct Render {
     height: u32,
     truth: BTreeMap<String, Value>,
     first_seq: Option<u64>,
+    /// The world with this frame counted (see "Captures" above), until an observer claims the frame.
+    uncounted: Option<Box<World>>,
 }
 
 struct WorldState {
@@ -79,10 +89,14 @@ struct WorldState {
     moving: Option<(u64, f32)>,
     render: Option<Render>,
     seq: u64,
+    /// A capture waits for the camera to publish it.
+    publish_now: bool,
 }
 
 struct Shared {
     world: Mutex<WorldState>,
+    /// Wakes the camera early (a capture to publish, or quitting).
+    wake: Condvar,
     epoch: Instant,
     estop: AtomicBool,
     quit: AtomicBool,
@@ -120,16 +134,55 @@ fn render(sim: &mut SimBackend) -> Result<Render, String> {
         },
         truth: obs.ground_truth,
         first_seq: None,
+        uncounted: None,
     })
 }
 
-/// Renders the world as it is now into the frame the camera republishes.
+/// Renders the world as it is now into the frame the camera republishes, without counting the frame: the
+/// world keeps its frame count, and the world with the frame counted waits in the render for a capture.
 fn rerender(w: &mut WorldState) {
+    let before = w.sim.world.clone();
     match render(&mut w.sim) {
-        Ok(r) => w.render = Some(r),
-        Err(e) => eprintln!("tuck-twin: render failed: {e}"),
+        Ok(mut r) => {
+            r.uncounted = Some(Box::new(std::mem::replace(&mut w.sim.world, before)));
+            w.render = Some(r);
+        }
+        Err(e) => {
+            w.sim.world = before;
+            eprintln!("tuck-twin: render failed: {e}");
+        }
     }
     w.dirty = false;
+}
+
+/// One observer's capture: the frame the in-process simulator would render for this observation. Returns the
+/// first frame-set `seq` that shows it.
+fn capture(w: &mut WorldState) -> Result<u64, String> {
+    if w.moving.is_some() {
+        return Err("the arm is moving: the twin captures the world at rest".into());
+    }
+    if w.dirty || w.render.is_none() {
+        rerender(w);
+    }
+    let next_seq = w.seq + 1;
+    let counted = w.render.as_mut().and_then(|r| r.uncounted.take());
+    let from_seq = match counted {
+        // The frame being streamed, unclaimed: it was drawn as this capture, so it becomes it.
+        Some(world) => {
+            w.sim.world = *world;
+            w.render
+                .as_ref()
+                .and_then(|r| r.first_seq)
+                .unwrap_or(next_seq)
+        }
+        // Claimed by an earlier observation: a new frame, with noise of its own.
+        None => {
+            w.render = Some(render(&mut w.sim)?);
+            next_seq
+        }
+    };
+    w.publish_now = true;
+    Ok(from_seq)
 }
 
 impl Twin {
@@ -154,10 +207,12 @@ impl Twin {
             moving: None,
             render: None,
             seq: 0,
+            publish_now: false,
         };
         rerender(&mut world);
         let shared = Arc::new(Shared {
             world: Mutex::new(world),
+            wake: Condvar::new(),
             epoch: Instant::now(),
             estop: AtomicBool::new(false),
             quit: AtomicBool::new(false),
@@ -189,66 +244,13 @@ impl Twin {
             publisher(keys.depth())?,
             publisher(keys.info())?,
         );
-        {
+        // The camera starts streaming last, once every queryable is declared: a peer that sees frames can
+        // also reach the twin's capture and truth.
+        let camera = {
             let shared = shared.clone();
             let period = Duration::from_secs_f64(1.0 / options.fps);
-            threads.push(std::thread::spawn(move || {
-                let mut next = Instant::now();
-                while !shared.quit.load(Ordering::SeqCst) {
-                    let frame = {
-                        let mut w = shared.lock();
-                        if w.moving.is_none() && w.dirty {
-                            rerender(&mut w);
-                        }
-                        if w.moving.is_some() {
-                            None
-                        } else {
-                            w.seq += 1;
-                            let seq = w.seq;
-                            let stamp_ns = shared.now_ns();
-                            w.render.as_mut().map(|r| {
-                                r.first_seq.get_or_insert(seq);
-                                let mut info = r.info.clone();
-                                info.seq = seq;
-                                info.stamp_ns = stamp_ns;
-                                let header = |encoding| FrameHeader {
-                                    seq,
-                                    stamp_ns,
-                                    width: r.width,
-                                    height: r.height,
-                                    encoding,
-                                };
-                                (
-                                    r.rgb.clone(),
-                                    header(Encoding::Rgb8),
-                                    r.depth.clone(),
-                                    header(Encoding::DepthF32Le),
-                                    info,
-                                )
-                            })
-                        }
-                    };
-                    if let Some((rgb, rgb_header, depth, depth_header, info)) = frame {
-                        let _ = info_pub.put(protocol::encode(&info)).wait();
-                        let _ = depth_pub
-                            .put(depth)
-                            .attachment(protocol::encode(&depth_header))
-                            .wait();
-                        let _ = rgb_pub
-                            .put(rgb)
-                            .attachment(protocol::encode(&rgb_header))
-                            .wait();
-                    }
-                    next += period;
-                    let now = Instant::now();
-                    if next > now {
-                        std::thread::sleep(next - now);
-                    } else {
-                        next = now;
-                    }
-                }
-            }));
-        }
+            move || stream(&shared, period, [rgb_pub, depth_pub, info_pub])
+        };
 
         // The arm node.
         if options.arm {
@@ -391,6 +393,32 @@ impl Twin {
                     .map_err(zerr("report"))?,
             ));
         }
+        {
+            let shared = shared.clone();
+            keep.push(Box::new(
+                session
+                    .declare_queryable(keys.twin_capture())
+                    .callback(move |query| {
+                        let shared = shared.clone();
+                        // Rendering takes a while: off zenoh's threads.
+                        std::thread::spawn(move || {
+                            let captured = capture(&mut shared.lock());
+                            shared.wake.notify_all();
+                            let _ = match captured {
+                                Ok(from_seq) => query
+                                    .reply(
+                                        query.key_expr().clone(),
+                                        protocol::encode(&Capture { from_seq }),
+                                    )
+                                    .wait(),
+                                Err(e) => query.reply_err(e).wait(),
+                            };
+                        });
+                    })
+                    .wait()
+                    .map_err(zerr("capture"))?,
+            ));
+        }
         if options.truth {
             let shared = shared.clone();
             keep.push(Box::new(
@@ -429,6 +457,7 @@ impl Twin {
                     .map_err(zerr("truth"))?,
             ));
         }
+        threads.push(std::thread::spawn(camera));
         Ok(Twin {
             session,
             shared,
@@ -462,12 +491,83 @@ impl Twin {
 impl Drop for Twin {
     fn drop(&mut self) {
         self.shared.quit.store(true, Ordering::SeqCst);
+        self.shared.wake.notify_all();
         self._keep.clear();
         for t in self.threads.drain(..) {
             // The arm worker ends when the queryable (and with it the channel's sender) is gone.
             let _ = t.join();
         }
         let _ = self.session.close().wait();
+    }
+}
+
+/// The camera: publishes the current render as a fresh frame set at `period`, and at once when a capture waits.
+/// Silent while the arm moves.
+fn stream(shared: &Shared, period: Duration, [rgb_pub, depth_pub, info_pub]: [Publisher<'_>; 3]) {
+    let mut next = Instant::now();
+    while !shared.quit.load(Ordering::SeqCst) {
+        let frame = {
+            let mut w = shared.lock();
+            w.publish_now = false;
+            if w.moving.is_none() && w.dirty {
+                rerender(&mut w);
+            }
+            if w.moving.is_some() {
+                None
+            } else {
+                w.seq += 1;
+                let seq = w.seq;
+                let stamp_ns = shared.now_ns();
+                w.render.as_mut().map(|r| {
+                    r.first_seq.get_or_insert(seq);
+                    let mut info = r.info.clone();
+                    info.seq = seq;
+                    info.stamp_ns = stamp_ns;
+                    let header = |encoding| FrameHeader {
+                        seq,
+                        stamp_ns,
+                        width: r.width,
+                        height: r.height,
+                        encoding,
+                    };
+                    (
+                        r.rgb.clone(),
+                        header(Encoding::Rgb8),
+                        r.depth.clone(),
+                        header(Encoding::DepthF32Le),
+                        info,
+                    )
+                })
+            }
+        };
+        if let Some((rgb, rgb_header, depth, depth_header, info)) = frame {
+            let _ = info_pub.put(protocol::encode(&info)).wait();
+            let _ = depth_pub
+                .put(depth)
+                .attachment(protocol::encode(&depth_header))
+                .wait();
+            let _ = rgb_pub
+                .put(rgb)
+                .attachment(protocol::encode(&rgb_header))
+                .wait();
+        }
+        next += period;
+        let mut w = shared.lock();
+        loop {
+            let now = Instant::now();
+            if next <= now {
+                next = now;
+                break;
+            }
+            if w.publish_now || shared.quit.load(Ordering::SeqCst) {
+                break;
+            }
+            w = shared
+                .wake
+                .wait_timeout(w, next - now)
+                .unwrap_or_else(|p| p.into_inner())
+                .0;
+        }
     }
 }
 
