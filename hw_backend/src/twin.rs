@@ -17,8 +17,8 @@
 
 use crate::link::LinkOptions;
 use crate::protocol::{
-    self, ArmMode, ArmState, CameraInfo, Capture, Encoding, ExecuteReply, ExecuteRequest, ExecuteStatus,
-    FrameHeader, Keys, Report, Truth, TruthRequest,
+    self, ArmMode, ArmState, CameraInfo, Capture, Encoding, ExecuteReply, ExecuteRequest,
+    ExecuteStatus, FrameHeader, Keys, Report, Truth, TruthRequest,
 };
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};

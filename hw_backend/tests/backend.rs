@@ -106,6 +106,8 @@ fn a_stale_camera_is_an_error_that_says_so() {
             ("stale_ms", "200"),
             ("frame_timeout_ms", "300"),
             ("connect_timeout_ms", "6000"),
+            // A robot's camera: a capture would make the twin publish at once, and nothing would be stale.
+            ("capture", "off"),
         ],
     );
     b.observe().expect("the first frame is fresh");

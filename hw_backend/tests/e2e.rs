@@ -117,6 +117,99 @@ fn the_resolve_tree_over_zenoh_scores_as_on_the_simulator() {
     );
 }
 
+/// The write events of a run log, each as its key and what was written (an inline value, or the bytes of the
+/// file it went to), leaving out the planner's wall time.
+fn writes(log: &std::path::Path) -> Vec<(String, serde_json::Value)> {
+    let events = std::fs::read_to_string(log.join("events.jsonl")).expect("events.jsonl");
+    events
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|e| e["event"] == "write" && e["key"] != "plan_s")
+        .map(|e| {
+            let key = e["key"].as_str().unwrap().to_string();
+            let what = match e["file"].as_str() {
+                Some(file) => serde_json::json!(std::fs::read(log.join(file)).unwrap()),
+                None => e["value"].clone(),
+            };
+            (key, what)
+        })
+        .collect()
+}
+
+/// `trees/recover.ron` (the whole task) in process and over zenoh against `tuck-twin`: the same episode, frame
+/// for frame, plan for plan, score for score. `false` when ONNX Runtime is missing (the test is skipped).
+fn recover_is_the_same_over_zenoh(scenario: &str, seed: u64) -> bool {
+    if !tuck_onnx::runtime_or_skip(&format!("recover over zenoh on {scenario}")).unwrap() {
+        return false;
+    }
+    let dir = tmp(&format!("recover_{scenario}_{seed}"));
+    let tree = repo_tree("recover.ron");
+    let sim = run(
+        &config(&tree, "sim", scenario, seed, &dir.join("sim")),
+        Registry::with_builtins(),
+        &AtomicBool::new(false),
+    );
+    assert_eq!(sim.status, RunStatus::Success, "{:?}", sim.error);
+    let twin = TwinProcess::spawn(&format!("recover-{scenario}"), scenario, seed, &[]);
+    let over = run(
+        &config(&tree, "zenoh", scenario, seed, &dir.join("zenoh")),
+        registry_with_zenoh(twin.settings()),
+        &AtomicBool::new(false),
+    );
+    assert_eq!(over.status, RunStatus::Success, "{:?}", over.error);
+    assert_eq!(over.faults, sim.faults, "{scenario}");
+    let figures = |r: &tuck_runtime::run::RunReport| {
+        let mut f = r.backend_report.clone();
+        // Wall time and the log folder are the run's, not the episode's.
+        f.retain(|k, _| !["wall_s", "log"].contains(&k.as_str()));
+        f
+    };
+    assert_eq!(
+        figures(&over),
+        figures(&sim),
+        "{scenario}: over zenoh (left) vs in process (right)"
+    );
+    assert!(sim.backend_report["actions"].as_i64().unwrap() >= 1);
+    // Every frame, recognition, plan and prediction, in order: where the two part, the first one says how.
+    let (in_process, over_zenoh) = (writes(&dir.join("sim")), writes(&dir.join("zenoh")));
+    for (i, (a, b)) in in_process.iter().zip(&over_zenoh).enumerate() {
+        assert!(
+            a == b,
+            "{scenario}: write #{i} differs: `{}` in process, `{}` over zenoh{}",
+            a.0,
+            b.0,
+            if a.1.is_array() {
+                String::new()
+            } else {
+                format!(" ({} against {})", a.1, b.1)
+            }
+        );
+    }
+    assert_eq!(in_process.len(), over_zenoh.len(), "{scenario}: writes");
+    true
+}
+
+/// The case the twin once got wrong: its frames counted toward the simulator's sensor noise whenever its stream
+/// rendered, not once per observation, and the episode parted at the first spreading action (65.9 over
+/// zenoh against 80.9 in process).
+#[test]
+fn the_whole_task_over_zenoh_is_the_episode_in_process() {
+    recover_is_the_same_over_zenoh("right_foot_left_arm", 1);
+}
+
+/// Every scenario, one seed each: 6.5 minutes in a test build on two busy cores (about 3.5 in release), too long
+/// for CI, which runs the one above. Run it with
+/// `cargo test --release -p tuck-hw --test e2e -- --ignored every_scenario`.
+#[test]
+#[ignore = "minutes: cargo test --release -p tuck-hw --test e2e -- --ignored every_scenario"]
+fn the_whole_task_over_zenoh_is_the_episode_in_process_on_every_scenario() {
+    for scenario in tuck_sim::scenario::names() {
+        if !recover_is_the_same_over_zenoh(scenario, 1) {
+            return;
+        }
+    }
+}
+
 #[test]
 fn killing_the_twin_mid_action_stops_the_run_with_link_down_and_a_whole_log() {
     let dir = tmp("killed");
