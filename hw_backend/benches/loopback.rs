@@ -127,7 +127,8 @@ fn main() {
         accepted.push(dt);
     }
 
-    // observe() through the backend with frames flowing (copying a 640×480 RGB-D set, the truth query included).
+    // observe() through the backend with frames flowing (copying a 640×480 RGB-D set, the twin's capture and
+    // truth queries included).
     let mut backend = ZenohBackend::new(&BackendOptions {
         settings: [("connect", locator.as_str()), ("robot", "bench")]
             .into_iter()
@@ -147,7 +148,9 @@ fn main() {
         settings: [
             ("connect", locator.as_str()),
             ("robot", "bench"),
+            // As from a robot: no ground truth, no twin capture (a render per observation).
             ("truth", "off"),
+            ("capture", "off"),
         ]
         .into_iter()
         .map(|(k, v)| (k.to_string(), v.to_string()))
