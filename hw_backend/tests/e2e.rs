@@ -7,9 +7,12 @@ use common::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use tuck_api::{Backend, BackendOptions, Manipulation, Motion, Target};
 use tuck_hw::protocol::{self, ArmMode, ArmState, Keys};
+use tuck_hw::ZenohBackend;
 use tuck_runtime::run::RunStatus;
 use tuck_runtime::Registry;
+use tuck_sim::SimBackend;
 use zenoh::Wait;
 
 const SCENARIO: &str = "right_arm";
@@ -115,6 +118,65 @@ fn the_resolve_tree_over_zenoh_scores_as_on_the_simulator() {
         sim.backend_report["actions"].as_i64().unwrap() >= 1,
         "the tree acted"
     );
+}
+
+/// Runs a manipulation to its end.
+fn act(b: &mut dyn Backend, m: &Manipulation) -> Motion {
+    b.start(m).unwrap();
+    loop {
+        match b.poll().unwrap() {
+            Motion::Moving { .. } => std::thread::sleep(Duration::from_millis(1)),
+            end => return end,
+        }
+    }
+}
+
+/// The simulator draws fresh sensor noise for every frame it renders, one per observation in process. Over the
+/// twin each observation must get that same frame: two looks at one world are two frames, and two manipulations
+/// with no look between them do not use a frame up. (The twin once counted its stream's renders instead: the
+/// second look got the first frame again, the look after two manipulations one frame ahead.)
+#[test]
+fn each_observation_over_zenoh_is_the_frame_the_simulator_renders_for_it() {
+    let twin = TwinProcess::spawn("frames", SCENARIO, SEED, &[]);
+    let settings = twin.settings();
+    let mut over = ZenohBackend::new(&BackendOptions {
+        settings,
+        ..Default::default()
+    })
+    .unwrap();
+    let mut sim = SimBackend::new(&BackendOptions {
+        scenario: Some(SCENARIO.into()),
+        seed: SEED,
+        settings: Default::default(),
+    })
+    .unwrap();
+    let pull = |y: f64| Manipulation {
+        grasp: Target::Grid { x: 32.0, y },
+        release: Target::Grid {
+            x: 32.0,
+            y: y + 6.0,
+        },
+        lift_m: 0.1,
+        speed_mps: 0.5,
+    };
+    let mut frames = Vec::new();
+    for step in ["look", "look", "pull", "pull", "look", "look"] {
+        if step == "look" {
+            let (a, b) = (sim.observe().unwrap(), over.observe().unwrap());
+            assert!(
+                a.rgb == b.rgb && a.depth.data == b.depth.data,
+                "look #{}: the twin's frame is not the simulator's",
+                frames.len() + 1
+            );
+            assert_eq!(a.ground_truth, b.ground_truth);
+            frames.push(a.rgb);
+        } else {
+            let y = 48.0 + frames.len() as f64;
+            assert_eq!(act(&mut sim, &pull(y)), act(&mut over, &pull(y)));
+        }
+    }
+    assert_ne!(frames[0], frames[1], "a second look draws fresh noise");
+    assert_eq!(sim.episode_report(), over.episode_report());
 }
 
 /// The write events of a run log, each as its key and what was written (an inline value, or the bytes of the
