@@ -5,7 +5,7 @@
 //! A manipulation is one query whose replies stream in (`Accepted`, `Progress`…, a final status); `poll` drains
 //! them without blocking and watches for silence.
 
-use crate::link::{endpoint_list, LinkOptions};
+use crate::link::{endpoint_list, Access, LinkOptions, TlsFiles};
 use crate::protocol::{
     self, ArmMode, ArmState, CameraInfo, EStop, Encoding, ExecuteReply, ExecuteRequest,
     ExecuteStatus, FrameHeader, Keys, Report, Truth, TruthRequest,
@@ -50,6 +50,19 @@ pub const SETTINGS: &[(&str, &str)] = &[
     (
         "credentials",
         "a file holding one `user:password` line (zenoh usrpwd auth)",
+    ),
+    (
+        "tls_ca",
+        "TLS (tls/ endpoints) with mutual certificates: the CA the robot's certificate must be signed by (PEM)",
+    ),
+    (
+        "tls_certificate",
+        "this client's certificate (PEM), signed by the CA the robot trusts; its common name must be one of the robot's operators",
+    ),
+    ("tls_private_key", "the private key of tls_certificate (PEM)"),
+    (
+        "tls_robot_name",
+        "the common name of the robot's certificate: only that peer may publish frames and answer (required with TLS)",
     ),
     (
         "connect_timeout_ms",
@@ -130,6 +143,42 @@ impl ZenohSettings {
         };
         let robot = get("robot").unwrap_or("robot").to_string();
         Keys::new(&robot)?;
+        let path = |k: &str| get(k).map(PathBuf::from);
+        let (tls, access) = match (
+            path("tls_ca"),
+            path("tls_certificate"),
+            path("tls_private_key"),
+        ) {
+            (None, None, None) => {
+                if get("tls_robot_name").is_some() {
+                    return Err(
+                        "tls_robot_name needs tls_ca, tls_certificate and tls_private_key".into(),
+                    );
+                }
+                (None, None)
+            }
+            (Some(ca), Some(certificate), Some(private_key)) => {
+                let robot_name = get("tls_robot_name").ok_or(
+                    "tls_robot_name is required with TLS: the common name of the robot's certificate (the CA alone would admit any peer it signed, and zenoh's TLS also trusts the Web PKI roots)",
+                )?;
+                (
+                    Some(TlsFiles {
+                        ca,
+                        certificate,
+                        private_key,
+                    }),
+                    Some(Access::Client {
+                        robot: robot.clone(),
+                        robot_name: robot_name.to_string(),
+                    }),
+                )
+            }
+            _ => {
+                return Err(
+                    "TLS needs all three of tls_ca, tls_certificate and tls_private_key".into(),
+                )
+            }
+        };
         Ok(ZenohSettings {
             robot,
             link: LinkOptions {
@@ -140,6 +189,8 @@ impl ZenohSettings {
                 multicast,
                 credentials: get("credentials").map(PathBuf::from),
                 users: None,
+                tls,
+                access,
             },
             connect_timeout: ms("connect_timeout_ms", 3000)?,
             frame_timeout: ms("frame_timeout_ms", 2000)?,
@@ -151,6 +202,14 @@ impl ZenohSettings {
             truth,
         })
     }
+}
+
+/// Said once a process: a backend with neither credentials nor a TLS certificate trusts whatever answers.
+fn warn_unauthenticated() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        eprintln!("warning: zenoh backend without authentication (no credentials, no TLS certificate): it will drive any robot that answers, and an authenticating robot will refuse it");
+    });
 }
 
 /// One capture: RGB, depth and calibration with the same `seq`.
@@ -285,7 +344,13 @@ impl ZenohBackend {
 
     pub fn with_settings(settings: ZenohSettings) -> Result<ZenohBackend, BackendError> {
         let keys = Keys::new(&settings.robot).map_err(BackendError::Rejected)?;
-        let config = settings.link.to_config().map_err(BackendError::Rejected)?;
+        let (config, auth) = settings
+            .link
+            .config_and_auth()
+            .map_err(BackendError::Rejected)?;
+        if auth.is_open() {
+            warn_unauthenticated();
+        }
         let session = zenoh::open(config)
             .wait()
             .map_err(|e| BackendError::LinkDown(format!("cannot open the zenoh session: {e}")))?;

@@ -1,5 +1,11 @@
-//! The zenoh session of either side: endpoints, mode, scouting and credentials, from settings or a config file.
+//! The zenoh session of either side: endpoints, mode, scouting, authentication (user/password, TLS with mutual
+//! certificates) and access control, from settings or a config file.
+//!
+//! Every file that decides who may talk to the robot is checked here, before a session opens: zenoh itself
+//! treats an empty users file as "no users" and turns authentication off, so a file that is empty, blank,
+//! unreadable or malformed is an error naming it.
 
+use serde_json::json;
 use std::path::{Path, PathBuf};
 use zenoh::Config;
 
@@ -8,7 +14,7 @@ use zenoh::Config;
 pub struct LinkOptions {
     /// A zenoh JSON5 configuration file, read first; the options below override it.
     pub config: Option<PathBuf>,
-    /// Endpoints to connect to (`tcp/127.0.0.1:7447`).
+    /// Endpoints to connect to (`tcp/127.0.0.1:7447`, `tls/127.0.0.1:7447`).
     pub connect: Vec<String>,
     /// Endpoints to listen on. Empty: listen nowhere (zenoh's default would listen on every interface).
     pub listen: Vec<String>,
@@ -20,6 +26,65 @@ pub struct LinkOptions {
     pub credentials: Option<PathBuf>,
     /// A `user:password`-per-line file: the peers this side accepts. Set, every incoming link must authenticate.
     pub users: Option<PathBuf>,
+    /// TLS with mutual certificates, on `tls/` endpoints.
+    pub tls: Option<TlsFiles>,
+    /// zenoh access control built for this side's role.
+    pub access: Option<Access>,
+}
+
+/// This side's certificate and key, and the CA that every peer's certificate must be signed by (PEM files).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TlsFiles {
+    pub ca: PathBuf,
+    pub certificate: PathBuf,
+    pub private_key: PathBuf,
+}
+
+/// Who may do what on the robot's keys (`tuck/<robot>/…`); everything else is denied.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Access {
+    /// A robot node (tuck-twin): only operators may read the robot, query `arm/execute` and `twin/*`, and
+    /// publish `estop`; no peer may publish on the robot's own keys (camera frames, arm state).
+    Robot {
+        robot: String,
+        /// Certificate common names or usernames. `None`: every user in the users file (TLS needs names).
+        operators: Option<Vec<String>>,
+    },
+    /// tuck's side: only the peer whose TLS certificate carries `robot_name` may publish camera frames and arm
+    /// state, declare the robot's tokens and queryables, and answer its queries.
+    Client { robot: String, robot_name: String },
+}
+
+/// What guards a session, as the ready line and the logs report it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AuthSummary {
+    /// Every incoming link must authenticate (users file, or mutual TLS on every listen endpoint).
+    pub required: bool,
+    /// The users file incoming peers authenticate against.
+    pub users: Option<String>,
+    /// The user this side presents when it connects.
+    pub user: Option<String>,
+    /// TLS with mutual certificates is configured.
+    pub tls: bool,
+    /// Access control is on; the names it admits.
+    pub access: Option<Vec<String>>,
+}
+
+impl AuthSummary {
+    /// Nothing at all guards the link: anyone who reaches it is trusted, and anything it reaches is.
+    pub fn is_open(&self) -> bool {
+        !self.required && self.user.is_none() && !self.tls && self.access.is_none()
+    }
+
+    pub fn to_json(&self) -> serde_json::Value {
+        json!({
+            "required": self.required,
+            "users": self.users,
+            "user": self.user,
+            "tls": if self.tls { "mutual" } else { "off" },
+            "access_control": self.access,
+        })
+    }
 }
 
 /// Splits a comma-separated endpoint list, dropping blanks.
@@ -31,32 +96,98 @@ pub fn endpoint_list(s: &str) -> Vec<String> {
         .collect()
 }
 
-/// Reads a `user:password` credentials file (first non-empty line).
-pub fn read_credentials(path: &Path) -> Result<(String, String), String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read credentials {}: {e}", path.display()))?;
-    let line = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty())
-        .ok_or_else(|| format!("credentials {} are empty", path.display()))?;
-    let (user, password) = line.split_once(':').ok_or_else(|| {
-        format!(
-            "credentials {} must be one `user:password` line",
-            path.display()
-        )
-    })?;
-    if user.trim().is_empty() || password.trim().is_empty() {
+fn read_text(what: &str, path: &Path) -> Result<String, String> {
+    let bytes =
+        std::fs::read(path).map_err(|e| format!("cannot read {what} {}: {e}", path.display()))?;
+    String::from_utf8(bytes).map_err(|_| format!("{what} {} is not UTF-8 text", path.display()))
+}
+
+/// The `user:password` entries of a file, with their line numbers; an empty or blank file is an error.
+fn read_user_lines(what: &str, path: &Path) -> Result<Vec<(usize, String, String)>, String> {
+    let text = read_text(what, path)?;
+    let mut entries = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let malformed = |why: &str| {
+            format!(
+                "{what} {} line {}: {why} (expected `user:password`)",
+                path.display(),
+                i + 1
+            )
+        };
+        let (user, password) = line.split_once(':').ok_or_else(|| malformed("no `:`"))?;
+        let (user, password) = (user.trim(), password.trim());
+        if user.is_empty() {
+            return Err(malformed("empty user"));
+        }
+        if password.is_empty() {
+            return Err(malformed("empty password"));
+        }
+        entries.push((i + 1, user.to_string(), password.to_string()));
+    }
+    if entries.is_empty() {
         return Err(format!(
-            "credentials {}: empty user or password",
+            "{what} {} is empty: it must hold `user:password` lines (an empty file would turn authentication off)",
             path.display()
         ));
     }
-    Ok((user.trim().to_string(), password.trim().to_string()))
+    Ok(entries)
+}
+
+/// Reads a `user:password` credentials file: exactly one such line.
+pub fn read_credentials(path: &Path) -> Result<(String, String), String> {
+    let mut entries = read_user_lines("credentials", path)?;
+    if entries.len() > 1 {
+        return Err(format!(
+            "credentials {} line {}: a second entry; the file must be one `user:password` line",
+            path.display(),
+            entries[1].0
+        ));
+    }
+    let (_, user, password) = entries.remove(0);
+    Ok((user, password))
+}
+
+/// Reads a users file (one `user:password` per line, as zenoh's `dictionary_file`): the user names.
+pub fn read_users(path: &Path) -> Result<Vec<String>, String> {
+    let entries = read_user_lines("users file", path)?;
+    let mut names: Vec<String> = Vec::new();
+    for (line, user, _) in entries {
+        if names.contains(&user) {
+            return Err(format!(
+                "users file {} line {line}: user `{user}` is listed twice",
+                path.display()
+            ));
+        }
+        names.push(user);
+    }
+    Ok(names)
+}
+
+/// Checks that a PEM file holds the block it should (`CERTIFICATE`, `PRIVATE KEY`).
+fn check_pem(what: &str, path: &Path, block: &str) -> Result<(), String> {
+    let text = read_text(what, path)?;
+    let found = text.lines().any(|l| {
+        l.trim().starts_with("-----BEGIN ") && l.trim().ends_with(&format!("{block}-----"))
+    });
+    if !found {
+        return Err(format!(
+            "{what} {} holds no PEM `{block}` block",
+            path.display()
+        ));
+    }
+    Ok(())
 }
 
 fn json_list(items: &[String]) -> String {
     serde_json::to_string(items).expect("strings serialise")
+}
+
+fn quote(s: &str) -> String {
+    serde_json::to_string(s).expect("a string")
 }
 
 fn set(config: &mut Config, key: &str, value: &str) -> Result<(), String> {
@@ -65,8 +196,221 @@ fn set(config: &mut Config, key: &str, value: &str) -> Result<(), String> {
         .map_err(|e| format!("zenoh config `{key}` = {value}: {e}"))
 }
 
+/// A string setting of the built config (from a config file or from these options), if set.
+fn get_string(config: &Config, key: &str) -> Option<String> {
+    config
+        .get_json(key)
+        .ok()
+        .and_then(|j| serde_json::from_str::<Option<String>>(&j).ok().flatten())
+}
+
+fn get_bool(config: &Config, key: &str) -> Option<bool> {
+    config
+        .get_json(key)
+        .ok()
+        .and_then(|j| serde_json::from_str::<Option<bool>>(&j).ok().flatten())
+}
+
+/// One ACL rule: `allow` these messages, in this flow, on these keys.
+fn rule(id: &str, flow: &str, messages: &[&str], keys: &[String]) -> serde_json::Value {
+    json!({
+        "id": id,
+        "permission": "allow",
+        "flows": [flow],
+        "messages": messages,
+        "key_exprs": keys,
+    })
+}
+
+impl Access {
+    /// The `access_control` section. `users` are the names in the users file (for operators: `None`).
+    fn to_json(
+        &self,
+        tls: bool,
+        users: Option<&[String]>,
+    ) -> Result<(serde_json::Value, Vec<String>), String> {
+        let robot_keys = |robot: &str| {
+            crate::protocol::Keys::new(robot)?;
+            Ok::<_, String>(format!("tuck/{robot}"))
+        };
+        match self {
+            Access::Robot { robot, operators } => {
+                let r = robot_keys(robot)?;
+                let names: Vec<String> = match (operators, users) {
+                    (Some(names), _) => {
+                        if names.is_empty() || names.iter().any(|n| n.trim().is_empty()) {
+                            return Err("operators: an empty name".into());
+                        }
+                        names.clone()
+                    }
+                    (None, _) if tls => {
+                        return Err("TLS needs operators: the certificate common names that may command the arm (any certificate the CA signed would do otherwise)".into())
+                    }
+                    (None, Some(users)) => users.to_vec(),
+                    (None, None) => {
+                        return Err("access control needs users or TLS to name the operators".into())
+                    }
+                };
+                let mut subjects = Vec::new();
+                if tls {
+                    subjects
+                        .push(json!({"id": "operator-certificates", "cert_common_names": names}));
+                }
+                if users.is_some() {
+                    subjects.push(json!({"id": "operator-users", "usernames": names}));
+                }
+                let subject_ids: Vec<&str> = subjects
+                    .iter()
+                    .map(|s| s["id"].as_str().expect("an id"))
+                    .collect();
+                let rules = vec![
+                    // What an operator's session asks of the robot…
+                    rule(
+                        "operator-reads",
+                        "ingress",
+                        &[
+                            "declare_subscriber",
+                            "declare_liveliness_subscriber",
+                            "liveliness_query",
+                        ],
+                        &[format!("{r}/**")],
+                    ),
+                    rule(
+                        "operator-commands",
+                        "ingress",
+                        &["query"],
+                        &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
+                    ),
+                    rule(
+                        "operator-estop",
+                        "ingress",
+                        &["put"],
+                        &[format!("{r}/estop")],
+                    ),
+                    // …and what the robot sends it. No ingress `put` but the e-stop: no peer publishes camera
+                    // frames or arm state into the robot.
+                    rule(
+                        "robot-publishes",
+                        "egress",
+                        &["put"],
+                        &[format!("{r}/camera/**"), format!("{r}/arm/state")],
+                    ),
+                    rule(
+                        "robot-answers",
+                        "egress",
+                        &["reply", "declare_queryable"],
+                        &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
+                    ),
+                    rule(
+                        "robot-tokens",
+                        "egress",
+                        &["liveliness_token"],
+                        &[format!("{r}/*/alive")],
+                    ),
+                    rule(
+                        "robot-hears-estop",
+                        "egress",
+                        &["declare_subscriber"],
+                        &[format!("{r}/estop")],
+                    ),
+                ];
+                let rule_ids: Vec<&str> = rules
+                    .iter()
+                    .map(|s| s["id"].as_str().expect("an id"))
+                    .collect();
+                Ok((
+                    json!({
+                        "enabled": true,
+                        "default_permission": "deny",
+                        "rules": rules,
+                        "subjects": subjects,
+                        "policies": [{"id": "operators", "rules": rule_ids, "subjects": subject_ids}],
+                    }),
+                    names,
+                ))
+            }
+            Access::Client { robot, robot_name } => {
+                if !tls {
+                    return Err("the robot's name can only be checked over TLS (a certificate's common name)".into());
+                }
+                if robot_name.trim().is_empty() {
+                    return Err("the robot's certificate name is empty".into());
+                }
+                let r = robot_keys(robot)?;
+                let rules = vec![
+                    rule(
+                        "robot-publishes",
+                        "ingress",
+                        &["put"],
+                        &[format!("{r}/camera/**"), format!("{r}/arm/state")],
+                    ),
+                    rule(
+                        "robot-answers",
+                        "ingress",
+                        &["reply", "declare_queryable"],
+                        &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
+                    ),
+                    rule(
+                        "robot-tokens",
+                        "ingress",
+                        &["liveliness_token"],
+                        &[format!("{r}/*/alive")],
+                    ),
+                    rule(
+                        "robot-hears-estop",
+                        "ingress",
+                        &["declare_subscriber"],
+                        &[format!("{r}/estop")],
+                    ),
+                    rule(
+                        "client-reads",
+                        "egress",
+                        &[
+                            "declare_subscriber",
+                            "declare_liveliness_subscriber",
+                            "liveliness_query",
+                        ],
+                        &[format!("{r}/**")],
+                    ),
+                    rule(
+                        "client-commands",
+                        "egress",
+                        &["query"],
+                        &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
+                    ),
+                    rule("client-estop", "egress", &["put"], &[format!("{r}/estop")]),
+                ];
+                let rule_ids: Vec<&str> = rules
+                    .iter()
+                    .map(|s| s["id"].as_str().expect("an id"))
+                    .collect();
+                Ok((
+                    json!({
+                        "enabled": true,
+                        "default_permission": "deny",
+                        "rules": rules,
+                        "subjects": [{"id": "robot", "cert_common_names": [robot_name]}],
+                        "policies": [{"id": "robot", "rules": rule_ids, "subjects": ["robot"]}],
+                    }),
+                    vec![robot_name.clone()],
+                ))
+            }
+        }
+    }
+}
+
 impl LinkOptions {
     pub fn to_config(&self) -> Result<Config, String> {
+        self.config_and_auth().map(|(config, _)| config)
+    }
+
+    /// What guards the session these options make (users, credentials, TLS, access control).
+    pub fn auth(&self) -> Result<AuthSummary, String> {
+        self.config_and_auth().map(|(_, auth)| auth)
+    }
+
+    /// The session's config, and what guards it.
+    pub fn config_and_auth(&self) -> Result<(Config, AuthSummary), String> {
         let mut config = match &self.config {
             Some(path) => Config::from_file(path)
                 .map_err(|e| format!("zenoh config {}: {e}", path.display()))?,
@@ -89,7 +433,6 @@ impl LinkOptions {
         )?;
         if let Some(path) = &self.credentials {
             let (user, password) = read_credentials(path)?;
-            let quote = |s: &str| serde_json::to_string(s).expect("a string");
             set(&mut config, "transport/auth/usrpwd/user", &quote(&user))?;
             set(
                 &mut config,
@@ -98,15 +441,83 @@ impl LinkOptions {
             )?;
         }
         if let Some(path) = &self.users {
-            if !path.is_file() {
-                return Err(format!("users file {} does not exist", path.display()));
-            }
             set(
                 &mut config,
                 "transport/auth/usrpwd/dictionary_file",
-                &serde_json::to_string(&path.display().to_string()).expect("a string"),
+                &quote(&path.display().to_string()),
             )?;
         }
-        Ok(config)
+        if let Some(tls) = &self.tls {
+            check_pem("TLS CA certificate", &tls.ca, "CERTIFICATE")?;
+            check_pem("TLS certificate", &tls.certificate, "CERTIFICATE")?;
+            check_pem("TLS private key", &tls.private_key, "PRIVATE KEY")?;
+            let file = |p: &Path| quote(&p.display().to_string());
+            let t = "transport/link/tls";
+            set(
+                &mut config,
+                &format!("{t}/root_ca_certificate"),
+                &file(&tls.ca),
+            )?;
+            // One certificate serves both directions: the robot's when it listens, the client's when it
+            // connects; with mTLS on, each side proves itself to the other.
+            for dir in ["listen", "connect"] {
+                set(
+                    &mut config,
+                    &format!("{t}/{dir}_certificate"),
+                    &file(&tls.certificate),
+                )?;
+                set(
+                    &mut config,
+                    &format!("{t}/{dir}_private_key"),
+                    &file(&tls.private_key),
+                )?;
+            }
+            set(&mut config, &format!("{t}/enable_mtls"), "true")?;
+        }
+
+        // Checked on the built config, so a users file named by a config file gets the same checks.
+        let users_file = get_string(&config, "transport/auth/usrpwd/dictionary_file");
+        let users = match &users_file {
+            Some(path) => Some(read_users(Path::new(path))?),
+            None => None,
+        };
+        let user = get_string(&config, "transport/auth/usrpwd/user");
+        let mtls = get_bool(&config, "transport/link/tls/enable_mtls").unwrap_or(false)
+            && get_string(&config, "transport/link/tls/root_ca_certificate").is_some();
+        if self.tls.is_none() && self.listen.iter().any(|e| e.starts_with("tls/")) && !mtls {
+            return Err(format!(
+                "listening on {} without mutual TLS: give the CA, certificate and private key",
+                self.listen.join(", ")
+            ));
+        }
+        let all_tls = !self.listen.is_empty() && self.listen.iter().all(|e| e.starts_with("tls/"));
+        let mut access = None;
+        if let Some(a) = &self.access {
+            let authenticated = users.is_some() || mtls;
+            match a {
+                Access::Robot {
+                    operators: None, ..
+                } if !authenticated => {}
+                Access::Robot { .. } if !authenticated => {
+                    return Err(
+                        "operators need users or TLS: an unauthenticated peer has no name to check"
+                            .into(),
+                    )
+                }
+                _ => {
+                    let (acl, names) = a.to_json(mtls, users.as_deref())?;
+                    set(&mut config, "access_control", &acl.to_string())?;
+                    access = Some(names);
+                }
+            }
+        }
+        let auth = AuthSummary {
+            required: users.is_some() || (mtls && all_tls),
+            users: users_file,
+            user,
+            tls: mtls,
+            access,
+        };
+        Ok((config, auth))
     }
 }

@@ -1,14 +1,15 @@
 //! `tuck-twin`: the simulator served over the robot's zenoh protocol (see hw_backend/PROTOCOL.md).
 //!
-//! Prints one JSON line when it is ready — `{"ready":true,"robot":…,"locators":[…]}` — then serves until
-//! Ctrl-C. `--listen tcp/127.0.0.1:0` picks a free port; the ready line says which.
+//! Prints one JSON line when it is ready — `{"ready":true,"robot":…,"locators":[…],"auth":{…}}` — then serves
+//! until Ctrl-C. `--listen tcp/127.0.0.1:0` picks a free port; the ready line says which. `auth` says what
+//! guards the link (`"required": false` and a warning on stderr when nothing does).
 
 use clap::Parser;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::mpsc;
-use tuck_hw::link::{endpoint_list, LinkOptions};
+use tuck_hw::link::{endpoint_list, Access, LinkOptions, TlsFiles};
 use tuck_hw::twin::{Twin, TwinOptions};
 
 #[derive(Parser)]
@@ -41,6 +42,19 @@ struct Args {
     /// One `user:password` line this twin presents when it connects out.
     #[arg(long, value_name = "FILE")]
     credentials: Option<PathBuf>,
+    /// TLS (on `tls/` endpoints) with mutual certificates: the CA every peer's certificate must be signed by.
+    #[arg(long, value_name = "FILE")]
+    tls_ca: Option<PathBuf>,
+    /// This twin's certificate (PEM), signed by the CA; its common name is the robot's name peers check.
+    #[arg(long, value_name = "FILE")]
+    tls_certificate: Option<PathBuf>,
+    /// The private key of --tls-certificate (PEM).
+    #[arg(long, value_name = "FILE")]
+    tls_private_key: Option<PathBuf>,
+    /// Who may read the robot, query arm/execute and publish estop (zenoh access control), comma-separated
+    /// certificate common names or usernames. Default with --users: every user in the file; TLS needs it.
+    #[arg(long, value_name = "NAMES")]
+    operators: Option<String>,
     /// Camera frames per second.
     #[arg(long, default_value_t = 10.0)]
     fps: f64,
@@ -61,17 +75,51 @@ fn main() -> ExitCode {
         eprintln!("error: --pace must be ≥ 0");
         return ExitCode::from(2);
     }
+    let tls = match (args.tls_ca, args.tls_certificate, args.tls_private_key) {
+        (Some(ca), Some(certificate), Some(private_key)) => Some(TlsFiles {
+            ca,
+            certificate,
+            private_key,
+        }),
+        (None, None, None) => None,
+        _ => {
+            eprintln!(
+                "error: TLS needs all three of --tls-ca, --tls-certificate and --tls-private-key"
+            );
+            return ExitCode::from(2);
+        }
+    };
+    let link = LinkOptions {
+        config: args.config,
+        connect: endpoint_list(&args.connect),
+        listen: endpoint_list(&args.listen),
+        mode: None,
+        multicast: false,
+        credentials: args.credentials,
+        users: args.users,
+        tls,
+        access: Some(Access::Robot {
+            robot: args.robot.clone(),
+            operators: args.operators.as_deref().map(endpoint_list),
+        }),
+    };
+    // Before the session: every file that decides who may connect is checked, and an open link is said.
+    let auth = match link.auth() {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if !auth.required {
+        eprintln!(
+            "warning: authentication is off: any peer that reaches {} may read the camera and command the arm (give --users or --tls-ca/--tls-certificate/--tls-private-key with tls/ endpoints)",
+            args.listen
+        );
+    }
     let options = TwinOptions {
         robot: args.robot.clone(),
-        link: LinkOptions {
-            config: args.config,
-            connect: endpoint_list(&args.connect),
-            listen: endpoint_list(&args.listen),
-            mode: None,
-            multicast: false,
-            credentials: args.credentials,
-            users: args.users,
-        },
+        link,
         fps: args.fps,
         pace: args.pace,
         arm: !args.no_arm,
@@ -91,6 +139,7 @@ fn main() -> ExitCode {
         "scenario": args.scenario,
         "seed": args.seed,
         "locators": twin.locators(),
+        "auth": auth.to_json(),
     });
     println!("{ready}");
     let _ = std::io::stdout().flush();

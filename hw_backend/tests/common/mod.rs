@@ -176,3 +176,68 @@ pub fn assert_log_intact(dir: &Path, status: &str) -> serde_json::Value {
     assert_eq!(summary["status"], status, "{summary}");
     summary
 }
+
+/// Like [`TwinProcess::spawn`], listening on `listen` (e.g. `tls/127.0.0.1:0`); also returns the ready line.
+pub fn spawn_listening(
+    robot: &str,
+    scenario: &str,
+    seed: u64,
+    listen: &str,
+    extra: &[&str],
+) -> (TwinProcess, serde_json::Value) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tuck-twin"))
+        .args(["--scenario", scenario, "--seed", &seed.to_string()])
+        .args(["--robot", robot, "--listen", listen])
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("tuck-twin starts");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .expect("tuck-twin's ready line");
+    if line.is_empty() {
+        let mut err = String::new();
+        let _ = child.stderr.take().unwrap().read_to_string(&mut err);
+        panic!("tuck-twin exited before it was ready: {err}");
+    }
+    let ready: serde_json::Value = serde_json::from_str(&line).expect("a JSON ready line");
+    let locator = ready["locators"][0]
+        .as_str()
+        .expect("a locator")
+        .to_string();
+    let scheme = listen.split('/').next().unwrap();
+    assert!(
+        locator.starts_with(&format!("{scheme}/127.0.0.1:")),
+        "loopback only: {locator}"
+    );
+    let twin = TwinProcess {
+        child,
+        locator,
+        robot: robot.into(),
+    };
+    (twin, ready)
+}
+
+/// Runs `tuck-twin ARGS` where it must refuse to start: returns its exit code and stderr. A twin that prints
+/// its ready line instead is killed and the test fails.
+pub fn twin_refuses(args: &[&str]) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tuck-twin"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("tuck-twin starts");
+    let mut line = String::new();
+    let _ = BufReader::new(child.stdout.take().unwrap()).read_line(&mut line);
+    if !line.is_empty() {
+        let _ = child.kill();
+        let _ = child.wait();
+        panic!("tuck-twin {args:?} started: {line}");
+    }
+    let mut err = String::new();
+    let _ = child.stderr.take().unwrap().read_to_string(&mut err);
+    let status = child.wait().unwrap();
+    (status.code(), err)
+}
