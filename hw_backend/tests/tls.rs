@@ -17,9 +17,10 @@ use std::sync::Arc;
 use std::time::Duration;
 use tuck_api::{Backend, BackendError, BackendOptions};
 use tuck_hw::link::{LinkOptions, TlsFiles};
-use tuck_hw::protocol::{self, EStop, ExecuteRequest, Keys};
+use tuck_hw::protocol::{self, EStop, ExecuteReply, ExecuteRequest, ExecuteStatus, Keys};
 use tuck_hw::ZenohBackend;
 use tuck_runtime::run::RunStatus;
+use zenoh::handlers::FifoChannelHandler;
 use zenoh::query::ConsolidationMode;
 use zenoh::Wait;
 
@@ -177,8 +178,8 @@ impl Peer {
         Peer::open(link.to_config().unwrap())
     }
 
-    /// Sends a valid execute request; returns how many replies came back.
-    fn command_arm(&self) -> usize {
+    /// Sends a valid execute request; the replies come on the handler.
+    fn execute(&self) -> FifoChannelHandler<zenoh::query::Reply> {
         let request = ExecuteRequest {
             id: 99,
             grasp: [0.0, -0.2, 0.0],
@@ -186,14 +187,18 @@ impl Peer {
             lift_m: 0.1,
             speed_mps: 0.3,
         };
-        let replies = self
-            .session
+        self.session
             .get(Keys::new(ROBOT).unwrap().execute())
             .payload(protocol::encode(&request))
             .consolidation(ConsolidationMode::None)
-            .timeout(Duration::from_secs(2))
+            .timeout(Duration::from_secs(10))
             .wait()
-            .unwrap();
+            .unwrap()
+    }
+
+    /// Sends a valid execute request; returns how many replies came back.
+    fn command_arm(&self) -> usize {
+        let replies = self.execute();
         std::iter::from_fn(|| replies.recv().ok()).count()
     }
 }
@@ -219,7 +224,8 @@ fn actions(backend: &mut ZenohBackend) -> Option<tuck_api::Value> {
 fn only_the_operator_with_a_certificate_from_the_robots_ca_reads_frames_or_commands_the_arm() {
     let dir = tmp("tls_peers");
     let pki = pki(&dir);
-    let (twin, ready) = tls_twin(&pki, &["--fps", "20"]);
+    // Real time, so that the arm is still moving when the strangers' e-stops come.
+    let (twin, ready) = tls_twin(&pki, &["--fps", "20", "--pace", "1"]);
     assert_eq!(ready["auth"]["required"], true, "{ready}");
     assert_eq!(ready["auth"]["tls"], "mutual", "{ready}");
     assert_eq!(
@@ -277,28 +283,52 @@ fn only_the_operator_with_a_certificate_from_the_robots_ca_reads_frames_or_comma
             0,
             "{who} read the robot's keys"
         );
-        assert_eq!(peer.command_arm(), 0, "{who} got replies from the arm");
-        // An e-stop from a stranger is dropped too (it would stop a running motion; here it must not even
-        // reach the arm, which is checked by the motion below completing).
-        peer.session
-            .put(
-                Keys::new(ROBOT).unwrap().estop(),
-                protocol::encode(&EStop {
-                    reason: format!("{who}"),
-                }),
-            )
-            .wait()
-            .unwrap();
     }
+    // Each query waits out its timeout, so they go together.
+    std::thread::scope(|scope| {
+        for (who, peer) in &strangers {
+            scope.spawn(move || {
+                assert_eq!(peer.command_arm(), 0, "{who} got replies from the arm");
+            });
+        }
+    });
     assert_eq!(
         actions(&mut ok),
         Some(tuck_api::Value::Int(0)),
         "nothing moved"
     );
 
-    // An operator's raw session may command the arm, so the refusals above are about who asked.
+    // An operator's raw session may command the arm (so the refusals above are about who asked); while the
+    // arm moves (in real time), every stranger sends an e-stop, and none reaches it.
     let operator = tls_peer(&pki.operator);
-    assert!(operator.command_arm() >= 2, "accepted … final");
+    let replies = operator.execute();
+    let status = |reply: zenoh::query::Reply| {
+        let sample = reply.into_result().expect("a reply, not an error");
+        protocol::decode::<ExecuteReply>(&sample.payload().to_bytes(), "reply")
+            .unwrap()
+            .status
+    };
+    let first = status(replies.recv().expect("the arm answers the operator"));
+    assert_eq!(first, ExecuteStatus::Accepted);
+    for (who, peer) in &strangers {
+        peer.session
+            .put(
+                Keys::new(ROBOT).unwrap().estop(),
+                protocol::encode(&EStop {
+                    reason: who.to_string(),
+                }),
+            )
+            .wait()
+            .unwrap();
+    }
+    let last = std::iter::from_fn(|| replies.recv().ok())
+        .map(status)
+        .last()
+        .expect("a final reply");
+    assert!(
+        matches!(last, ExecuteStatus::Done { .. }),
+        "a stranger's e-stop reached the arm: {last:?}"
+    );
     assert_eq!(actions(&mut ok), Some(tuck_api::Value::Int(1)));
     assert!(
         operator.frames.load(Ordering::SeqCst) > 0,
