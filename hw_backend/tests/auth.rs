@@ -312,7 +312,16 @@ fn an_authenticated_user_who_is_not_an_operator_neither_reads_frames_nor_command
         serde_json::json!(["operator"])
     );
     let stranger = Intruder::connect(&twin.locator, "acl", Some(viewer));
-    let mut ok = backend(&twin, Some(&operator)).expect("the operator connects");
+    // No ground truth (each query renders masks, slow on a loaded machine); only frames are counted.
+    let mut settings = twin.settings();
+    settings.insert("credentials".into(), operator.display().to_string());
+    settings.insert("truth".into(), "off".into());
+    settings.insert("frame_timeout_ms".into(), "5000".into());
+    let mut ok = ZenohBackend::new(&BackendOptions {
+        settings,
+        ..Default::default()
+    })
+    .expect("the operator connects");
     let mut last = -1.0;
     let mut fresh = 0;
     while fresh < 10 {

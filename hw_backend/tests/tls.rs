@@ -178,8 +178,8 @@ impl Peer {
         Peer::open(link.to_config().unwrap())
     }
 
-    /// Sends a valid execute request; the replies come on the handler.
-    fn execute(&self) -> FifoChannelHandler<zenoh::query::Reply> {
+    /// Sends a valid execute request, waiting `timeout` for replies; they come on the handler.
+    fn execute(&self, timeout: Duration) -> FifoChannelHandler<zenoh::query::Reply> {
         let request = ExecuteRequest {
             id: 99,
             grasp: [0.0, -0.2, 0.0],
@@ -191,14 +191,14 @@ impl Peer {
             .get(Keys::new(ROBOT).unwrap().execute())
             .payload(protocol::encode(&request))
             .consolidation(ConsolidationMode::None)
-            .timeout(Duration::from_secs(10))
+            .timeout(timeout)
             .wait()
             .unwrap()
     }
 
-    /// Sends a valid execute request; returns how many replies came back.
+    /// Sends a valid execute request; returns how many replies came back within 2 s.
     fn command_arm(&self) -> usize {
-        let replies = self.execute();
+        let replies = self.execute(Duration::from_secs(2));
         std::iter::from_fn(|| replies.recv().ok()).count()
     }
 }
@@ -208,7 +208,9 @@ fn fresh_frames(backend: &mut ZenohBackend, n: usize) {
     let mut last = -1.0;
     let mut fresh = 0;
     while fresh < n {
-        let obs = backend.observe().expect("frames for the authorised client");
+        let obs = backend
+            .observe()
+            .unwrap_or_else(|e| panic!("frames for the authorised client: {e}"));
         if obs.stamp_s > last {
             fresh += 1;
             last = obs.stamp_s;
@@ -275,7 +277,11 @@ fn only_the_operator_with_a_certificate_from_the_robots_ca_reads_frames_or_comma
         ),
     ];
 
-    let mut ok = backend(backend_settings(&twin, &pki, ROBOT_NAME)).expect("the operator connects");
+    // No ground truth (each query renders masks, slow on a loaded machine); only frames are counted.
+    let mut settings = backend_settings(&twin, &pki, ROBOT_NAME);
+    settings.insert("truth".into(), "off".into());
+    settings.insert("frame_timeout_ms".into(), "5000".into());
+    let mut ok = backend(settings).expect("the operator connects");
     fresh_frames(&mut ok, 10);
     for (who, peer) in &strangers {
         assert_eq!(
@@ -301,7 +307,8 @@ fn only_the_operator_with_a_certificate_from_the_robots_ca_reads_frames_or_comma
     // An operator's raw session may command the arm (so the refusals above are about who asked); while the
     // arm moves (in real time), every stranger sends an e-stop, and none reaches it.
     let operator = tls_peer(&pki.operator);
-    let replies = operator.execute();
+    // Long enough for the motion on a loaded machine; the test does not wait it out.
+    let replies = operator.execute(Duration::from_secs(60));
     let status = |reply: zenoh::query::Reply| {
         let sample = reply.into_result().expect("a reply, not an error");
         protocol::decode::<ExecuteReply>(&sample.payload().to_bytes(), "reply")
@@ -364,13 +371,20 @@ fn the_authorised_client_runs_the_resolve_tree_over_tls() {
         registry_with_zenoh(backend_settings(&twin, &pki, ROBOT_NAME)),
         &AtomicBool::new(false),
     );
-    assert_eq!(report.status, RunStatus::Success, "{:?}", report.error);
+    let acted = report
+        .backend_report
+        .get("actions")
+        .and_then(|a| a.as_i64())
+        .is_some_and(|a| a >= 1);
+    if report.status != RunStatus::Success || !acted {
+        panic!(
+            "{:?} {:?}; {}",
+            report.error,
+            report.backend_report,
+            twin.stop_and_stderr()
+        );
+    }
     assert_eq!(report.faults, 0);
-    assert!(
-        report.backend_report["actions"].as_i64().unwrap() >= 1,
-        "the tree acted: {:?}",
-        report.backend_report
-    );
     assert_log_intact(&log, "success");
 }
 

@@ -241,3 +241,17 @@ pub fn twin_refuses(args: &[&str]) -> (Option<i32>, String) {
     let status = child.wait().unwrap();
     (status.code(), err)
 }
+
+impl TwinProcess {
+    /// Kills the twin (if it still runs) and returns how it ended and what it wrote on stderr, for a failing
+    /// test's message.
+    pub fn stop_and_stderr(mut self) -> String {
+        let before = self.child.try_wait();
+        let _ = self.child.kill();
+        let mut err = String::new();
+        if let Some(mut e) = self.child.stderr.take() {
+            let _ = e.read_to_string(&mut err);
+        }
+        format!("the twin (exit before the kill: {before:?}) said: {err}")
+    }
+}
