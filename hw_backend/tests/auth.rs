@@ -46,8 +46,9 @@ impl Intruder {
         }
     }
 
-    /// Sends a valid execute request; returns how many replies came back.
-    fn command_arm(&self, robot: &str) -> usize {
+    /// Sends a valid execute request; returns how many replies came back within `timeout_s` (a refused peer
+    /// waits it out; an accepted one gets its final reply well before on a loaded machine).
+    fn command_arm_within(&self, robot: &str, timeout_s: u64) -> usize {
         let request = ExecuteRequest {
             id: 99,
             grasp: [0.0, -0.2, 0.0],
@@ -60,10 +61,14 @@ impl Intruder {
             .get(Keys::new(robot).unwrap().execute())
             .payload(protocol::encode(&request))
             .consolidation(ConsolidationMode::None)
-            .timeout(Duration::from_secs(2))
+            .timeout(Duration::from_secs(timeout_s))
             .wait()
             .unwrap();
         std::iter::from_fn(|| replies.recv().ok()).count()
+    }
+
+    fn command_arm(&self, robot: &str) -> usize {
+        self.command_arm_within(robot, 2)
     }
 }
 
@@ -140,7 +145,11 @@ fn unauthenticated_or_wrongly_authenticated_peers_neither_read_frames_nor_comman
 
     // And an authenticated peer can command it (so the refusals above are about authentication).
     let friend = Intruder::connect(&twin.locator, "secure", Some(good));
-    assert!(friend.command_arm("secure") >= 2, "accepted … final");
+    await_queryable(&friend.session, Keys::new("secure").unwrap().execute());
+    assert!(
+        friend.command_arm_within("secure", 60) >= 2,
+        "accepted … final"
+    );
     let report = ok.episode_report();
     assert_eq!(
         report.get("actions"),

@@ -148,7 +148,7 @@ fn backend(settings: BTreeMap<String, String>) -> Result<ZenohBackend, BackendEr
     })
 }
 
-/// A raw zenoh peer (not the backend): it subscribes to the camera and the arm state, and can query the arm.
+/// A raw zenoh peer (not the backend): it counts what it receives under `keys` and can query the arm.
 struct Peer {
     session: zenoh::Session,
     frames: Arc<AtomicUsize>,
@@ -156,12 +156,12 @@ struct Peer {
 }
 
 impl Peer {
-    fn open(config: zenoh::Config) -> Peer {
+    fn open(config: zenoh::Config, keys: &str) -> Peer {
         let session = zenoh::open(config).wait().unwrap();
         let frames = Arc::new(AtomicUsize::new(0));
         let f = frames.clone();
         let sub = session
-            .declare_subscriber(format!("tuck/{ROBOT}/**"))
+            .declare_subscriber(keys.to_string())
             .callback(move |_| {
                 f.fetch_add(1, Ordering::SeqCst);
             })
@@ -174,8 +174,9 @@ impl Peer {
         }
     }
 
+    /// Everything the robot has: camera frames, arm state, and anything else under its keys.
     fn with_link(link: LinkOptions) -> Peer {
-        Peer::open(link.to_config().unwrap())
+        Peer::open(link.to_config().unwrap(), &format!("tuck/{ROBOT}/**"))
     }
 
     /// Sends a valid execute request, waiting `timeout` for replies; they come on the handler.
@@ -227,7 +228,7 @@ fn only_the_operator_with_a_certificate_from_the_robots_ca_reads_frames_or_comma
     let dir = tmp("tls_peers");
     let pki = pki(&dir);
     // Real time, so that the arm is still moving when the strangers' e-stops come.
-    let (twin, ready) = tls_twin(&pki, &["--fps", "20", "--pace", "1"]);
+    let (twin, ready) = tls_twin(&pki, &["--fps", "5", "--pace", "1"]);
     assert_eq!(ready["auth"]["required"], true, "{ready}");
     assert_eq!(ready["auth"]["tls"], "mutual", "{ready}");
     assert_eq!(
@@ -254,7 +255,7 @@ fn only_the_operator_with_a_certificate_from_the_robots_ca_reads_frames_or_comma
                 &serde_json::to_string(pki.ca.to_str().unwrap()).unwrap(),
             )
             .unwrap();
-        Peer::open(config)
+        Peer::open(config, &format!("tuck/{ROBOT}/**"))
     };
     let tls_peer = |cert: &(PathBuf, PathBuf)| {
         Peer::with_link(LinkOptions {
@@ -306,7 +307,22 @@ fn only_the_operator_with_a_certificate_from_the_robots_ca_reads_frames_or_comma
 
     // An operator's raw session may command the arm (so the refusals above are about who asked); while the
     // arm moves (in real time), every stranger sends an e-stop, and none reaches it.
-    let operator = tls_peer(&pki.operator);
+    // It reads only the arm state: frames decrypted a third time would load the machine for nothing.
+    let operator = Peer::open(
+        LinkOptions {
+            connect: vec![twin.locator.clone()],
+            tls: Some(TlsFiles {
+                ca: pki.ca.clone(),
+                certificate: pki.operator.0.clone(),
+                private_key: pki.operator.1.clone(),
+            }),
+            ..Default::default()
+        }
+        .to_config()
+        .unwrap(),
+        &Keys::new(ROBOT).unwrap().arm_state(),
+    );
+    await_queryable(&operator.session, Keys::new(ROBOT).unwrap().execute());
     // Long enough for the motion on a loaded machine; the test does not wait it out.
     let replies = operator.execute(Duration::from_secs(60));
     let status = |reply: zenoh::query::Reply| {
@@ -339,7 +355,7 @@ fn only_the_operator_with_a_certificate_from_the_robots_ca_reads_frames_or_comma
     assert_eq!(actions(&mut ok), Some(tuck_api::Value::Int(1)));
     assert!(
         operator.frames.load(Ordering::SeqCst) > 0,
-        "the operator reads the robot"
+        "the operator reads the arm state"
     );
 }
 
@@ -364,7 +380,10 @@ fn the_client_takes_frames_only_from_the_robot_certificate_it_was_told() {
 fn the_authorised_client_runs_the_resolve_tree_over_tls() {
     let dir = tmp("tls_resolve");
     let pki = pki(&dir);
-    let (twin, _) = tls_twin(&pki, &[]);
+    // 5 frame sets a second (2 MB each, through TLS in a debug build), here and in the test beside: the twin
+    // publishes with blocking congestion control, and zenoh closes a link that stays blocked for 5 s, which a
+    // loaded 2-core machine decrypting more can reach (the run then fails with the arm's token gone).
+    let (twin, _) = tls_twin(&pki, &["--fps", "5"]);
     let log = dir.join("log");
     let report = run(
         &config(&repo_tree("resolve.ron"), "zenoh", "right_arm", 1, &log),

@@ -255,3 +255,19 @@ impl TwinProcess {
         format!("the twin (exit before the kill: {before:?}) said: {err}")
     }
 }
+
+/// Waits until `session` knows of a queryable on `key` (up to 10 s): the robot's declarations reach a peer
+/// some time after its session opens, and a query sent before that gets zero replies.
+pub fn await_queryable(session: &zenoh::Session, key: String) {
+    use zenoh::Wait;
+    let querier = session.declare_querier(key.clone()).wait().unwrap();
+    let listener = querier.matching_listener().wait().unwrap();
+    let deadline = std::time::Instant::now() + Duration::from_secs(10);
+    while !querier.matching_status().wait().unwrap().matching() {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        match listener.recv_timeout(left) {
+            Ok(Some(_)) => {}
+            _ => panic!("no queryable on {key} reached this session within 10 s"),
+        }
+    }
+}
