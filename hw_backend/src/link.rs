@@ -521,3 +521,86 @@ impl LinkOptions {
         Ok((config, auth))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file(name: &str, text: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("tuck-hw-link-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn users_files_are_read_strictly_with_the_line_named() {
+        let ok = file("ok", "\n a : b \n\nc:d\r\n");
+        assert_eq!(read_users(&ok).unwrap(), ["a", "c"]);
+        let twice = file("twice", "a:b\na:c\n");
+        let e = read_users(&twice).unwrap_err();
+        assert!(e.contains("line 2") && e.contains("twice"), "{e}");
+        let bad = file("bad", "a:b\nnocolon\n");
+        let e = read_users(&bad).unwrap_err();
+        assert!(
+            e.contains("line 2") && e.contains(bad.to_str().unwrap()),
+            "{e}"
+        );
+        let e = read_credentials(&ok).unwrap_err();
+        assert!(e.contains("second entry"), "{e}");
+    }
+
+    #[test]
+    fn access_control_is_on_exactly_when_there_is_a_name_to_check() {
+        let robot = |operators: Option<Vec<String>>| {
+            Some(Access::Robot {
+                robot: "bed1".into(),
+                operators,
+            })
+        };
+        // No authentication, no operators: an open robot, said so.
+        let open = LinkOptions {
+            access: robot(None),
+            ..Default::default()
+        };
+        let auth = open.auth().unwrap();
+        assert!(auth.is_open() && !auth.required, "{auth:?}");
+        // Operators with nothing to authenticate them: refused.
+        let e = LinkOptions {
+            access: robot(Some(vec!["alice".into()])),
+            ..Default::default()
+        }
+        .auth()
+        .unwrap_err();
+        assert!(e.contains("operators"), "{e}");
+        // A users file: every user is an operator unless narrowed, and zenoh takes the section.
+        let users = file("users", "alice:x\nbob:y\n");
+        let guarded = LinkOptions {
+            users: Some(users.clone()),
+            access: robot(None),
+            ..Default::default()
+        };
+        let (config, auth) = guarded.config_and_auth().unwrap();
+        assert_eq!(auth.access, Some(vec!["alice".into(), "bob".into()]));
+        assert!(auth.required);
+        assert_eq!(config.get_json("access_control/enabled").unwrap(), "true");
+        assert_eq!(
+            config
+                .get_json("access_control/default_permission")
+                .unwrap(),
+            "\"deny\""
+        );
+        // tuck's side pins the robot's certificate name, which needs TLS.
+        let e = LinkOptions {
+            access: Some(Access::Client {
+                robot: "bed1".into(),
+                robot_name: "robot".into(),
+            }),
+            ..Default::default()
+        }
+        .auth()
+        .unwrap_err();
+        assert!(e.contains("TLS"), "{e}");
+    }
+}
