@@ -2,6 +2,7 @@
 //! robot. Observations are rendered frames with ground truth attached; a manipulation is simulated in slices
 //! as the executor polls it.
 
+use crate::arm::{self, Reach, Request};
 use crate::body::PARTS;
 use crate::cloth::ClothParams;
 use crate::manipulate::{Motion, PickPlace};
@@ -16,9 +17,11 @@ use tuck_api::{
 
 /// The gripper closes within this distance of the requested grasp point, metres.
 pub const GRASP_RADIUS_M: f32 = 0.03;
-/// The simulated arm's limits: highest lift, fastest motion.
-pub const MAX_LIFT_M: f64 = 0.6;
-pub const MAX_SPEED_MPS: f64 = 1.5;
+/// The simulated arm's limits: highest lift, fastest motion (see [`crate::arm`] for all of them).
+pub const MAX_LIFT_M: f64 = arm::MAX_LIFT_M as f64;
+pub const MAX_SPEED_MPS: f64 = arm::MAX_SPEED_MPS as f64;
+/// Longest settling after a release, seconds (earlier once the quilt is at rest).
+const SETTLE_S: f32 = 2.0;
 /// Simulated seconds advanced per poll: short enough that a halt stops the arm promptly.
 const SLICE_S: f32 = 0.25;
 
@@ -43,7 +46,7 @@ pub fn pick_place(particle: usize, release: [f32; 2], lift: f32, speed: f32) -> 
         lift_z: lift,
         release_z: lift / 3.0,
         speed,
-        settle_s: 2.0,
+        settle_s: SETTLE_S,
         rest_energy: Some(2e-5),
     }
 }
@@ -260,18 +263,16 @@ impl Backend for SimBackend {
         }
         let (gx, gy) = self.world_point(&m.grasp);
         let (rx, ry) = self.world_point(&m.release);
-        let finite = [gx, gy, rx, ry].iter().all(|v| v.is_finite());
-        if !(finite && m.lift_m.is_finite() && m.lift_m > 0.0 && m.lift_m <= MAX_LIFT_M) {
-            return Err(BackendError::Rejected(format!(
-                "manipulation needs finite points and a lift in (0, {MAX_LIFT_M}] m, got {m:?}"
-            )));
-        }
-        if !(m.speed_mps.is_finite() && m.speed_mps > 0.0 && m.speed_mps <= MAX_SPEED_MPS) {
-            return Err(BackendError::Rejected(format!(
-                "speed must be in (0, {MAX_SPEED_MPS}] m/s, got {}",
-                m.speed_mps
-            )));
-        }
+        // `as f32` keeps a NaN a NaN and sends what overflows to ±∞, so the check sees every bad value.
+        let request = Request {
+            grasp: Some([gx, gy]),
+            release: [rx, ry],
+            lift_m: m.lift_m as f32,
+            speed_mps: m.speed_mps as f32,
+            settle_s: SETTLE_S,
+        };
+        arm::check(&request, &Reach::of_workspace(&self.world.workspace))
+            .map_err(|e| BackendError::Rejected(format!("manipulation refused: {e}")))?;
         self.actions += 1;
         let Some(particle) = self.world.grasp(gx, gy, GRASP_RADIUS_M) else {
             self.failed = Some(format!("failed grasp: no quilt within {GRASP_RADIUS_M} m of ({gx:.3}, {gy:.3}); the quilt is untouched"));
@@ -294,6 +295,9 @@ impl Backend for SimBackend {
         if done {
             self.score_history
                 .push(f64::from(self.world.coverage().score));
+            if motion.cut_short() {
+                return Ok(MotionStatus::Failed(motion.cut_short_message()));
+            }
             return Ok(MotionStatus::Done);
         }
         let progress = motion.progress();

@@ -1,6 +1,7 @@
 //! tuck-sim: a quilt over a sleeping infant. XPBD cloth, a static capsule/ellipsoid body, an RGB-D camera,
 //! ground truth, the paper's score, scenarios and datasets, and the `sim` backend.
 
+pub mod arm;
 pub mod augment;
 pub mod backend;
 pub mod body;

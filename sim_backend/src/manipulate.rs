@@ -1,6 +1,7 @@
 //! The paper's manipulation primitive on the cloth: grasp one particle, lift it to an altitude, carry it
 //! horizontally to the release point, lower it, let go, and let the cloth settle.
 
+use crate::arm::MAX_MOTION_S;
 use crate::cloth::{Cloth, StepParams};
 use crate::geometry::Shape;
 use crate::math::*;
@@ -40,6 +41,10 @@ pub struct Motion {
     settled_s: f32,
     path_total: f32,
     path_done: f32,
+    /// Simulated seconds since the start, and the most the motion may take (see [`Motion::start`]).
+    elapsed_s: f32,
+    limit_s: f32,
+    cut_short: bool,
 }
 
 /// Settling always runs at least this long, so a cloth that is momentarily still at the release is not
@@ -54,12 +59,20 @@ impl Motion {
         let up = (plan.lift_z - start[2]).max(0.0);
         let across = norm([plan.release[0] - start[0], plan.release[1] - start[1], 0.0]);
         let down = (plan.lift_z.max(start[2]) - plan.release_z).max(0.0);
+        let path_total = up + across + down;
+        // Twice the planned time and some, never more than the hard cap: a request that slipped past the
+        // arm's check (a NaN goal is never reached, a crawl never ends) still finishes. `min` of a NaN is
+        // the cap.
+        let limit_s = (2.0 * (path_total / plan.speed + plan.settle_s) + 5.0).min(MAX_MOTION_S);
         Motion {
             target: start,
             phase: Phase::Lift,
             settled_s: 0.0,
-            path_total: up + across + down,
+            path_total,
             path_done: 0.0,
+            elapsed_s: 0.0,
+            limit_s,
+            cut_short: false,
             plan,
         }
     }
@@ -77,6 +90,16 @@ impl Motion {
                 }
             }
         }
+    }
+
+    /// Whether the motion was ended by its time limit rather than by settling.
+    pub fn cut_short(&self) -> bool {
+        self.cut_short
+    }
+
+    /// The most simulated time this motion may take, seconds.
+    pub fn limit_s(&self) -> f32 {
+        self.limit_s
     }
 
     /// Where the gripper is.
@@ -150,12 +173,36 @@ impl Motion {
                 self.phase = Phase::Done;
             }
         }
+        self.elapsed_s += dt;
+        if self.phase != Phase::Done && self.elapsed_s >= self.limit_s {
+            // Out of time: let go where the gripper is and stop here.
+            cloth.free(self.plan.particle);
+            self.phase = Phase::Done;
+            self.cut_short = true;
+        }
         self.phase == Phase::Done
     }
 
-    /// Runs the motion to the end.
-    pub fn run(mut self, cloth: &mut Cloth, step: &StepParams, colliders: &[Shape]) {
+    /// Runs the motion to the end; an error when its time limit ended it.
+    pub fn run(
+        mut self,
+        cloth: &mut Cloth,
+        step: &StepParams,
+        colliders: &[Shape],
+    ) -> Result<(), String> {
         while !self.substep(cloth, step, colliders) {}
+        match self.cut_short {
+            true => Err(self.cut_short_message()),
+            false => Ok(()),
+        }
+    }
+
+    /// What a motion ended by its time limit reports.
+    pub fn cut_short_message(&self) -> String {
+        format!(
+            "the manipulation did not finish within {:.1} s of simulated time; the gripper let go where it was",
+            self.limit_s
+        )
     }
 }
 

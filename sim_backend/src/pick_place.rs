@@ -1,6 +1,7 @@
 //! `tuck sim pick-place`: one action on a free square quilt on the ground, no body, with every physical
 //! parameter on the command line — the check against other simulators.
 
+use crate::arm::{self, Reach, Request};
 use crate::cloth::{Cloth, ClothParams, StepParams};
 use crate::manipulate::{Motion, PickPlace};
 use std::time::Instant;
@@ -25,25 +26,43 @@ pub struct Outcome {
     pub seconds: f64,
 }
 
-/// Vertex (i, j) rests at x = −L/2 + j·h, y = −L/2 + i·h, z = 0.005 on the ground z = 0; the grasped vertex
-/// goes straight up to the lift height, across to the release point, down to a third of the lift height
-/// (every leg at the same speed), is let go, and the cloth settles for exactly `settle_s` seconds.
-pub fn run(e: &Experiment) -> Result<Outcome, String> {
-    let n = e.cloth.n;
-    if e.grasp.0 >= n || e.grasp.1 >= n {
-        return Err(format!(
-            "--grasp {},{} is outside the {n}×{n} grid",
-            e.grasp.0, e.grasp.1
-        ));
-    }
-    for (name, v) in [("--lift", e.lift_m), ("--speed", e.speed_mps)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(format!("{name} must be a positive number, got {v}"));
+impl Experiment {
+    /// Where the arm may release on the free quilt: the bed's workspace square centred on the quilt (or the
+    /// quilt, if larger), plus the arm's margin.
+    pub fn reach(&self) -> Reach {
+        let half = (crate::world::WORKSPACE.size as f32).max(self.cloth.size_m) / 2.0;
+        Reach {
+            center: [0.0, 0.0],
+            half_side: half + arm::REACH_MARGIN_M,
         }
     }
-    if !(e.settle_s.is_finite() && e.settle_s >= 0.0) {
-        return Err(format!("--settle must be ≥ 0, got {}", e.settle_s));
+
+    /// The arm's check ([`arm::check`]), its message naming the command-line flag.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.cloth.n;
+        if self.grasp.0 >= n || self.grasp.1 >= n {
+            return Err(format!(
+                "--grasp {},{} is outside the {n}×{n} grid",
+                self.grasp.0, self.grasp.1
+            ));
+        }
+        let request = Request {
+            grasp: None,
+            release: [self.release.0, self.release.1],
+            lift_m: self.lift_m,
+            speed_mps: self.speed_mps,
+            settle_s: self.settle_s,
+        };
+        arm::check(&request, &self.reach()).map_err(|e| format!("--{e}"))
     }
+}
+
+/// Vertex (i, j) rests at x = −L/2 + j·h, y = −L/2 + i·h, z = 0.005 on the ground z = 0; the grasped vertex
+/// goes straight up to the lift height, across to the release point, down to a third of the lift height
+/// (every leg at the same speed), is let go, and the cloth settles for exactly `settle_s` seconds. The
+/// request must pass the arm's check ([`Experiment::check`]).
+pub fn run(e: &Experiment) -> Result<Outcome, String> {
+    e.check()?;
     let half = e.cloth.size_m / 2.0;
     let mut cloth = Cloth::flat(e.cloth.clone(), [-half, -half, 0.005])?;
     let initial = cloth.pos.clone();
@@ -58,7 +77,7 @@ pub fn run(e: &Experiment) -> Result<Outcome, String> {
         rest_energy: None,
     };
     let started = Instant::now();
-    Motion::start(&mut cloth, plan).run(&mut cloth, &step, &[]);
+    Motion::start(&mut cloth, plan).run(&mut cloth, &step, &[])?;
     Ok(Outcome {
         initial,
         final_positions: cloth.pos,

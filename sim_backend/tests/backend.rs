@@ -167,3 +167,88 @@ fn manipulations_the_arm_cannot_do_are_rejected() {
     }
     assert_eq!(b.poll().unwrap(), Motion::Idle, "nothing was started");
 }
+
+#[test]
+fn non_finite_far_off_and_crawling_manipulations_are_refused_naming_the_field() {
+    // Each of these once ran: a NaN release never arrived, a 1000 m carry or a 1e-9 m/s crawl kept the arm
+    // (and the twin serving this backend) busy for hours.
+    let mut b = backend("none", 1);
+    let ok = Manipulation {
+        grasp: Target::Grid { x: 32.0, y: 50.0 },
+        release: Target::Grid { x: 32.0, y: 20.0 },
+        lift_m: 0.15,
+        speed_mps: 0.3,
+    };
+    let world = |x: f64, y: f64| Target::World { x, y, z: 0.0 };
+    let cases = [
+        (
+            Manipulation {
+                release: world(f64::NAN, f64::NAN),
+                ..ok.clone()
+            },
+            "release",
+        ),
+        (
+            Manipulation {
+                release: Target::Grid {
+                    x: f64::INFINITY,
+                    y: 3.0,
+                },
+                ..ok.clone()
+            },
+            "release",
+        ),
+        (
+            Manipulation {
+                release: world(1000.0, 1000.0),
+                ..ok.clone()
+            },
+            "release",
+        ),
+        (
+            Manipulation {
+                grasp: world(-3.0, 0.0),
+                ..ok.clone()
+            },
+            "grasp",
+        ),
+        (
+            Manipulation {
+                speed_mps: 1e-9,
+                ..ok.clone()
+            },
+            "speed",
+        ),
+        (
+            Manipulation {
+                speed_mps: 1e300,
+                ..ok.clone()
+            },
+            "speed",
+        ),
+        (
+            Manipulation {
+                lift_m: 1e9,
+                ..ok.clone()
+            },
+            "lift",
+        ),
+    ];
+    for (bad, field) in cases {
+        match b.start(&bad) {
+            Err(tuck_api::BackendError::Rejected(why)) => assert!(
+                why.starts_with(&format!("manipulation refused: {field} ")),
+                "{bad:?}: {why}"
+            ),
+            other => panic!("{bad:?} was not refused: {other:?}"),
+        }
+    }
+    assert_eq!(b.poll().unwrap(), Motion::Idle, "nothing was started");
+    // The edge of the reach is still served: a release just past the bed's edge (a quilt pulled over it).
+    b.start(&Manipulation {
+        release: world(0.0, -0.5),
+        ..ok.clone()
+    })
+    .unwrap();
+    assert_eq!(finish(&mut b), Motion::Done);
+}

@@ -1,0 +1,133 @@
+//! `tuck sim pick-place`'s experiment and the motion under it: what the arm refuses, that every motion ends,
+//! and the corner-to-centre fold.
+
+use tuck_sim::cloth::{Cloth, ClothParams, StepParams};
+use tuck_sim::manipulate::{Motion, PickPlace};
+use tuck_sim::pick_place::{run, Experiment};
+
+fn experiment(release: (f32, f32)) -> Experiment {
+    Experiment {
+        cloth: ClothParams {
+            n: 32,
+            self_collision: true,
+            ..ClothParams::default()
+        },
+        grasp: (0, 0),
+        release,
+        lift_m: 0.15,
+        speed_mps: 0.3,
+        settle_s: 1.5,
+    }
+}
+
+#[test]
+fn bad_requests_are_refused_naming_the_flag() {
+    let cases = [
+        (
+            Experiment {
+                release: (f32::NAN, f32::NAN),
+                ..experiment((0.0, 0.0))
+            },
+            "--release ",
+        ),
+        (
+            Experiment {
+                release: (f32::INFINITY, 0.0),
+                ..experiment((0.0, 0.0))
+            },
+            "--release ",
+        ),
+        (experiment((1000.0, 1000.0)), "--release "),
+        (
+            Experiment {
+                speed_mps: 1e-9,
+                ..experiment((0.0, 0.0))
+            },
+            "--speed ",
+        ),
+        (
+            Experiment {
+                lift_m: 1e9,
+                ..experiment((0.0, 0.0))
+            },
+            "--lift ",
+        ),
+        (
+            Experiment {
+                settle_s: 1e9,
+                ..experiment((0.0, 0.0))
+            },
+            "--settle ",
+        ),
+        (
+            Experiment {
+                grasp: (32, 0),
+                ..experiment((0.0, 0.0))
+            },
+            "--grasp ",
+        ),
+    ];
+    for (e, flag) in cases {
+        match run(&e) {
+            Err(why) => assert!(why.starts_with(flag), "{why}"),
+            Ok(_) => panic!("{e:?} ran"),
+        }
+    }
+}
+
+/// A motion that slipped past the check (here built by hand) still ends, cut short by its time limit.
+#[test]
+fn every_motion_ends_within_its_time_limit() {
+    let params = ClothParams {
+        n: 6,
+        size_m: 0.2,
+        ..ClothParams::default()
+    };
+    let step = StepParams::default();
+    let plan = PickPlace {
+        particle: 0,
+        release: [0.1, 0.1],
+        lift_z: 0.1,
+        release_z: 0.03,
+        speed: 0.3,
+        settle_s: 0.5,
+        rest_energy: None,
+    };
+    for bad in [
+        PickPlace {
+            release: [f32::NAN, f32::NAN],
+            ..plan.clone()
+        },
+        PickPlace {
+            speed: 1e-9,
+            ..plan.clone()
+        },
+        PickPlace {
+            speed: f32::NAN,
+            ..plan.clone()
+        },
+        PickPlace {
+            settle_s: f32::INFINITY,
+            ..plan.clone()
+        },
+    ] {
+        let mut cloth = Cloth::flat(params.clone(), [0.0, 0.0, 0.005]).unwrap();
+        let motion = Motion::start(&mut cloth, bad.clone());
+        let limit = motion.limit_s();
+        assert!(limit <= tuck_sim::arm::MAX_MOTION_S, "{limit}");
+        let why = motion.run(&mut cloth, &step, &[]).unwrap_err();
+        assert!(why.contains("did not finish"), "{why}");
+        // (f32 sums of the substep drift by a few substeps over two minutes.)
+        assert!(
+            cloth.time <= f64::from(limit) * 1.01,
+            "{bad:?}: {}",
+            cloth.time
+        );
+        assert!(cloth.inv_mass[0] > 0.0, "the gripper let go");
+    }
+    // A sound motion is not cut short.
+    let mut cloth = Cloth::flat(params, [0.0, 0.0, 0.005]).unwrap();
+    Motion::start(&mut cloth, plan)
+        .run(&mut cloth, &step, &[])
+        .unwrap();
+}
