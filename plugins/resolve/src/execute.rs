@@ -1,11 +1,13 @@
 use crate::safety::{self, FaceRegion, QuiltFootprint, SafetyEnvelope};
 use tuck_api::{
     Camera, Context, DepthImage, Keypoints, Manifest, Manipulation, Motion, Node, NodeError,
-    NodeResult, NodeType, Params, Plan, Status, Ty, Workspace,
+    NodeResult, NodeType, Params, Plan, Status, Target, Ty, Workspace,
 };
 
 /// Executes a manipulation, or a plan step by step, on the backend: Running while the arm moves.
-/// Halting it stops the arm. Every step passes the safety envelope first (bed, lift, face keep-out); a
+/// Halting it stops the arm. Before anything moves, every step must be well formed (finite numbers, a
+/// positive lift, a speed in the arm's range): a step that is not is a defect of the planner or the tree,
+/// an error naming the step. Every step then passes the safety envelope (bed, lift, face keep-out); a
 /// refused step fails the node with the reason and nothing reaches the backend.
 pub struct Execute {
     first_only: bool,
@@ -28,6 +30,8 @@ struct Limits {
     release_keep_out_m: f64,
     drag_keep_out_m: f64,
     face_min_score: f32,
+    min_speed_mps: f64,
+    max_speed_mps: f64,
 }
 
 impl Execute {
@@ -104,6 +108,18 @@ impl NodeType for Execute {
         )
         .range(0.0, 0.5)
         .param(
+            "min_speed_mps",
+            0.05,
+            "slowest gripper speed a step may ask for (a slower one is an error: a crawl keeps the arm busy for ever)",
+        )
+        .range(0.001, 10.0)
+        .param(
+            "max_speed_mps",
+            1.5,
+            "fastest gripper speed a step may ask for (a faster one is an error)",
+        )
+        .range(0.001, 10.0)
+        .param(
             "face_min_score",
             0.3,
             "face keypoints scored at least this place the face; lower it to keep the keep-outs around a pose model's guesses where the quilt hides the face (guard_face does: otherwise a covered face refuses the very pull that uncovers it)",
@@ -123,6 +139,8 @@ impl NodeType for Execute {
                 release_keep_out_m: params.get("release_keep_out_m")?,
                 drag_keep_out_m: params.get("drag_keep_out_m")?,
                 face_min_score: params.get::<f64>("face_min_score")? as f32,
+                min_speed_mps: params.get("min_speed_mps")?,
+                max_speed_mps: params.get("max_speed_mps")?,
             },
             steps: Vec::new(),
             next: 0,
@@ -198,6 +216,32 @@ impl Execute {
     }
 }
 
+/// What no backend can carry out whatever the world looks like: a non-finite number, a lift that is not
+/// positive, a speed outside `[min_speed_mps, max_speed_mps]`.
+fn well_formed(m: &Manipulation, l: &Limits) -> Result<(), String> {
+    let coordinates = |t: &Target| match *t {
+        Target::World { x, y, z } => vec![x, y, z],
+        Target::Grid { x, y } => vec![x, y],
+    };
+    for (which, target) in [("grasp", &m.grasp), ("release", &m.release)] {
+        if !coordinates(target).iter().all(|c| c.is_finite()) {
+            return Err(format!(
+                "the {which} {target:?} has a non-finite coordinate"
+            ));
+        }
+    }
+    if !(m.lift_m.is_finite() && m.lift_m > 0.0) {
+        return Err(format!("lift {} m is not a positive number", m.lift_m));
+    }
+    if !(m.speed_mps.is_finite() && (l.min_speed_mps..=l.max_speed_mps).contains(&m.speed_mps)) {
+        return Err(format!(
+            "speed {} m/s is outside [{}, {}] m/s (min_speed_mps, max_speed_mps)",
+            m.speed_mps, l.min_speed_mps, l.max_speed_mps
+        ));
+    }
+    Ok(())
+}
+
 impl Node for Execute {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let single: Option<Manipulation> = ctx.optional_input(Self::MANIPULATION)?;
@@ -218,6 +262,15 @@ impl Node for Execute {
         };
         if self.first_only {
             self.steps.truncate(1);
+        }
+        let count = self.steps.len();
+        for (k, step) in self.steps.iter().enumerate() {
+            well_formed(step, &self.limits).map_err(|why| {
+                NodeError::Data(format!(
+                    "step {} of {count} is malformed, nothing was executed (a defect of the planner or the tree that made it): {why}",
+                    k + 1
+                ))
+            })?;
         }
         self.envelope = if self.safety {
             Some(self.envelope_from(ctx)?)

@@ -107,11 +107,64 @@ impl Node for AimAtFace {
     }
 }
 
+/// Writes a manipulation no arm can carry out — what a broken planner might hand Execute.
+struct AimMalformed {
+    m: Manipulation,
+}
+
+impl NodeType for AimMalformed {
+    fn manifest() -> Manifest {
+        Manifest::action("AimMalformed", "test fixture: a malformed manipulation")
+            .param(
+                "case",
+                "nan_release",
+                "nan_release | infinite_grasp | crawl | too_fast | zero_lift",
+            )
+            .output("manipulation", Ty::Manipulation, "")
+    }
+    fn create(p: &Params) -> Result<Self, NodeError> {
+        let mut m = Manipulation {
+            grasp: Target::Grid { x: 32.0, y: 50.0 },
+            release: Target::Grid { x: 32.0, y: 30.0 },
+            lift_m: 0.15,
+            speed_mps: 0.4,
+        };
+        match p.get::<String>("case")?.as_str() {
+            "nan_release" => {
+                m.release = Target::Grid {
+                    x: f64::NAN,
+                    y: f64::NAN,
+                }
+            }
+            "infinite_grasp" => {
+                m.grasp = Target::World {
+                    x: f64::INFINITY,
+                    y: 0.0,
+                    z: 0.0,
+                }
+            }
+            "crawl" => m.speed_mps = 1e-9,
+            "too_fast" => m.speed_mps = 1e9,
+            "zero_lift" => m.lift_m = 0.0,
+            other => return Err(NodeError::Param(format!("no case {other}"))),
+        }
+        Ok(AimMalformed { m })
+    }
+}
+
+impl Node for AimMalformed {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        ctx.output("manipulation", self.m.clone())?;
+        Ok(Status::Success)
+    }
+}
+
 fn registry() -> Registry {
     let mut reg = Registry::with_builtins();
     let mut r = Registrar::new("tests");
     r.node::<Aim>().unwrap();
     r.node::<AimAtFace>().unwrap();
+    r.node::<AimMalformed>().unwrap();
     reg.add(r).unwrap();
     reg
 }
@@ -207,4 +260,40 @@ fn without_the_face_inputs_execute_refuses_to_run() {
     assert_eq!(status, RunStatus::Failure, "{report}");
     assert_eq!(report["actions"], 0);
     assert_eq!(report["faults"], 1);
+}
+
+#[test]
+fn a_malformed_step_is_a_fault_before_anything_moves() {
+    // A crawl (1e-9 m/s) once kept the arm busy for ever; NaN and ∞ reached the backend with `safety: false`.
+    for case in [
+        "nan_release",
+        "infinite_grasp",
+        "crawl",
+        "too_fast",
+        "zero_lift",
+    ] {
+        for safety in ["false", "true"] {
+            let name = format!("malformed_{case}_{safety}");
+            let (status, report) = run(
+                &name,
+                &format!(
+                    r#"Sequence([AimMalformed(case: "{case}", manipulation: "{{m}}"), Execute(manipulation: "{{m}}", safety: {safety})])"#
+                ),
+            );
+            assert_eq!(status, RunStatus::Failure, "{case}: {report}");
+            assert_eq!(
+                report["faults"], 1,
+                "{case}: an error, not a refusal: {report}"
+            );
+            assert_eq!(
+                report["actions"], 0,
+                "{case}: nothing reached the arm: {report}"
+            );
+            let log = std::fs::read_to_string(
+                std::path::Path::new(report["log"].as_str().unwrap()).join("events.jsonl"),
+            )
+            .unwrap();
+            assert!(log.contains("step 1 of 1 is malformed"), "{case}: {log}");
+        }
+    }
 }
