@@ -59,13 +59,16 @@ pub struct PickPlaceArgs {
     #[arg(long, default_value = "0,0", value_parser = pair::<usize>)]
     grasp: (usize, usize),
     /// Release point `X,Y`, metres.
-    #[arg(long, default_value = "0.2,0.2", value_parser = pair::<f32>)]
+    #[arg(long, default_value = "0.2,0.2", value_parser = finite_pair)]
     release: (f32, f32),
-    #[arg(long, default_value_t = 0.15)]
+    /// Altitude of the carry, metres (the arm's limits: tuck_sim::arm).
+    #[arg(long, default_value_t = 0.15, value_parser = finite)]
     lift: f32,
-    #[arg(long, default_value_t = 0.3)]
+    /// Gripper speed, m/s.
+    #[arg(long, default_value_t = 0.3, value_parser = finite)]
     speed: f32,
-    #[arg(long, default_value_t = 1.5)]
+    /// Settling after the release, seconds.
+    #[arg(long, default_value_t = 1.5, value_parser = finite)]
     settle: f32,
     #[arg(long = "self-collision", default_value_t = 0)]
     self_collision: u8,
@@ -103,6 +106,28 @@ fn pair<T: std::str::FromStr>(text: &str) -> Result<(T, T), String> {
             .map_err(|_| format!("`{s}` is not a number"))
     };
     Ok((parse(a)?, parse(b)?))
+}
+
+/// A finite number: NaN and ±∞ are refused while parsing, before anything runs.
+fn finite(text: &str) -> Result<f32, String> {
+    let v: f32 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("`{text}` is not a finite number"))
+    }
+}
+
+fn finite_pair(text: &str) -> Result<(f32, f32), String> {
+    let (a, b) = pair::<f32>(text)?;
+    if a.is_finite() && b.is_finite() {
+        Ok((a, b))
+    } else {
+        Err(format!("`{text}` is not a pair of finite numbers"))
+    }
 }
 
 pub fn run(command: SimCommand) -> Result<(), String> {
