@@ -26,7 +26,9 @@ fn one(n: usize, self_collision: bool, rest_energy: Option<f32>) -> f64 {
         rest_energy,
     };
     let started = Instant::now();
-    Motion::start(&mut cloth, plan).run(&mut cloth, &StepParams::default(), &[]);
+    Motion::start(&mut cloth, plan)
+        .run(&mut cloth, &StepParams::default(), &[])
+        .unwrap();
     assert!(cloth.is_finite());
     started.elapsed().as_secs_f64()
 }
@@ -60,7 +62,9 @@ fn random_actions(n: usize, count: usize) -> (f64, f32, f32) {
             settle_s: 1.5,
             rest_energy: Some(2e-5),
         };
-        Motion::start(&mut cloth, plan).run(&mut cloth, &step, &[]);
+        Motion::start(&mut cloth, plan)
+            .run(&mut cloth, &step, &[])
+            .unwrap();
         assert!(cloth.is_finite(), "exploded");
         max_z = max_z.max(cloth.pos.iter().map(|p| p[2]).fold(0.0, f32::max));
         max_ke = max_ke.max(cloth.kinetic_energy());

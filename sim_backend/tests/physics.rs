@@ -192,7 +192,9 @@ fn a_fold_rests_on_the_layer_below_at_the_cloths_thickness() {
         settle_s: 1.5,
         rest_energy: None,
     };
-    Motion::start(&mut cloth, plan).run(&mut cloth, &step, &[]);
+    Motion::start(&mut cloth, plan)
+        .run(&mut cloth, &step, &[])
+        .unwrap();
     assert!(cloth.is_finite());
     let n = cloth.n();
     let mut over = Vec::new();
@@ -253,7 +255,9 @@ fn hundreds_of_random_actions_never_explode() {
             settle_s: 1.0,
             rest_energy: Some(1e-5),
         };
-        Motion::start(&mut cloth, plan).run(&mut cloth, &step, &[]);
+        Motion::start(&mut cloth, plan)
+            .run(&mut cloth, &step, &[])
+            .unwrap();
         assert!(cloth.is_finite());
         for p in &cloth.pos {
             assert!(
