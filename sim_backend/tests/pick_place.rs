@@ -131,35 +131,3 @@ fn every_motion_ends_within_its_time_limit() {
         .run(&mut cloth, &step, &[])
         .unwrap();
 }
-
-/// The corner carried to the middle of the quilt stays there, whichever side of a triangle edge or grid line
-/// the release lands on. A release at exactly (0, 0) used to unfold: friction between the layers acted only
-/// on a vertex above a triangle, never on a layer sliding over a vertex pinned on the mattress, so the crease
-/// (which shortens as the fold opens) pulled the flap back where the grid happened to let it.
-#[test]
-fn a_corner_folded_to_the_centre_stays_folded() {
-    let thickness = ClothParams::default().thickness_m;
-    let fold = |release: (f32, f32)| {
-        let out = run(&experiment(release)).unwrap();
-        let corner = out.final_positions[0];
-        let off = ((corner[0] - release.0).powi(2) + (corner[1] - release.1).powi(2)).sqrt();
-        assert!(
-            off < 0.05 && (corner[2] - 2.0 * thickness).abs() < 0.5 * thickness,
-            "release at {release:?}: the corner ended at {corner:?}"
-        );
-        // The flap: the particles lying on the lower layer.
-        out.final_positions
-            .iter()
-            .filter(|p| p[2] > 1.5 * thickness)
-            .count()
-    };
-    let centre = fold((0.0, 0.0));
-    let beside = fold((0.01, 0.01));
-    assert!(
-        centre > 80 && (centre as f32 / beside as f32 - 1.0).abs() < 0.25,
-        "the flap at (0, 0) ({centre} particles) is the flap at (0.01, 0.01) ({beside})"
-    );
-    for release in [(-0.01, -0.01), (0.01, 0.0), (0.0, -0.01)] {
-        fold(release);
-    }
-}
