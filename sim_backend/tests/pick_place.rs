@@ -131,3 +131,39 @@ fn every_motion_ends_within_its_time_limit() {
         .run(&mut cloth, &step, &[])
         .unwrap();
 }
+
+/// The corner carried to the middle of the quilt stays there, whichever side of a triangle edge or grid line
+/// the release lands on. Today a release at (0, 0), (−0.01, −0.01), (0.01, 0) or (0, −0.01) unfolds: friction
+/// between the layers acts only on a vertex above a triangle, never on a layer sliding over a vertex pinned
+/// on the mattress, so the crease (which shortens as the fold opens) pulls the flap back wherever no grid
+/// artefact happens to pin it. Commit 2bc7a4c fixes the friction and passes this test, but changes 12 pinned
+/// episodes in plugins/resolve/tests/primitives.rs, so it waits for those to be re-measured.
+/// `cargo test -p tuck-sim --test pick_place -- --ignored`
+#[test]
+#[ignore = "issue 25 item 8: fails until self-contact friction holds a layer over a pinned vertex (commit 2bc7a4c)"]
+fn a_corner_folded_to_the_centre_stays_folded() {
+    let thickness = ClothParams::default().thickness_m;
+    let fold = |release: (f32, f32)| {
+        let out = run(&experiment(release)).unwrap();
+        let corner = out.final_positions[0];
+        let off = ((corner[0] - release.0).powi(2) + (corner[1] - release.1).powi(2)).sqrt();
+        assert!(
+            off < 0.05 && (corner[2] - 2.0 * thickness).abs() < 0.5 * thickness,
+            "release at {release:?}: the corner ended at {corner:?}"
+        );
+        // The flap: the particles lying on the lower layer.
+        out.final_positions
+            .iter()
+            .filter(|p| p[2] > 1.5 * thickness)
+            .count()
+    };
+    let centre = fold((0.0, 0.0));
+    let beside = fold((0.01, 0.01));
+    assert!(
+        centre > 80 && (centre as f32 / beside as f32 - 1.0).abs() < 0.25,
+        "the flap at (0, 0) ({centre} particles) is the flap at (0.01, 0.01) ({beside})"
+    );
+    for release in [(-0.01, -0.01), (0.01, 0.0), (0.0, -0.01)] {
+        fold(release);
+    }
+}
