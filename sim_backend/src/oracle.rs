@@ -72,6 +72,12 @@ impl ForwardModel for Oracle {
         if latents.len() != actions.len() {
             return Err(ModelError::Input("one action per latent".into()));
         }
+        // A non-finite cell is a planner's defect: say so rather than simulate a gripper that never arrives.
+        if let Some(bad) = actions.iter().find(|a| !a.iter().all(|v| v.is_finite())) {
+            return Err(ModelError::Input(format!(
+                "action {bad:?} has a non-finite grid coordinate"
+            )));
+        }
         let starts: Vec<World> = latents
             .iter()
             .map(|l| self.snapshot(l).cloned())
@@ -116,5 +122,32 @@ impl ForwardModel for Oracle {
                     .map(|w| w.grid().levels.iter().map(|&v| f32::from(v)).collect())
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cloth::ClothParams;
+
+    #[test]
+    fn a_non_finite_action_is_an_input_error() {
+        let world = World::free_cloth(
+            ClothParams {
+                n: 6,
+                ..ClothParams::default()
+            },
+            [-0.1, -0.1, 0.005],
+        )
+        .unwrap();
+        let mut oracle = Oracle::new(world.clone());
+        let latent = oracle.encode(&world.grid()).unwrap();
+        let err = oracle
+            .manipulate(&[latent], &[[10.0, 10.0, f32::NAN, 3.0]])
+            .unwrap_err();
+        assert!(
+            matches!(err, ModelError::Input(ref m) if m.contains("non-finite")),
+            "{err:?}"
+        );
     }
 }
