@@ -222,6 +222,66 @@ fn rule(id: &str, flow: &str, messages: &[&str], keys: &[String]) -> serde_json:
     })
 }
 
+/// What an operator's session does: read the robot, command the arm, press the e-stop; `flow` is `ingress`
+/// on the robot, `egress` on the operator's side.
+fn operator_rules(r: &str, who: &str, flow: &str) -> Vec<serde_json::Value> {
+    vec![
+        rule(
+            &format!("{who}-reads"),
+            flow,
+            &[
+                "declare_subscriber",
+                "declare_liveliness_subscriber",
+                "liveliness_query",
+            ],
+            &[format!("{r}/**")],
+        ),
+        rule(
+            &format!("{who}-commands"),
+            flow,
+            &["query"],
+            &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
+        ),
+        rule(
+            &format!("{who}-estop"),
+            flow,
+            &["put"],
+            &[format!("{r}/estop")],
+        ),
+    ]
+}
+
+/// What the robot does: publish frames and arm state, answer the arm's and twin's queries, hold its tokens,
+/// hear the e-stop; `flow` is `egress` on the robot, `ingress` on the operator's side.
+fn robot_rules(r: &str, flow: &str) -> Vec<serde_json::Value> {
+    vec![
+        rule(
+            "robot-publishes",
+            flow,
+            &["put"],
+            &[format!("{r}/camera/**"), format!("{r}/arm/state")],
+        ),
+        rule(
+            "robot-answers",
+            flow,
+            &["reply", "declare_queryable"],
+            &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
+        ),
+        rule(
+            "robot-tokens",
+            flow,
+            &["liveliness_token"],
+            &[format!("{r}/*/alive")],
+        ),
+        rule(
+            "robot-hears-estop",
+            flow,
+            &["declare_subscriber"],
+            &[format!("{r}/estop")],
+        ),
+    ]
+}
+
 impl Access {
     /// The `access_control` section. `users` are the names in the users file (for operators: `None`).
     fn to_json(
@@ -263,57 +323,10 @@ impl Access {
                     .iter()
                     .map(|s| s["id"].as_str().expect("an id"))
                     .collect();
-                let rules = vec![
-                    // What an operator's session asks of the robot…
-                    rule(
-                        "operator-reads",
-                        "ingress",
-                        &[
-                            "declare_subscriber",
-                            "declare_liveliness_subscriber",
-                            "liveliness_query",
-                        ],
-                        &[format!("{r}/**")],
-                    ),
-                    rule(
-                        "operator-commands",
-                        "ingress",
-                        &["query"],
-                        &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
-                    ),
-                    rule(
-                        "operator-estop",
-                        "ingress",
-                        &["put"],
-                        &[format!("{r}/estop")],
-                    ),
-                    // …and what the robot sends it. No ingress `put` but the e-stop: no peer publishes camera
-                    // frames or arm state into the robot.
-                    rule(
-                        "robot-publishes",
-                        "egress",
-                        &["put"],
-                        &[format!("{r}/camera/**"), format!("{r}/arm/state")],
-                    ),
-                    rule(
-                        "robot-answers",
-                        "egress",
-                        &["reply", "declare_queryable"],
-                        &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
-                    ),
-                    rule(
-                        "robot-tokens",
-                        "egress",
-                        &["liveliness_token"],
-                        &[format!("{r}/*/alive")],
-                    ),
-                    rule(
-                        "robot-hears-estop",
-                        "egress",
-                        &["declare_subscriber"],
-                        &[format!("{r}/estop")],
-                    ),
-                ];
+                // What an operator's session asks of the robot, and what the robot sends it. No ingress `put`
+                // but the e-stop: no peer publishes camera frames or arm state into the robot.
+                let mut rules = operator_rules(&r, "operator", "ingress");
+                rules.extend(robot_rules(&r, "egress"));
                 let rule_ids: Vec<&str> = rules
                     .iter()
                     .map(|s| s["id"].as_str().expect("an id"))
@@ -337,49 +350,8 @@ impl Access {
                     return Err("the robot's certificate name is empty".into());
                 }
                 let r = robot_keys(robot)?;
-                let rules = vec![
-                    rule(
-                        "robot-publishes",
-                        "ingress",
-                        &["put"],
-                        &[format!("{r}/camera/**"), format!("{r}/arm/state")],
-                    ),
-                    rule(
-                        "robot-answers",
-                        "ingress",
-                        &["reply", "declare_queryable"],
-                        &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
-                    ),
-                    rule(
-                        "robot-tokens",
-                        "ingress",
-                        &["liveliness_token"],
-                        &[format!("{r}/*/alive")],
-                    ),
-                    rule(
-                        "robot-hears-estop",
-                        "ingress",
-                        &["declare_subscriber"],
-                        &[format!("{r}/estop")],
-                    ),
-                    rule(
-                        "client-reads",
-                        "egress",
-                        &[
-                            "declare_subscriber",
-                            "declare_liveliness_subscriber",
-                            "liveliness_query",
-                        ],
-                        &[format!("{r}/**")],
-                    ),
-                    rule(
-                        "client-commands",
-                        "egress",
-                        &["query"],
-                        &[format!("{r}/arm/execute"), format!("{r}/twin/**")],
-                    ),
-                    rule("client-estop", "egress", &["put"], &[format!("{r}/estop")]),
-                ];
+                let mut rules = robot_rules(&r, "ingress");
+                rules.extend(operator_rules(&r, "client", "egress"));
                 let rule_ids: Vec<&str> = rules
                     .iter()
                     .map(|s| s["id"].as_str().expect("an id"))
