@@ -2,7 +2,12 @@
 //! `file:line:col` and what was expected there. A file may `include` others: their trees, plugins and
 //! blackboard entries join its own, and every position keeps the file it came from.
 
+use super::args::{
+    binding, check_key_name, closest, count, expect_str, fields, list, literal, named_args,
+    optional_count, required,
+};
 use super::syntax::{self, Arg, Ast, AstKind, Pos};
+use super::text::read_tree_text;
 use super::{
     Binding, Control, ErrorPolicy, LeafSpec, NodeSpec, NodeSpecKind, TreeFile, CONTROL_NODES,
 };
@@ -10,7 +15,7 @@ use crate::error::{LoadError, RunError};
 use crate::registry::Registry;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use tuck_api::{Params, Refers, Ty, Value};
+use tuck_api::{Params, Refers, Value};
 
 /// A parsed tree file, its includes read in, whose nodes are not checked yet: enough to know which plugins it
 /// needs.
@@ -66,10 +71,6 @@ pub fn load(path: &Path, registry: &mut Registry) -> Result<TreeFile, RunError> 
     Ok(validate(&raw, registry)?)
 }
 
-/// Tree files are written by hand: one this large is a mistake, and the cap keeps a wrong path from being
-/// read until memory runs out.
-pub const MAX_TREE_BYTES: u64 = 4 << 20;
-
 /// Reads and parses `path` and the files it includes: top-level fields checked, trees not yet.
 pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
     let text = read_tree_text(path).map_err(|(pos, message)| LoadError {
@@ -78,46 +79,6 @@ pub fn read_header(path: &Path) -> Result<RawTree, LoadError> {
         message: format!("cannot read the tree file: {message}"),
     })?;
     parse_header(&text, path)
-}
-
-/// The text of a tree file: a regular file of at most [`MAX_TREE_BYTES`], in UTF-8. A device or pipe could
-/// block the read forever or never end; invalid UTF-8 is reported where it starts.
-fn read_tree_text(path: &Path) -> Result<String, (Pos, String)> {
-    use std::io::Read as _;
-    let nowhere = |m: String| (Pos::default(), m);
-    let meta = std::fs::metadata(path).map_err(|e| nowhere(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(nowhere("not a regular file".into()));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_TREE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(|e| nowhere(e.to_string()))?;
-    if bytes.len() as u64 > MAX_TREE_BYTES {
-        return Err(nowhere(format!(
-            "larger than {} MiB; a tree file is text written by hand",
-            MAX_TREE_BYTES >> 20
-        )));
-    }
-    String::from_utf8(bytes).map_err(|e| {
-        let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-        // Valid up to here, so this prefix decodes.
-        let before = std::str::from_utf8(valid).unwrap_or_default();
-        let line = before.matches('\n').count() + 1;
-        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-        let pos = Pos {
-            line: line as u32,
-            col: col as u32,
-            file: None,
-        };
-        (
-            pos,
-            format!(
-                "invalid UTF-8 (byte 0x{:02x}); tree files are UTF-8 text",
-                e.as_bytes()[valid.len()]
-            ),
-        )
-    })
 }
 
 /// Parses tree-file `text` as if read from `path` (which names errors and anchors relative plugin and include
@@ -158,7 +119,7 @@ fn fail(pos: Pos, message: String, fallback: &Path) -> LoadError {
 }
 
 /// `there` as seen from an error at `here`: `line:col` in the same file, `file:line:col` in another.
-fn place_from(there: Pos, here: Pos) -> String {
+pub(super) fn place_from(there: Pos, here: Pos) -> String {
     if there.file == here.file {
         there.to_string()
     } else {
@@ -476,9 +437,9 @@ pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadErro
             ),
         ));
     }
-    check_recursion(&trees).map_err(|(p, m)| at(p, m))?;
-    check_remaps(&trees).map_err(|(p, m)| at(p, m))?;
-    let warnings = check_types(&trees, &raw.main.0, &raw.blackboard, registry)
+    super::checks::check_recursion(&trees).map_err(|(p, m)| at(p, m))?;
+    super::checks::check_remaps(&trees).map_err(|(p, m)| at(p, m))?;
+    let warnings = super::checks::check_types(&trees, &raw.main.0, &raw.blackboard, registry)
         .map_err(|(p, m)| at(p, m))?
         .into_iter()
         .map(|(p, m)| at(p, m).to_string())
@@ -498,7 +459,7 @@ pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadErro
     })
 }
 
-type Fail = (Pos, String);
+pub(super) type Fail = (Pos, String);
 
 struct Checker<'a> {
     registry: &'a Registry,
@@ -842,483 +803,9 @@ impl Checker<'_> {
     }
 }
 
-/// Maps the arguments of a control node (positional in `order`, or named) to field names.
-fn fields<'a>(
-    args: &'a [Arg],
-    order: &[&str],
-    owner: &str,
-) -> Result<BTreeMap<String, &'a Ast>, Fail> {
-    let mut out: BTreeMap<String, &Ast> = BTreeMap::new();
-    let mut positional = 0;
-    for arg in args {
-        let (name, at) = match &arg.name {
-            Some((name, at)) => {
-                if !order.contains(&name.as_str()) {
-                    return Err((
-                        *at,
-                        format!(
-                            "unknown field `{name}` of {owner}; expected {}",
-                            order.join(", ")
-                        ),
-                    ));
-                }
-                (name.clone(), *at)
-            }
-            None => {
-                let Some(name) = order.get(positional) else {
-                    return Err((
-                        arg.value.pos,
-                        format!(
-                            "too many arguments for {owner}; it takes {}",
-                            order.join(", ")
-                        ),
-                    ));
-                };
-                positional += 1;
-                (name.to_string(), arg.value.pos)
-            }
-        };
-        if out.insert(name.clone(), &arg.value).is_some() {
-            return Err((at, format!("`{name}` of {owner} is set twice")));
-        }
-    }
-    Ok(out)
-}
-
-fn named_args<'a>(
-    args: &'a [Arg],
-    allowed: &[&str],
-    owner: &str,
-) -> Result<BTreeMap<String, &'a Ast>, Fail> {
-    if let Some(arg) = args.iter().find(|a| a.name.is_none()) {
-        return Err((
-            arg.value.pos,
-            format!("fields of {owner} are named, like `main: \"recover\"`"),
-        ));
-    }
-    fields(args, allowed, owner)
-}
-
-fn required<'a>(
-    f: &BTreeMap<String, &'a Ast>,
-    name: &str,
-    pos: Pos,
-    owner: &str,
-) -> Result<&'a Ast, Fail> {
-    f.get(name)
-        .copied()
-        .ok_or_else(|| (pos, format!("{owner} is missing `{name}`")))
-}
-
-fn count(v: &Ast, name: &str, min: usize, max: usize) -> Result<usize, Fail> {
-    match v.kind {
-        AstKind::Int(i) if i >= min as i64 && i <= max as i64 => Ok(i as usize),
-        _ => Err((
-            v.pos,
-            format!(
-                "`{name}` must be an integer in {min}..={max}, found {}",
-                v.kind.describe()
-            ),
-        )),
-    }
-}
-
-fn optional_count(
-    f: &BTreeMap<String, &Ast>,
-    name: &str,
-    min: usize,
-    max: usize,
-) -> Result<Option<usize>, Fail> {
-    f.get(name).map(|v| count(v, name, min, max)).transpose()
-}
-
-fn expect_str(v: &Ast) -> Result<String, Fail> {
-    match &v.kind {
-        AstKind::Str(s) => Ok(s.clone()),
-        other => Err((
-            v.pos,
-            format!("expected a string, found {}", other.describe()),
-        )),
-    }
-}
-
-/// A literal value as written in the tree (no blackboard references).
-fn literal(v: &Ast) -> Result<Value, Fail> {
-    Ok(match &v.kind {
-        AstKind::Bool(b) => Value::Bool(*b),
-        AstKind::Int(i) => Value::Int(*i),
-        AstKind::Float(x) => Value::Float(*x),
-        AstKind::Str(s) => Value::Text(s.clone()),
-        AstKind::List(items) => Value::List(items.iter().map(literal).collect::<Result<_, _>>()?),
-        AstKind::Map(entries) => {
-            let mut map = BTreeMap::new();
-            for (k, value) in entries {
-                map.insert(expect_str(k)?, literal(value)?);
-            }
-            Value::Map(map)
-        }
-        other => {
-            return Err((
-                v.pos,
-                format!(
-                    "expected a literal (bool, number, string, list or map), found {}",
-                    other.describe()
-                ),
-            ))
-        }
-    })
-}
-
-/// `"{key}"` is a blackboard key; anything else a literal.
-fn binding(v: &Ast) -> Result<Binding, Fail> {
-    if let AstKind::Str(s) = &v.kind {
-        if let Some(inner) = s.strip_prefix('{').and_then(|rest| rest.strip_suffix('}')) {
-            check_key_name(inner).map_err(|m| (v.pos, m))?;
-            return Ok(Binding::Key(inner.to_string()));
-        }
-    }
-    literal(v).map(Binding::Literal)
-}
-
-fn check_key_name(key: &str) -> Result<(), String> {
-    let mut chars = key.chars();
-    let ok = chars
-        .next()
-        .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
-        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_');
-    if ok {
-        Ok(())
-    } else {
-        Err(format!(
-            "bad blackboard key `{key}`: keys are identifiers like `rgb` or `quilt_mask`"
-        ))
-    }
-}
-
-/// Nodes from the root of a tree to its deepest leaf, subtrees included, are capped so that executing a
-/// tree (which recurses over it) cannot exhaust the stack however the file is written.
-const MAX_TREE_DEPTH: usize = 256;
-
-/// Every SubTree reference in `node` with its nesting depth; returns the tree's own depth.
-fn subtree_refs<'a>(
-    node: &'a NodeSpec,
-    depth: usize,
-    out: &mut Vec<(&'a str, Pos, usize)>,
-) -> usize {
-    match &node.kind {
-        NodeSpecKind::Control(_, children) => children
-            .iter()
-            .map(|c| subtree_refs(c, depth + 1, out))
-            .max()
-            .unwrap_or(depth),
-        NodeSpecKind::SubTree { id, .. } => {
-            out.push((id, node.pos, depth));
-            depth
-        }
-        NodeSpecKind::Leaf(_) => depth,
-    }
-}
-
-/// Refuses recursive subtrees and trees nested deeper than [`MAX_TREE_DEPTH`].
-fn check_recursion(trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
-    /// Returns the depth of `name` with its subtrees expanded.
-    fn visit<'a>(
-        name: &'a str,
-        trees: &'a BTreeMap<String, NodeSpec>,
-        stack: &mut Vec<&'a str>,
-        depths: &mut BTreeMap<&'a str, usize>,
-    ) -> Result<usize, Fail> {
-        if let Some(&d) = depths.get(name) {
-            return Ok(d);
-        }
-        stack.push(name);
-        let mut refs = Vec::new();
-        let mut depth = subtree_refs(&trees[name], 1, &mut refs);
-        for (id, pos, at) in refs {
-            if let Some(start) = stack.iter().position(|s| *s == id) {
-                let cycle: Vec<&str> = stack[start..].iter().copied().chain([id]).collect();
-                return Err((pos, format!("recursive subtree: {}", cycle.join(" → "))));
-            }
-            if stack.len() >= MAX_TREE_DEPTH {
-                return Err((
-                    pos,
-                    format!("subtrees nested more than {MAX_TREE_DEPTH} deep"),
-                ));
-            }
-            depth = depth.max(at + visit(id, trees, stack, depths)?);
-            if depth > MAX_TREE_DEPTH {
-                return Err((pos, format!("the tree is nested {depth} nodes deep with its subtrees; at most {MAX_TREE_DEPTH}")));
-            }
-        }
-        stack.pop();
-        depths.insert(name, depth);
-        Ok(depth)
-    }
-    let mut depths = BTreeMap::new();
-    for name in trees.keys() {
-        visit(name, trees, &mut Vec::new(), &mut depths)?;
-    }
-    Ok(())
-}
-
-/// Keys a tree reads or writes in its own scope.
-fn keys_used(node: &NodeSpec, out: &mut BTreeSet<String>) {
-    match &node.kind {
-        NodeSpecKind::Control(_, children) => children.iter().for_each(|c| keys_used(c, out)),
-        NodeSpecKind::SubTree { remap, .. } => {
-            out.extend(remap.values().filter_map(|b| match b {
-                Binding::Key(k) => Some(k.clone()),
-                Binding::Literal(_) => None,
-            }));
-        }
-        NodeSpecKind::Leaf(leaf) => {
-            out.extend(leaf.outputs.values().cloned());
-            out.extend(leaf.inputs.values().filter_map(|b| match b {
-                Binding::Key(k) => Some(k.clone()),
-                Binding::Literal(_) => None,
-            }));
-        }
-    }
-}
-
-/// A remapped key the subtree never uses is almost always a typo.
-fn check_remaps(trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
-    fn walk(node: &NodeSpec, trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
-        match &node.kind {
-            NodeSpecKind::Control(_, children) => children.iter().try_for_each(|c| walk(c, trees)),
-            NodeSpecKind::SubTree { id, remap } => {
-                let mut used = BTreeSet::new();
-                keys_used(&trees[id], &mut used);
-                for inner in remap.keys() {
-                    if !used.contains(inner) {
-                        return Err((node.pos, format!("remap of `{inner}`: subtree \"{id}\" uses no such key; its keys: {}", list(used.iter()))));
-                    }
-                }
-                Ok(())
-            }
-            NodeSpecKind::Leaf(_) => Ok(()),
-        }
-    }
-    trees.values().try_for_each(|t| walk(t, trees))
-}
-
-fn list<T: std::fmt::Display>(items: impl Iterator<Item = T>) -> String {
-    let v: Vec<String> = items.map(|i| i.to_string()).collect();
-    if v.is_empty() {
-        "(none)".into()
-    } else {
-        v.join(", ")
-    }
-}
-
-/// ` (did you mean `X`?)` for a near miss, by edit distance.
-fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> String {
-    fn distance(a: &str, b: &str) -> usize {
-        let b: Vec<char> = b.chars().collect();
-        let mut row: Vec<usize> = (0..=b.len()).collect();
-        for (i, ca) in a.chars().enumerate() {
-            let mut prev = row[0];
-            row[0] = i + 1;
-            for (j, cb) in b.iter().enumerate() {
-                let cur = row[j + 1];
-                row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
-                prev = cur;
-            }
-        }
-        row[b.len()]
-    }
-    candidates
-        .map(|c| (distance(&name.to_lowercase(), &c.to_lowercase()), c))
-        .filter(|(d, _)| *d <= 2.max(name.len() / 4))
-        .min()
-        .map(|(_, c)| format!(" (did you mean `{c}`?)"))
-        .unwrap_or_default()
-}
-
 impl RawTree {
     /// Positions aren't needed past validation, but tests check the header's pieces. Included trees count.
     pub fn tree_names(&self) -> Vec<&str> {
         self.trees.iter().map(|d| d.name.as_str()).collect()
     }
-}
-
-/// One read or write of a blackboard entry, for the type check.
-struct KeyUse {
-    key: String,
-    ty: Ty,
-    pos: Pos,
-    write: bool,
-    /// A read through a required input port.
-    required: bool,
-}
-
-/// Every reader of a blackboard entry must accept what its writers write, and writers must agree, across
-/// subtree remaps, for the trees reachable from `main`.
-fn check_types(
-    trees: &BTreeMap<String, NodeSpec>,
-    main: &str,
-    initial: &BTreeMap<String, (Value, Pos)>,
-    registry: &Registry,
-) -> Result<Vec<Fail>, Fail> {
-    enum Source {
-        Entry(String),
-        Literal(Ty),
-    }
-    struct Walk<'a> {
-        trees: &'a BTreeMap<String, NodeSpec>,
-        registry: &'a Registry,
-        uses: BTreeMap<String, Vec<KeyUse>>,
-        instances: usize,
-    }
-    impl Walk<'_> {
-        fn resolve(scope: &(String, BTreeMap<String, Source>), key: &str) -> Source {
-            match scope.1.get(key) {
-                Some(Source::Entry(e)) => Source::Entry(e.clone()),
-                Some(Source::Literal(t)) => Source::Literal(*t),
-                None => Source::Entry(format!("{}{key}", scope.0)),
-            }
-        }
-        fn note(
-            &mut self,
-            scope: &(String, BTreeMap<String, Source>),
-            key: &str,
-            ty: Ty,
-            pos: Pos,
-            write: bool,
-            required: bool,
-        ) -> Result<(), Fail> {
-            match Self::resolve(scope, key) {
-                Source::Entry(entry) => {
-                    self.uses.entry(entry).or_default().push(KeyUse {
-                        key: key.to_string(),
-                        ty,
-                        pos,
-                        write,
-                        required,
-                    });
-                    Ok(())
-                }
-                Source::Literal(lit) if !write && !ty.accepts(lit) => Err((
-                    pos,
-                    format!("`{{{key}}}` is remapped to a {lit} literal, but this port takes {ty}"),
-                )),
-                Source::Literal(_) => Ok(()),
-            }
-        }
-        fn walk(
-            &mut self,
-            node: &NodeSpec,
-            scope: &(String, BTreeMap<String, Source>),
-        ) -> Result<(), Fail> {
-            match &node.kind {
-                NodeSpecKind::Control(_, children) => {
-                    children.iter().try_for_each(|c| self.walk(c, scope))
-                }
-                NodeSpecKind::Leaf(leaf) => {
-                    let Some(manifest) = self.registry.manifest(&leaf.name) else {
-                        return Ok(());
-                    };
-                    for (port, binding) in &leaf.inputs {
-                        if let (Binding::Key(key), Some(spec)) =
-                            (binding, manifest.find_input(port))
-                        {
-                            self.note(scope, key, spec.ty, node.pos, false, spec.required)?;
-                        }
-                    }
-                    for (port, key) in &leaf.outputs {
-                        if let Some(spec) = manifest.find_output(port) {
-                            self.note(scope, key, spec.ty, node.pos, true, false)?;
-                        }
-                    }
-                    Ok(())
-                }
-                NodeSpecKind::SubTree { id, remap } => {
-                    self.instances += 1;
-                    let mut inner = BTreeMap::new();
-                    for (key, binding) in remap {
-                        let source = match binding {
-                            Binding::Key(outer) => Self::resolve(scope, outer),
-                            Binding::Literal(v) => Source::Literal(v.ty()),
-                        };
-                        inner.insert(key.clone(), source);
-                    }
-                    let sub_scope = (format!("{id}#{}/", self.instances), inner);
-                    self.walk(&self.trees[id], &sub_scope)
-                }
-            }
-        }
-    }
-    let mut walk = Walk {
-        trees,
-        registry,
-        uses: BTreeMap::new(),
-        instances: 0,
-    };
-    for (key, (value, pos)) in initial {
-        walk.uses.entry(key.clone()).or_default().push(KeyUse {
-            key: key.clone(),
-            ty: value.ty(),
-            pos: *pos,
-            write: true,
-            required: false,
-        });
-    }
-    walk.walk(&trees[main], &(String::new(), BTreeMap::new()))?;
-    let mut warnings = Vec::new();
-    for uses in walk.uses.values() {
-        // A key nothing writes can only be read as missing: a run would fail there, after the robot moved.
-        if !uses.iter().any(|u| u.write) {
-            if let Some(r) = uses.iter().find(|u| u.required) {
-                return Err((
-                    r.pos,
-                    format!(
-                        "`{{{}}}` is read here but no node, initial blackboard value or remap writes it",
-                        r.key
-                    ),
-                ));
-            }
-            if let Some(r) = uses.iter().find(|u| !u.write) {
-                warnings.push((
-                    r.pos,
-                    format!(
-                        "optional input `{{{}}}` is read here but no node, initial blackboard value or remap writes it",
-                        r.key
-                    ),
-                ));
-            }
-        }
-        let writers: Vec<&KeyUse> = uses.iter().filter(|u| u.write && u.ty != Ty::Any).collect();
-        if let Some(first) = writers.first() {
-            if let Some(other) = writers
-                .iter()
-                .find(|w| !first.ty.accepts(w.ty) && !w.ty.accepts(first.ty))
-            {
-                return Err((
-                    other.pos,
-                    format!(
-                        "`{{{}}}` is written as {} here but as {} at {}",
-                        other.key,
-                        other.ty,
-                        first.ty,
-                        place_from(first.pos, other.pos)
-                    ),
-                ));
-            }
-        }
-        for reader in uses.iter().filter(|u| !u.write) {
-            if let Some(w) = writers.iter().find(|w| !reader.ty.accepts(w.ty)) {
-                return Err((
-                    reader.pos,
-                    format!(
-                        "`{{{}}}` is read as {} here but written as {} at {}",
-                        reader.key,
-                        reader.ty,
-                        w.ty,
-                        place_from(w.pos, reader.pos)
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(warnings)
 }

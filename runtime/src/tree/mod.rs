@@ -1,10 +1,14 @@
 //! Tree files: RON text → a validated [`TreeFile`] of plain data. Nothing here runs a node; `tuck validate`
 //! uses only this half.
 
+mod args;
+mod checks;
 mod load;
 pub mod syntax;
+mod text;
 
-pub use load::{load, parse_header, read_header, validate, RawTree, MAX_TREE_BYTES};
+pub use load::{load, parse_header, read_header, validate, RawTree};
+pub use text::MAX_TREE_BYTES;
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
