@@ -140,7 +140,7 @@ fn every_motion_ends_within_its_time_limit() {
 /// episodes in plugins/resolve/tests/primitives.rs, so it waits for those to be re-measured.
 /// `cargo test -p tuck-sim --test pick_place -- --ignored`
 #[test]
-#[ignore = "issue 25 item 8: fails until self-contact friction holds a layer over a pinned vertex (commit 2bc7a4c)"]
+#[ignore = "issue 25 item 8: fails until self-contact friction holds a layer over a pinned vertex (fix 2bc7a4c, measured in docs/experiments/2026-12-22-self-contact-friction.md, not yet taken)"]
 fn a_corner_folded_to_the_centre_stays_folded() {
     let thickness = ClothParams::default().thickness_m;
     let fold = |release: (f32, f32)| {
