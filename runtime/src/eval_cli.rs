@@ -197,13 +197,7 @@ fn check(args: &EvalArgs, scenarios: &[String], strategies: &[Strategy]) -> Resu
     }
     let registry = Registry::with_builtins();
     for p in &args.planners {
-        if !registry.planners.contains_key(p) {
-            let known: Vec<&str> = registry.planners.keys().map(String::as_str).collect();
-            return Err(format!(
-                "unknown planner `{p}`; available: {}",
-                known.join(", ")
-            ));
-        }
+        registry.check_reference(tuck_api::Refers::Planner, p)?;
     }
     for st in strategies {
         tuck_runtime::tree::load(&st.tree, &mut Registry::with_builtins())

@@ -6,7 +6,7 @@ use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
-use tuck_api::{Backend, BackendOptions, Value};
+use tuck_api::{Backend, BackendOptions, Refers, Value};
 use tuck_runtime::plugin_loader::load_plugin;
 use tuck_runtime::run::{check_log_dir_unused, run_episode, RunConfig, RunStatus};
 use tuck_runtime::runlog::numbers_written;
@@ -92,22 +92,8 @@ pub fn run(args: PlanArgs) -> Result<u8, String> {
     for plugin in &args.plugins {
         load_plugin(&mut registry, plugin).map_err(|e| e.to_string())?;
     }
-    if !registry.planners.contains_key(&args.planner) {
-        let known: Vec<&str> = registry.planners.keys().map(String::as_str).collect();
-        return Err(format!(
-            "unknown planner `{}`; available: {}",
-            args.planner,
-            known.join(", ")
-        ));
-    }
-    if args.model != "backend" && !registry.models.contains_key(&args.model) {
-        let known: Vec<&str> = registry.models.keys().map(String::as_str).collect();
-        return Err(format!(
-            "unknown forward model `{}`; available: backend, {}",
-            args.model,
-            known.join(", ")
-        ));
-    }
+    registry.check_reference(Refers::Planner, &args.planner)?;
+    registry.check_reference(Refers::ForwardModel, &args.model)?;
     let settings = BTreeMap::from([("interferences".to_string(), "resolved".to_string())]);
     let mut before = tuck_sim::SimBackend::new(&BackendOptions {
         scenario: Some(args.scenario.clone()),

@@ -4,7 +4,7 @@ use crate::error::PluginError;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use tuck_api::plugin::{BackendFactory, ModelFactory, NodeFactory, PlannerFactory};
-use tuck_api::{Manifest, Registrar};
+use tuck_api::{Manifest, Refers, Registrar};
 
 pub struct RegisteredNode {
     pub manifest: Manifest,
@@ -59,6 +59,26 @@ impl Registry {
                 .unwrap_or_else(|e| panic!("built-in plugin {origin}: {e}"));
         }
         registry
+    }
+
+    /// `Ok` when `word` names a registered planner or forward model (`backend`, the backend's own model,
+    /// counts as one); the error lists what is registered, with "did you mean" for a near miss.
+    pub fn check_reference(&self, kind: Refers, word: &str) -> Result<(), String> {
+        let known: Vec<&str> = match kind {
+            Refers::Planner => self.planners.keys().map(String::as_str).collect(),
+            Refers::ForwardModel => std::iter::once("backend")
+                .chain(self.models.keys().map(String::as_str))
+                .collect(),
+        };
+        if known.contains(&word) {
+            return Ok(());
+        }
+        Err(format!(
+            "unknown {} `{word}`{}; available: {}",
+            kind.what(),
+            closest(word, known.iter().copied()),
+            known.join(", ")
+        ))
     }
 
     /// Merges a plugin's registrations; nothing is added when any name is already taken.
@@ -143,4 +163,15 @@ impl Registry {
     pub fn manifest(&self, name: &str) -> Option<&Manifest> {
         self.nodes.get(name).map(|n| &n.manifest)
     }
+}
+
+/// ` (did you mean `X`?)` for a near miss, by edit distance.
+pub(crate) fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> String {
+    let name = name.to_lowercase();
+    candidates
+        .map(|c| (strsim::levenshtein(&name, &c.to_lowercase()), c))
+        .filter(|(d, _)| *d <= 2.max(name.len() / 4))
+        .min()
+        .map(|(_, c)| format!(" (did you mean `{c}`?)"))
+        .unwrap_or_default()
 }

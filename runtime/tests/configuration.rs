@@ -161,7 +161,7 @@ fn an_unknown_planner_or_model_is_refused_when_the_tree_loads() {
         (
             r#"planner: "ga""#,
             r#"planner: "nosuch""#,
-            r#"no planner "nosuch" is registered"#,
+            "unknown planner `nosuch`; available: cem, ga,",
         ),
         (
             r#"model: "emd.cautious""#,

@@ -313,13 +313,14 @@ fn planner_and_model_names_are_checked_against_the_registry() {
     let (l, c, m) = error_of("planner", &spreading("gq", "emd.depth"));
     assert_eq!((l, c), pos_of(&spreading("gq", "emd.depth"), r#""gq""#));
     assert!(
-        m.contains(r#"parameter `planner` of PlanSpreading: no planner "gq" is registered (did you mean `ga`?)"#)
-            && m.contains("known: cem, ga, gradient, oracle, pso, random"),
+        m.contains(
+            "parameter `planner` of PlanSpreading: unknown planner `gq` (did you mean `ga`?)"
+        ) && m.contains("available: cem, ga, gradient, oracle, pso, random"),
         "{m}"
     );
     let (_, _, m) = error_of("model", &spreading("ga", "emd.nosuch"));
     assert!(
-        m.contains(r#"no forward model "emd.nosuch" is registered"#) && m.contains("backend, "),
+        m.contains("unknown forward model `emd.nosuch`") && m.contains("available: backend, "),
         "{m}"
     );
     // `backend` (the simulator's own model) is a name too; the keys here are unwritten, so only the names

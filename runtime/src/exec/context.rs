@@ -83,31 +83,43 @@ impl World<'_> {
                         .into(),
                 ),
             },
-            Refers::ForwardModel if !self.models.contains_key(name) => {
-                let entry = self.registry.models.get(name).ok_or_else(|| {
-                    format!(
-                        "no forward model `{name}` is registered; known: {}",
-                        names(&self.registry.models)
-                    )
-                })?;
-                let model =
-                    (entry.factory)().map_err(|e| format!("forward model `{name}`: {e}"))?;
-                self.models.insert(name.to_string(), model);
-                Ok(())
-            }
-            Refers::Planner if !self.planners.contains_key(name) => {
-                let entry = self.registry.planners.get(name).ok_or_else(|| {
-                    format!(
-                        "no planner `{name}` is registered; known: {} (load another with --plugin)",
-                        names(&self.registry.planners)
-                    )
-                })?;
-                let planner = (entry.factory)().map_err(|e| format!("planner `{name}`: {e}"))?;
-                self.planners.insert(name.to_string(), planner);
-                Ok(())
-            }
-            _ => Ok(()),
+            Refers::ForwardModel => self
+                .build_model(name)
+                .map_err(|e| described("forward model", name, e)),
+            Refers::Planner => self
+                .build_planner(name)
+                .map_err(|e| described("planner", name, e)),
         }
+    }
+
+    /// The forward model `name` into the run's cache, built on first use.
+    fn build_model(&mut self, name: &str) -> Result<(), NodeError> {
+        if !self.models.contains_key(name) {
+            let Some(entry) = self.registry.models.get(name) else {
+                return Err(NodeError::Data(format!(
+                    "no forward model `{name}` is registered; known: {}",
+                    names(&self.registry.models)
+                )));
+            };
+            let model = (entry.factory)()?;
+            self.models.insert(name.to_string(), model);
+        }
+        Ok(())
+    }
+
+    /// The planner `name` into the run's cache, built on first use.
+    fn build_planner(&mut self, name: &str) -> Result<(), NodeError> {
+        if !self.planners.contains_key(name) {
+            let Some(entry) = self.registry.planners.get(name) else {
+                return Err(NodeError::Data(format!(
+                    "no planner `{name}` is registered; known: {} (load another with --plugin)",
+                    names(&self.registry.planners)
+                )));
+            };
+            let planner = (entry.factory)()?;
+            self.planners.insert(name.to_string(), planner);
+        }
+        Ok(())
     }
 
     pub fn set(&mut self, id: EntryId, value: Value) {
@@ -144,6 +156,14 @@ pub struct LeafCtx<'a, 'r> {
 }
 
 /// The registered names of one kind, for "known: …" in an error.
+/// A build error of a model or planner the tree names, with what it is; a missing name says so itself.
+fn described(what: &str, name: &str, e: NodeError) -> String {
+    match e {
+        NodeError::Model(m) => format!("{what} `{name}`: {m}"),
+        other => other.to_string(),
+    }
+}
+
 fn names<V>(entries: &BTreeMap<String, V>) -> String {
     entries
         .keys()
@@ -198,16 +218,7 @@ impl Context for LeafCtx<'_, '_> {
     }
 
     fn forward_model(&mut self, name: &str) -> Result<&mut dyn ForwardModel, NodeError> {
-        if !self.world.models.contains_key(name) {
-            let Some(entry) = self.world.registry.models.get(name) else {
-                return Err(NodeError::Data(format!(
-                    "no forward model `{name}` is registered; known: {}",
-                    names(&self.world.registry.models)
-                )));
-            };
-            let model = (entry.factory)()?;
-            self.world.models.insert(name.to_string(), model);
-        }
+        self.world.build_model(name)?;
         match self.world.models.get_mut(name) {
             Some(m) => Ok(m.as_mut()),
             None => Err(NodeError::Logic(format!(
@@ -222,16 +233,7 @@ impl Context for LeafCtx<'_, '_> {
         model: &str,
         problem: &SpreadingProblem,
     ) -> Result<SpreadingPlan, NodeError> {
-        if !self.world.planners.contains_key(planner) {
-            let Some(entry) = self.world.registry.planners.get(planner) else {
-                return Err(NodeError::Data(format!(
-                    "no planner `{planner}` is registered; known: {} (load another with --plugin)",
-                    names(&self.world.registry.planners)
-                )));
-            };
-            let p = (entry.factory)()?;
-            self.world.planners.insert(planner.to_string(), p);
-        }
+        self.world.build_planner(planner)?;
         // The model is taken out of the cache while the planner runs, so both can be borrowed.
         let mut own: Box<dyn ForwardModel> = if model == "backend" {
             let backend = self.backend()?;

@@ -168,14 +168,3 @@ pub(super) fn list<T: std::fmt::Display>(items: impl Iterator<Item = T>) -> Stri
         v.join(", ")
     }
 }
-
-/// ` (did you mean `X`?)` for a near miss, by edit distance.
-pub(super) fn closest<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> String {
-    let name = name.to_lowercase();
-    candidates
-        .map(|c| (strsim::levenshtein(&name, &c.to_lowercase()), c))
-        .filter(|(d, _)| *d <= 2.max(name.len() / 4))
-        .min()
-        .map(|(_, c)| format!(" (did you mean `{c}`?)"))
-        .unwrap_or_default()
-}

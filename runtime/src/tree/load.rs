@@ -3,8 +3,8 @@
 //! blackboard entries join its own, and every position keeps the file it came from.
 
 use super::args::{
-    binding, check_key_name, closest, count, expect_str, fields, list, literal, named_args,
-    optional_count, required,
+    binding, check_key_name, count, expect_str, fields, list, literal, named_args, optional_count,
+    required,
 };
 use super::syntax::{self, Arg, Ast, AstKind, Pos};
 use super::text::read_tree_text;
@@ -12,10 +12,10 @@ use super::{
     Binding, Control, ErrorPolicy, LeafSpec, NodeSpec, NodeSpecKind, TreeFile, CONTROL_NODES,
 };
 use crate::error::{LoadError, RunError};
-use crate::registry::Registry;
+use crate::registry::{closest, Registry};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use tuck_api::{Params, Refers, Value};
+use tuck_api::{Params, Value};
 
 /// A parsed tree file, its includes read in, whose nodes are not checked yet: enough to know which plugins it
 /// needs.
@@ -617,25 +617,6 @@ impl Checker<'_> {
         Ok(NodeSpecKind::SubTree { id, remap })
     }
 
-    /// A parameter's word must name a registered planner or forward model (`backend`: the backend's own).
-    fn check_reference(&self, kind: Refers, word: &str) -> Result<(), String> {
-        let known: Vec<&str> = match kind {
-            Refers::Planner => self.registry.planners.keys().map(String::as_str).collect(),
-            Refers::ForwardModel => std::iter::once("backend")
-                .chain(self.registry.models.keys().map(String::as_str))
-                .collect(),
-        };
-        if known.contains(&word) {
-            return Ok(());
-        }
-        let hint = closest(word, known.iter().copied());
-        Err(format!(
-            "no {} \"{word}\" is registered{hint}; known: {} (`tuck nodes` lists them; a plugin's come with --plugin)",
-            kind.what(),
-            list(known.iter())
-        ))
-    }
-
     fn leaf(&self, name: &str, args: &[Arg], pos: Pos) -> Result<LeafSpec, Fail> {
         let Some(manifest) = self.registry.manifest(name) else {
             let hint = closest(
@@ -713,7 +694,8 @@ impl Checker<'_> {
                     )
                 })?;
                 if let (Some(kind), Value::Text(word)) = (param.refers, &value) {
-                    self.check_reference(kind, word)
+                    self.registry
+                        .check_reference(kind, word)
                         .map_err(|e| (v.pos, format!("parameter `{arg_name}` of {name}: {e}")))?;
                 }
                 let value = value.coerce(param.ty).ok_or_else(|| {
@@ -777,7 +759,7 @@ impl Checker<'_> {
                 Some(default) => {
                     // A default is the plugin's word, but it must name something this registry has too.
                     if let (Some(kind), Value::Text(word)) = (param.refers, default) {
-                        self.check_reference(kind, word).map_err(|e| {
+                        self.registry.check_reference(kind, word).map_err(|e| {
                             (
                                 pos,
                                 format!("parameter `{}` of {name} (default): {e}", param.name),
