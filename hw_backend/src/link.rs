@@ -222,6 +222,24 @@ fn rule(id: &str, flow: &str, messages: &[&str], keys: &[String]) -> serde_json:
     })
 }
 
+/// zenoh's access control: everything denied but `rules`, which one policy grants to every subject.
+fn deny_but(
+    rules: Vec<serde_json::Value>,
+    subjects: Vec<serde_json::Value>,
+    policy: &str,
+) -> serde_json::Value {
+    let ids = |items: &[serde_json::Value]| -> Vec<serde_json::Value> {
+        items.iter().map(|i| i["id"].clone()).collect()
+    };
+    json!({
+        "enabled": true,
+        "default_permission": "deny",
+        "policies": [{"id": policy, "rules": ids(&rules), "subjects": ids(&subjects)}],
+        "rules": rules,
+        "subjects": subjects,
+    })
+}
+
 /// What an operator's session does: read the robot, command the arm, press the e-stop; `flow` is `ingress`
 /// on the robot, `egress` on the operator's side.
 fn operator_rules(r: &str, who: &str, flow: &str) -> Vec<serde_json::Value> {
@@ -319,28 +337,11 @@ impl Access {
                 if users.is_some() {
                     subjects.push(json!({"id": "operator-users", "usernames": names}));
                 }
-                let subject_ids: Vec<&str> = subjects
-                    .iter()
-                    .map(|s| s["id"].as_str().expect("an id"))
-                    .collect();
                 // What an operator's session asks of the robot, and what the robot sends it. No ingress `put`
                 // but the e-stop: no peer publishes camera frames or arm state into the robot.
                 let mut rules = operator_rules(&r, "operator", "ingress");
                 rules.extend(robot_rules(&r, "egress"));
-                let rule_ids: Vec<&str> = rules
-                    .iter()
-                    .map(|s| s["id"].as_str().expect("an id"))
-                    .collect();
-                Ok((
-                    json!({
-                        "enabled": true,
-                        "default_permission": "deny",
-                        "rules": rules,
-                        "subjects": subjects,
-                        "policies": [{"id": "operators", "rules": rule_ids, "subjects": subject_ids}],
-                    }),
-                    names,
-                ))
+                Ok((deny_but(rules, subjects, "operators"), names))
             }
             Access::Client { robot, robot_name } => {
                 if !tls {
@@ -352,20 +353,8 @@ impl Access {
                 let r = robot_keys(robot)?;
                 let mut rules = robot_rules(&r, "ingress");
                 rules.extend(operator_rules(&r, "client", "egress"));
-                let rule_ids: Vec<&str> = rules
-                    .iter()
-                    .map(|s| s["id"].as_str().expect("an id"))
-                    .collect();
-                Ok((
-                    json!({
-                        "enabled": true,
-                        "default_permission": "deny",
-                        "rules": rules,
-                        "subjects": [{"id": "robot", "cert_common_names": [robot_name]}],
-                        "policies": [{"id": "robot", "rules": rule_ids, "subjects": ["robot"]}],
-                    }),
-                    vec![robot_name.clone()],
-                ))
+                let robot = vec![json!({"id": "robot", "cert_common_names": [robot_name]})];
+                Ok((deny_but(rules, robot, "robot"), vec![robot_name.clone()]))
             }
         }
     }
