@@ -23,38 +23,7 @@ pub struct TwinProcess {
 impl TwinProcess {
     /// Starts the twin and waits for its ready line (it is printed once every node is declared).
     pub fn spawn(robot: &str, scenario: &str, seed: u64, extra: &[&str]) -> TwinProcess {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_tuck-twin"))
-            .args(["--scenario", scenario, "--seed", &seed.to_string()])
-            .args(["--robot", robot, "--listen", "tcp/127.0.0.1:0"])
-            .args(extra)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("tuck-twin starts");
-        let stdout = child.stdout.take().unwrap();
-        let mut line = String::new();
-        BufReader::new(stdout)
-            .read_line(&mut line)
-            .expect("tuck-twin's ready line");
-        if line.is_empty() {
-            let mut err = String::new();
-            let _ = child.stderr.take().unwrap().read_to_string(&mut err);
-            panic!("tuck-twin exited before it was ready: {err}");
-        }
-        let ready: serde_json::Value = serde_json::from_str(&line).expect("a JSON ready line");
-        let locator = ready["locators"][0]
-            .as_str()
-            .expect("a locator")
-            .to_string();
-        assert!(
-            locator.starts_with("tcp/127.0.0.1:"),
-            "loopback only: {locator}"
-        );
-        TwinProcess {
-            child,
-            locator,
-            robot: robot.into(),
-        }
+        spawn_listening(robot, scenario, seed, "tcp/127.0.0.1:0", extra).0
     }
 
     pub fn pid(&self) -> i32 {
