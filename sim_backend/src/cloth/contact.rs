@@ -54,7 +54,7 @@ pub(super) fn resolve(cloth: &mut Cloth, colliders: &[Shape]) {
 
 /// Cancels up to `budget` metres of the slip of `p` (since `prev`) tangential to the unit normal `n`.
 #[inline]
-pub(super) fn with_friction(p: V3, prev: V3, n: V3, budget: f32) -> V3 {
+fn with_friction(p: V3, prev: V3, n: V3, budget: f32) -> V3 {
     let motion = sub(p, prev);
     let tangential = sub(motion, scale(n, dot(motion, n)));
     let slip = norm(tangential);

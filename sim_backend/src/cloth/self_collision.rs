@@ -3,7 +3,6 @@
 //! through it. Candidate pairs are found with a uniform grid every few substeps, with a margin for the motion
 //! in between.
 
-use super::contact::with_friction;
 use crate::math::*;
 
 /// How far any particle may move over `interval` substeps at the current speeds (capped: faster particles are
@@ -315,11 +314,20 @@ pub(super) fn resolve(
             pos[corner] = sub(pos[corner], scale(n, wc[k] * bary[k] * lambda));
             touched[corner] = true;
         }
-        // Friction on the vertex relative to the triangle's motion: relative slip beyond the budget is kept.
-        if friction > 0.0 && wv > 0.0 {
+        // Coulomb friction on the slip between the vertex and the triangle under it, shared by the same
+        // weights as the push: a layer sliding over a vertex pinned on the mattress is held too.
+        if friction > 0.0 {
             let tri_motion = blend(tri.map(|k| sub(pos[k], prev[k])), bary);
-            let relative_prev = add(prev[v], tri_motion);
-            pos[v] = with_friction(pos[v], relative_prev, n, friction * push * wv / wsum);
+            let slip = sub(sub(pos[v], prev[v]), tri_motion);
+            let tangential = sub(slip, scale(n, dot(slip, n)));
+            let length = norm(tangential);
+            if length > 0.0 {
+                let l = length.min(friction * push) / (length * wsum);
+                pos[v] = sub(pos[v], scale(tangential, wv * l));
+                for (k, &corner) in tri.iter().enumerate() {
+                    pos[corner] = add(pos[corner], scale(tangential, wc[k] * bary[k] * l));
+                }
+            }
         }
     }
 }
