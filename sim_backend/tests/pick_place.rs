@@ -133,14 +133,10 @@ fn every_motion_ends_within_its_time_limit() {
 }
 
 /// The corner carried to the middle of the quilt stays there, whichever side of a triangle edge or grid line
-/// the release lands on. Today a release at (0, 0), (−0.01, −0.01), (0.01, 0) or (0, −0.01) unfolds: friction
-/// between the layers acts only on a vertex above a triangle, never on a layer sliding over a vertex pinned
-/// on the mattress, so the crease (which shortens as the fold opens) pulls the flap back wherever no grid
-/// artefact happens to pin it. Commit 2bc7a4c fixes the friction and passes this test, but changes 12 pinned
-/// episodes in plugins/resolve/tests/primitives.rs, so it waits for those to be re-measured.
-/// `cargo test -p tuck-sim --test pick_place -- --ignored`
+/// the release lands on. A release at exactly (0, 0) used to unfold: friction between the layers acted only
+/// on a vertex above a triangle, never on a layer sliding over a vertex pinned on the mattress, so the crease
+/// (which shortens as the fold opens) pulled the flap back where the grid happened to let it.
 #[test]
-#[ignore = "issue 25 item 8: fails until self-contact friction holds a layer over a pinned vertex (commit 2bc7a4c)"]
 fn a_corner_folded_to_the_centre_stays_folded() {
     let thickness = ClothParams::default().thickness_m;
     let fold = |release: (f32, f32)| {

@@ -239,9 +239,10 @@ fn an_arm_on_the_quilt_is_freed_by_dragging_both_sides_downward() {
 #[test]
 fn both_feet_on_the_quilt_get_one_pull_that_clears_both() {
     // Measured over both_feet seeds 0–9, before freed limbs came down onto the mattress: 5 freed; one
-    // leg at a time, 3. This seed: both legs freed by the first plan's two grasps.
-    assert_freed("both_feet", 6, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("resolve-both_feet-6");
+    // leg at a time, 3. This seed: both legs freed by the first plan's two grasps (seed 6 until the
+    // cloth's self-contact friction held a layer over a pinned vertex: it now takes 4).
+    assert_freed("both_feet", 9, &["left_leg", "right_leg"], 2);
+    let events = last_run_events("resolve-both_feet-9");
     assert!(
         events.contains("LeftLeg+RightLeg: 2 manipulations"),
         "the first resolution plans for both legs"
@@ -291,23 +292,23 @@ fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation()
 
 #[test]
 fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
-    // both_feet seed 17: the legs' pull folds the quilt back over the left leg, still on it; no keypoint
+    // both_feet seed 23: the legs' pull folds the quilt back over the left leg, still on it; no keypoint
     // of that leg is seen, so the recognition lists nothing. With `retry_hidden` the leg is pulled again
     // from its last sighting and freed; without, the loop ends with it on the quilt (8 interference
-    // scenarios × 32 seeds: 220 of 255 freed against 215).
-    // The edge retry off: with it, this seed's freed right leg, its foot beside the moved quilt's edge,
-    // is pulled again, and that pull leaves the left leg on the quilt.
-    // Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
+    // scenarios × 32 seeds: 220 of 255 freed against 215). (Seed 17 until the cloth's self-contact
+    // friction held a layer over a pinned vertex: its pull no longer hides the leg.)
+    // The edge retry off, as when the retry was measured (on this seed it only adds a third pull, for the
+    // quilt's edge at a foot). Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
     let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[edge_off]),
         "both_feet",
-        17,
-        "high-lift-no-edge-both_feet-17",
+        23,
+        "high-lift-no-edge-both_feet-23",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("high-lift-no-edge-both_feet-17");
+    let events = last_run_events("high-lift-no-edge-both_feet-23");
     assert!(
         events.contains("hidden after its resolution: LeftLeg"),
         "the hidden leg was resolved again"
@@ -317,8 +318,8 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[edit]),
         "both_feet",
-        17,
-        "high-lift-no-recheck-both_feet-17",
+        23,
+        "high-lift-no-recheck-both_feet-23",
     );
     assert_eq!(
         r["interferences_final"],
@@ -333,8 +334,7 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
     // both_feet seed 8 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
     // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both (the heap it
     // leaves hides the left leg, which `retry_hidden` would pull again: off here, as when the lift was
-    // measured). The committed tree's pull frees the right leg only; the left leg takes four more pulls
-    // (see the test below).
+    // measured). Without it, the legs' pull leaves the left leg on the quilt, and two more pulls free it.
     let edit = (
         "retry_hidden: true,",
         "retry_hidden: false, between_headward_m: 0.15,",
@@ -356,27 +356,27 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
 
 #[test]
 fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
-    // both_feet seed 8: the legs' pull frees the right leg; the left leg is still seen on the quilt after
-    // two more pulls of its own, the fourth leaves the quilt's edge at its foot, and the fifth (the edge
-    // retry) frees it. The committed tree's pull alone, without the lift between the thighs (the test
-    // above), takes all five. With the three tries the tree had before, the loop gives it up (8 interference scenarios × seeds 0–47: 352
-    // of 383 freed with five, against 340 with three).
+    // both_feet seed 3: the legs' pull frees the right leg and hides the left one, which is pulled again
+    // (`retry_hidden`) and still seen on the quilt after that pull and the next; the fourth pull frees it.
+    // With the three tries the tree had before, the loop gives it up (8 interference scenarios × seeds
+    // 0–47: 352 of 383 freed with five, against 340 with three). (Seed 8 until the cloth's self-contact
+    // friction held a layer over a pinned vertex: it now frees both legs in 3.)
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
-        8,
-        "high-lift-before-union-both_feet-8",
+        3,
+        "high-lift-before-union-both_feet-3",
     );
-    assert_result_freed(&r, &["left_leg", "right_leg"], 5);
-    assert_eq!(r["actions"], serde_json::json!(5), "{r}");
+    assert_result_freed(&r, &["left_leg", "right_leg"], 4);
+    assert_eq!(r["actions"], serde_json::json!(4), "{r}");
     let three = ("max_tries: 5,", "max_tries: 3,");
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[three]),
         "both_feet",
-        8,
-        "high-lift-three-tries-both_feet-8",
+        3,
+        "high-lift-three-tries-both_feet-3",
     );
     assert_eq!(
         r["interferences_final"],
@@ -384,7 +384,7 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
         "{r}"
     );
     assert_eq!(r["actions"], serde_json::json!(3), "{r}");
-    let events = last_run_events("high-lift-three-tries-both_feet-8");
+    let events = last_run_events("high-lift-three-tries-both_feet-3");
     assert!(
         events
             .lines()
@@ -678,13 +678,14 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
 
 #[test]
 fn the_legs_quilt_grasped_farther_in_front_of_them_comes_out_from_under_both() {
-    // both_feet seed 727: the legs' pull toward the bed's side edge grasped 15 cm in front of the left
-    // leg (`leg_ahead_m`) frees both legs; the left leg is then listed again (a false alarm), and its
-    // pull leaves both free. Grasped 5 cm in front, as before, the same pull leaves the left leg on the
-    // quilt, and five more leave it there (README, "The legs' grasp farther ahead").
-    let r = high_lift("both_feet", 727);
+    // both_feet seed 14: the legs' pull grasped 15 cm in front of them (`leg_ahead_m`) leaves the left
+    // leg hidden under the quilt, and its second pull leaves both free. Grasped 5 cm in front, as before,
+    // the left leg is still seen on the quilt after that pull, and three more leave it there (README,
+    // "The legs' grasp farther ahead"). (Seed 727 until the cloth's self-contact friction held a layer
+    // over a pinned vertex: the grasp 5 cm in front now frees both there too.)
+    let r = high_lift("both_feet", 14);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let r = high_lift_before_ahead("both_feet", 727);
+    let r = high_lift_before_ahead("both_feet", 14);
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_leg"]),
