@@ -503,17 +503,19 @@ fn an_arm_along_the_quilts_top_edge_with_its_wrist_at_the_cloth_is_dragged() {
 
 #[test]
 fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
-    // both_arms seed 21: the drag frees the right arm; the left hand (no hand keypoint seen) is left on
-    // the quilt's edge 24 px past the wrist, beyond the 10 px edge retry from the wrist. Its guessed
-    // centre, half a forearm past the wrist, is within 10 px: the edge retry drags it again. Without the
-    // face guard, which pulls the quilt from the head first on this seed (then one plan frees both arms).
-    let r = high_lift_without_face_guard("both_arms", 21);
-    assert_result_freed(&r, &["left_arm", "right_arm"], 3);
-    let events = last_run_events("high-lift-no-face-guard-both_arms-21");
+    // both_arms seed 6: only the right arm is seen; its drag frees the left arm too but leaves the right
+    // hand (no hand keypoint seen: the retry looks at its guessed centre, half a forearm past the wrist)
+    // within 10 px of the quilt's edge, and the edge retry drags it again: freed in 2. Without the edge
+    // retries the loop ends after the first drag with the right arm on the quilt. Without the face guard,
+    // as on seed 21, where this was first pinned (the guard pulls the quilt from the head first there; since
+    // the cloth's self-contact friction held a layer over a pinned vertex, the left arm's first drag frees it).
+    let r = high_lift_without_face_guard("both_arms", 6);
+    assert_result_freed(&r, &["left_arm", "right_arm"], 2);
+    let events = last_run_events("high-lift-no-face-guard-both_arms-6");
     assert_eq!(
-        events.matches("resolving LeftArm").count(),
+        events.matches("resolving RightArm").count(),
         2,
-        "the left arm resolved twice"
+        "the right arm resolved twice"
     );
     // Both edge retries off: PlanResolution's `retry_edge_px` and the loop's `edge_px`.
     let r = run_without_face_guard(
@@ -525,12 +527,12 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
             ),
         ],
         "both_arms",
-        21,
-        "high-lift-no-edge-retry-both_arms-21",
+        6,
+        "high-lift-no-edge-retry-both_arms-6",
     );
     assert_eq!(
         r["interferences_final"],
-        serde_json::json!(["left_arm"]),
+        serde_json::json!(["right_arm"]),
         "{r}"
     );
 }
