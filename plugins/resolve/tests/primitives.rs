@@ -507,8 +507,9 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
     // hand (no hand keypoint seen: the retry looks at its guessed centre, half a forearm past the wrist)
     // within 10 px of the quilt's edge, and the edge retry drags it again: freed in 2. Without the edge
     // retries the loop ends after the first drag with the right arm on the quilt. Without the face guard,
-    // as on seed 21, where this was first pinned (the guard pulls the quilt from the head first there; since
-    // the cloth's self-contact friction held a layer over a pinned vertex, the left arm's first drag frees it).
+    // as on seed 21, where this was first pinned (the guard pulls the quilt from the head first there;
+    // since the cloth's self-contact friction held a layer over a pinned vertex, the left arm's first
+    // drag frees it).
     let r = high_lift_without_face_guard("both_arms", 6);
     assert_result_freed(&r, &["left_arm", "right_arm"], 2);
     let events = last_run_events("high-lift-no-face-guard-both_arms-6");
