@@ -416,18 +416,19 @@ fn both_arms_seen_get_one_drag_each_in_one_plan() {
 
 #[test]
 fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
-    // all_limbs seed 12: the left arm and both legs are seen; the legs' one long pull moves the quilt so
-    // that the left hand, still on it, is no longer seen. Without `keep_seen` the loop ended there with
-    // the arm on the quilt (1 manipulation); with it the arm gets its drag from its last sighting.
-    // (5 manipulations since the recognition's arm cues: a second pull on the left leg; 4 before.)
-    let r = high_lift_before_ahead("all_limbs", 12);
-    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 5);
-    let events = last_run_events("high-lift-before-ahead-all_limbs-12");
+    // all_limbs seed 3: the left arm and both legs are seen; the legs' one long pull moves the quilt so
+    // that the left hand, still on it, is no longer seen. Without `keep_seen` the loop ends there with
+    // the arm on the quilt (1 manipulation); with it the arm gets its drag from its last sighting (then
+    // the edge retry pulls the left leg once more: 3 in all). (Seed 12 until the cloth's self-contact
+    // friction held a layer over a pinned vertex: no drag there comes from a kept sighting.)
+    let r = high_lift_before_ahead("all_limbs", 3);
+    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 3);
+    let events = last_run_events("high-lift-before-ahead-all_limbs-3");
     assert!(
         events.contains("out of view, not yet resolved: LeftArm"),
         "the arm was resolved from its last sighting"
     );
-    let r = high_lift_without_keep_seen("all_limbs", 12);
+    let r = high_lift_without_keep_seen("all_limbs", 3);
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_arm"]),
