@@ -438,19 +438,20 @@ fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
 
 #[test]
 fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_again() {
-    // all_limbs seed 9: after the legs' pull the recognition no longer lists the left leg, but its foot
-    // lies on the quilt's edge (within 10 px of the mask); pulled again, it is freed. Without the edge
-    // retry the loop ends with the left leg on the quilt (8 interference scenarios × 32 seeds: 225 of
-    // 255 freed against 220).
+    // all_limbs seed 3: after the legs' pull and the arms' drag the recognition no longer lists the left
+    // leg, but its foot lies on the quilt's edge (within 10 px of the mask); pulled again, it is freed.
+    // Without the edge retry the loop ends with the left leg on the quilt (8 interference scenarios × 32
+    // seeds: 225 of 255 freed against 220). (Seed 9 until the cloth's self-contact friction held a layer
+    // over a pinned vertex: there the pulls now free the left leg without the retry.)
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[]),
         "all_limbs",
-        9,
-        "high-lift-before-union-all_limbs-9",
+        3,
+        "high-lift-before-union-all_limbs-3",
     );
     assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
-    let events = last_run_events("high-lift-before-union-all_limbs-9");
+    let events = last_run_events("high-lift-before-union-all_limbs-3");
     assert!(
         events.contains(
             "the quilt's edge still at its hand, foot or shin after its resolution: LeftLeg"
@@ -463,8 +464,8 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[edge_off]),
         "all_limbs",
-        9,
-        "high-lift-no-edge-all_limbs-9",
+        3,
+        "high-lift-no-edge-all_limbs-3",
     );
     assert_eq!(
         r["interferences_final"],
