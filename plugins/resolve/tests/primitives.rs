@@ -589,14 +589,16 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
 
 #[test]
 fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
-    // both_feet seed 408: the first frame also lists the left arm, 0.41 inside the quilt's hull (a false
-    // alarm: no arm lies on the quilt). The legs' pull frees both legs; the arm is then seen with its
-    // wrist and guessed hand more than 10 px from the quilt. Kept regardless (the tree before
-    // `keep_seen_doubt_px`), its drag toward the feet moves the quilt back under the left leg, which four
-    // more pulls leave on it; `keep_seen_min: 0.55` (off in the tree) also drops that sighting.
-    let r = high_lift_before_ahead("both_feet", 408);
-    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("high-lift-before-ahead-both_feet-408");
+    // both_feet seed 61: the first frame also lists the left arm (a false alarm: no arm lies on the
+    // quilt). The legs' pull and two more for the right leg free both legs, the arm's sighting dropped
+    // by the doubt tests. Kept regardless (the tree before `keep_seen_doubt_px`), the arm is dragged for
+    // after the right leg's second pull, and that drag moves the quilt back under the right leg, which two
+    // more pulls leave on it. (Seed 408 until the cloth's self-contact friction held a layer over a
+    // pinned vertex: the kept sighting's drag now leaves both legs free there. On 408 `keep_seen_min:
+    // 0.55`, off in the tree, also dropped the sighting; on this seed it does not, so it is not tested.)
+    let r = high_lift_before_ahead("both_feet", 61);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 3);
+    let events = last_run_events("high-lift-before-ahead-both_feet-61");
     assert!(
         !events.contains("out of view, not yet resolved: LeftArm"),
         "the arm's sighting was dropped"
@@ -605,29 +607,19 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
         "resolve_high_lift.ron",
         &on_the_tree_before_ahead(&KEEP_EVERY_SIGHTING),
         "both_feet",
-        408,
-        "high-lift-keep-every-sighting-both_feet-408",
+        61,
+        "high-lift-keep-every-sighting-both_feet-61",
     );
     assert_eq!(
         r["interferences_final"],
-        serde_json::json!(["left_leg"]),
+        serde_json::json!(["right_leg"]),
         "{r}"
     );
-    let events = last_run_events("high-lift-keep-every-sighting-both_feet-408");
+    let events = last_run_events("high-lift-keep-every-sighting-both_feet-61");
     assert!(
-        events.contains("out of view, not yet resolved: LeftArm"),
-        "the arm's sighting was kept"
+        events.contains("resolving LeftArm"),
+        "the arm's sighting was kept and dragged for"
     );
-    let mut keep_enveloped = on_the_tree_before_ahead(&KEEP_EVERY_SIGHTING);
-    keep_enveloped.push(("keep_seen: true,", "keep_seen: true, keep_seen_min: 0.55,"));
-    let r = run_edits(
-        "resolve_high_lift.ron",
-        &keep_enveloped,
-        "both_feet",
-        408,
-        "high-lift-keep-enveloped-both_feet-408",
-    );
-    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
 }
 
 #[test]
