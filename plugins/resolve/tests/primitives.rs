@@ -624,23 +624,33 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
 
 #[test]
 fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_puts_its_hand_back() {
-    // all_limbs seed 217: the legs' pull frees both arms (seen away from the quilt: not dragged for) and
-    // the right leg. The left leg's second pull moves the quilt under the left hand (7 particles), whose
-    // guessed centre then lies 6 px from the quilt: the sighting, kept, is judged again on that frame, by
-    // the loop's condition too, and the arm's drag frees it. That drag moves the quilt under the left
-    // shin, which one more pull frees.
+    // all_limbs seed 23: the legs' pull frees all four limbs (ground truth), but hides the left leg; its
+    // second pull moves the quilt back under the left arm. The arm's sighting, kept, is judged again on
+    // that frame and by the loop's condition too, and, after one more pull for the edge at the left foot,
+    // the arm's drag frees it. That drag moves the quilt under the left leg, which one more pull frees.
+    // (Seed 217 until the cloth's self-contact friction held a layer over a pinned vertex: no pull there
+    // puts the left hand back on the quilt now.)
     // Without `legs_union`, on which this episode was found (with it the legs' pulls take other ways).
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "all_limbs",
-        217,
-        "high-lift-no-union-all_limbs-217",
+        23,
+        "high-lift-no-union-all_limbs-23",
     );
-    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 4);
-    let events = last_run_events("high-lift-no-union-all_limbs-217");
+    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 5);
+    let events = last_run_events("high-lift-no-union-all_limbs-23");
     assert_eq!(events.matches("resolving LeftArm").count(), 1, "one drag");
-    let second_leg_pull = events.match_indices("resolving LeftLeg").nth(1).unwrap().0;
+    // The second resolution is the left leg's second pull (planned as RightLeg+LeftLeg).
+    let second_leg_pull = events
+        .match_indices(r#""message":"resolving "#)
+        .nth(1)
+        .unwrap()
+        .0;
+    assert!(
+        events[second_leg_pull..].starts_with(r#""message":"resolving RightLeg+LeftLeg""#),
+        "the legs' second pull"
+    );
     let kept = events
         .find("out of view, not yet resolved: LeftArm")
         .unwrap();
