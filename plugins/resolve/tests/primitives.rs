@@ -662,14 +662,15 @@ fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_put
 
 #[test]
 fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under_it() {
-    // both_feet seed 508: the legs' pull frees both; the quilt's edge is left at the right foot, so the
-    // edge retry pulls for it. With `legs_union` the left leg's pixels join that pull's (it was seen on
-    // the quilt), and the way chosen drags no quilt toward either leg: freed in 2. Planned for the right
-    // leg alone, the pull leaves a particle under the right foot and three more pulls end with the right
-    // leg on the quilt.
-    let r = high_lift_before_ahead("both_feet", 508);
+    // both_feet seed 128: after the legs' pull the right leg is still seen on the quilt and is pulled
+    // again. With `legs_union` the left leg's pixels join that pull's (it was seen on the quilt), and the
+    // way chosen drags no quilt toward either leg: freed in 2. Planned for the right leg alone, the pull
+    // leaves the quilt under the right leg, unseen there, and the loop ends with it on the quilt. (Seed
+    // 508 until the cloth's self-contact friction held a layer over a pinned vertex: its retry no longer
+    // takes the union there.)
+    let r = high_lift_before_ahead("both_feet", 128);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("high-lift-before-ahead-both_feet-508");
+    let events = last_run_events("high-lift-before-ahead-both_feet-128");
     assert!(
         events.contains("the pull also clears LeftLeg, seen on the quilt before"),
         "the union"
@@ -678,8 +679,8 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
         "resolve_high_lift.ron",
         &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "both_feet",
-        508,
-        "high-lift-no-union-both_feet-508",
+        128,
+        "high-lift-no-union-both_feet-128",
     );
     assert_eq!(
         r["interferences_final"],
