@@ -417,9 +417,9 @@ fn both_arms_seen_get_one_drag_each_in_one_plan() {
 #[test]
 fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
     // all_limbs seed 3: all four limbs are seen; the legs' one long pull frees the right arm too but
-    // moves the quilt so that the left hand, still on it, is no longer seen. Without `keep_seen` the loop ends there with
-    // the arm on the quilt (1 manipulation); with it the arm gets its drag from its last sighting (then
-    // the edge retry pulls the left leg once more: 3 in all). (Seed 12 until the cloth's self-contact
+    // moves the quilt so that the left hand, still on it, is no longer seen. Without `keep_seen` the loop
+    // ends there with the arm on the quilt (1 manipulation); with it the arm gets its drag from its last
+    // sighting (then the edge retry pulls the left leg once more: 3 in all). (Seed 12 until the cloth's self-contact
     // friction held a layer over a pinned vertex: no drag there comes from a kept sighting.)
     let r = high_lift_before_ahead("all_limbs", 3);
     assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 3);
