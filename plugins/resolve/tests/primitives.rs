@@ -239,9 +239,10 @@ fn an_arm_on_the_quilt_is_freed_by_dragging_both_sides_downward() {
 #[test]
 fn both_feet_on_the_quilt_get_one_pull_that_clears_both() {
     // Measured over both_feet seeds 0–9, before freed limbs came down onto the mattress: 5 freed; one
-    // leg at a time, 3. This seed: both legs freed by the first plan's two grasps.
-    assert_freed("both_feet", 6, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("resolve-both_feet-6");
+    // leg at a time, 3. This seed: both legs freed by the first plan's two grasps (seed 6 until the
+    // cloth's self-contact friction held a layer over a pinned vertex: it now takes 4).
+    assert_freed("both_feet", 9, &["left_leg", "right_leg"], 2);
+    let events = last_run_events("resolve-both_feet-9");
     assert!(
         events.contains("LeftLeg+RightLeg: 2 manipulations"),
         "the first resolution plans for both legs"
@@ -252,9 +253,12 @@ fn both_feet_on_the_quilt_get_one_pull_that_clears_both() {
 fn the_leg_is_freed_before_the_arm_so_the_arms_drag_cannot_hide_it() {
     // right_foot_left_arm × 16 seeds, measured before freed limbs came down onto the mattress: legs
     // first frees 13, arms first 7 (the arm's drag toward the feet folds the quilt over the right leg,
-    // which then goes unseen).
-    let r = assert_freed("right_foot_left_arm", 1, &["left_arm", "right_leg"], 4);
-    let events = last_run_events("resolve-right_foot_left_arm-1");
+    // which then goes unseen). This seed: the leg's pull, then the arm's drag, free both. (Seed 1 until
+    // the cloth's self-contact friction held a layer over a pinned vertex: there the right leg's pull is
+    // followed, legs first, by one for a false alarm on the left leg, after which the left arm, still on
+    // the quilt, goes unseen and the loop ends.)
+    let r = assert_freed("right_foot_left_arm", 3, &["left_arm", "right_leg"], 4);
+    let events = last_run_events("resolve-right_foot_left_arm-3");
     let leg = events
         .find("resolving RightLeg")
         .expect("the leg is resolved");
@@ -291,23 +295,23 @@ fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation()
 
 #[test]
 fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
-    // both_feet seed 17: the legs' pull folds the quilt back over the left leg, still on it; no keypoint
+    // both_feet seed 23: the legs' pull folds the quilt back over the left leg, still on it; no keypoint
     // of that leg is seen, so the recognition lists nothing. With `retry_hidden` the leg is pulled again
     // from its last sighting and freed; without, the loop ends with it on the quilt (8 interference
-    // scenarios × 32 seeds: 220 of 255 freed against 215).
-    // The edge retry off: with it, this seed's freed right leg, its foot beside the moved quilt's edge,
-    // is pulled again, and that pull leaves the left leg on the quilt.
-    // Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
+    // scenarios × 32 seeds: 220 of 255 freed against 215). (Seed 17 until the cloth's self-contact
+    // friction held a layer over a pinned vertex: its pull no longer hides the leg.)
+    // The edge retry off, as when the retry was measured (on this seed it only adds a third pull, for the
+    // quilt's edge at a foot). Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
     let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[edge_off]),
         "both_feet",
-        17,
-        "high-lift-no-edge-both_feet-17",
+        23,
+        "high-lift-no-edge-both_feet-23",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("high-lift-no-edge-both_feet-17");
+    let events = last_run_events("high-lift-no-edge-both_feet-23");
     assert!(
         events.contains("hidden after its resolution: LeftLeg"),
         "the hidden leg was resolved again"
@@ -317,8 +321,8 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[edit]),
         "both_feet",
-        17,
-        "high-lift-no-recheck-both_feet-17",
+        23,
+        "high-lift-no-recheck-both_feet-23",
     );
     assert_eq!(
         r["interferences_final"],
@@ -333,8 +337,7 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
     // both_feet seed 8 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
     // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both (the heap it
     // leaves hides the left leg, which `retry_hidden` would pull again: off here, as when the lift was
-    // measured). The committed tree's pull frees the right leg only; the left leg takes four more pulls
-    // (see the test below).
+    // measured). Without it, the legs' pull leaves the left leg on the quilt, and two more pulls free it.
     let edit = (
         "retry_hidden: true,",
         "retry_hidden: false, between_headward_m: 0.15,",
@@ -356,27 +359,27 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
 
 #[test]
 fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
-    // both_feet seed 8: the legs' pull frees the right leg; the left leg is still seen on the quilt after
-    // two more pulls of its own, the fourth leaves the quilt's edge at its foot, and the fifth (the edge
-    // retry) frees it. The committed tree's pull alone, without the lift between the thighs (the test
-    // above), takes all five. With the three tries the tree had before, the loop gives it up (8 interference scenarios × seeds 0–47: 352
-    // of 383 freed with five, against 340 with three).
+    // both_feet seed 3: the legs' pull frees the right leg and hides the left one, which is pulled again
+    // (`retry_hidden`) and still seen on the quilt after that pull and the next; the fourth pull frees it.
+    // With the three tries the tree had before, the loop gives it up (8 interference scenarios × seeds
+    // 0–47: 352 of 383 freed with five, against 340 with three). (Seed 8 until the cloth's self-contact
+    // friction held a layer over a pinned vertex: it now frees both legs in 3.)
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
-        8,
-        "high-lift-before-union-both_feet-8",
+        3,
+        "high-lift-before-union-both_feet-3",
     );
-    assert_result_freed(&r, &["left_leg", "right_leg"], 5);
-    assert_eq!(r["actions"], serde_json::json!(5), "{r}");
+    assert_result_freed(&r, &["left_leg", "right_leg"], 4);
+    assert_eq!(r["actions"], serde_json::json!(4), "{r}");
     let three = ("max_tries: 5,", "max_tries: 3,");
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[three]),
         "both_feet",
-        8,
-        "high-lift-three-tries-both_feet-8",
+        3,
+        "high-lift-three-tries-both_feet-3",
     );
     assert_eq!(
         r["interferences_final"],
@@ -384,7 +387,7 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
         "{r}"
     );
     assert_eq!(r["actions"], serde_json::json!(3), "{r}");
-    let events = last_run_events("high-lift-three-tries-both_feet-8");
+    let events = last_run_events("high-lift-three-tries-both_feet-3");
     assert!(
         events
             .lines()
@@ -413,18 +416,19 @@ fn both_arms_seen_get_one_drag_each_in_one_plan() {
 
 #[test]
 fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
-    // all_limbs seed 12: the left arm and both legs are seen; the legs' one long pull moves the quilt so
-    // that the left hand, still on it, is no longer seen. Without `keep_seen` the loop ended there with
-    // the arm on the quilt (1 manipulation); with it the arm gets its drag from its last sighting.
-    // (5 manipulations since the recognition's arm cues: a second pull on the left leg; 4 before.)
-    let r = high_lift_before_ahead("all_limbs", 12);
-    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 5);
-    let events = last_run_events("high-lift-before-ahead-all_limbs-12");
+    // all_limbs seed 3: all four limbs are seen; the legs' one long pull frees the right arm too but
+    // moves the quilt so that the left hand, still on it, is no longer seen. Without `keep_seen` the loop
+    // ends there with the arm on the quilt (1 manipulation); with it the arm gets its drag from its last
+    // sighting (then the edge retry pulls the left leg once more: 3 in all). (Seed 12 until the cloth's self-contact
+    // friction held a layer over a pinned vertex: no drag there comes from a kept sighting.)
+    let r = high_lift_before_ahead("all_limbs", 3);
+    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 3);
+    let events = last_run_events("high-lift-before-ahead-all_limbs-3");
     assert!(
         events.contains("out of view, not yet resolved: LeftArm"),
         "the arm was resolved from its last sighting"
     );
-    let r = high_lift_without_keep_seen("all_limbs", 12);
+    let r = high_lift_without_keep_seen("all_limbs", 3);
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_arm"]),
@@ -434,19 +438,20 @@ fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
 
 #[test]
 fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_again() {
-    // all_limbs seed 9: after the legs' pull the recognition no longer lists the left leg, but its foot
-    // lies on the quilt's edge (within 10 px of the mask); pulled again, it is freed. Without the edge
-    // retry the loop ends with the left leg on the quilt (8 interference scenarios × 32 seeds: 225 of
-    // 255 freed against 220).
+    // all_limbs seed 3: after the legs' pull and the arms' drag the recognition no longer lists the left
+    // leg, but its foot lies on the quilt's edge (within 10 px of the mask); pulled again, it is freed.
+    // Without the edge retry the loop ends with the left leg on the quilt (8 interference scenarios × 32
+    // seeds: 225 of 255 freed against 220). (Seed 9 until the cloth's self-contact friction held a layer
+    // over a pinned vertex: there the pulls now free the left leg without the retry.)
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[]),
         "all_limbs",
-        9,
-        "high-lift-before-union-all_limbs-9",
+        3,
+        "high-lift-before-union-all_limbs-3",
     );
     assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
-    let events = last_run_events("high-lift-before-union-all_limbs-9");
+    let events = last_run_events("high-lift-before-union-all_limbs-3");
     assert!(
         events.contains(
             "the quilt's edge still at its hand, foot or shin after its resolution: LeftLeg"
@@ -459,8 +464,8 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[edge_off]),
         "all_limbs",
-        9,
-        "high-lift-no-edge-all_limbs-9",
+        3,
+        "high-lift-no-edge-all_limbs-3",
     );
     assert_eq!(
         r["interferences_final"],
@@ -500,17 +505,20 @@ fn an_arm_along_the_quilts_top_edge_with_its_wrist_at_the_cloth_is_dragged() {
 
 #[test]
 fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
-    // both_arms seed 21: the drag frees the right arm; the left hand (no hand keypoint seen) is left on
-    // the quilt's edge 24 px past the wrist, beyond the 10 px edge retry from the wrist. Its guessed
-    // centre, half a forearm past the wrist, is within 10 px: the edge retry drags it again. Without the
-    // face guard, which pulls the quilt from the head first on this seed (then one plan frees both arms).
-    let r = high_lift_without_face_guard("both_arms", 21);
-    assert_result_freed(&r, &["left_arm", "right_arm"], 3);
-    let events = last_run_events("high-lift-no-face-guard-both_arms-21");
+    // both_arms seed 6: only the right arm is seen; its drag frees the left arm too but leaves the right
+    // hand (no hand keypoint seen: the retry looks at its guessed centre, half a forearm past the wrist)
+    // within 10 px of the quilt's edge, and the edge retry drags it again: freed in 2. Without the edge
+    // retries the loop ends after the first drag with the right arm on the quilt. Without the face guard,
+    // as on seed 21, where this was first pinned (the guard pulls the quilt from the head first there;
+    // since the cloth's self-contact friction held a layer over a pinned vertex, the left arm's first
+    // drag frees it).
+    let r = high_lift_without_face_guard("both_arms", 6);
+    assert_result_freed(&r, &["left_arm", "right_arm"], 2);
+    let events = last_run_events("high-lift-no-face-guard-both_arms-6");
     assert_eq!(
-        events.matches("resolving LeftArm").count(),
+        events.matches("resolving RightArm").count(),
         2,
-        "the left arm resolved twice"
+        "the right arm resolved twice"
     );
     // Both edge retries off: PlanResolution's `retry_edge_px` and the loop's `edge_px`.
     let r = run_without_face_guard(
@@ -522,35 +530,37 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
             ),
         ],
         "both_arms",
-        21,
-        "high-lift-no-edge-retry-both_arms-21",
+        6,
+        "high-lift-no-edge-retry-both_arms-6",
     );
     assert_eq!(
         r["interferences_final"],
-        serde_json::json!(["left_arm"]),
+        serde_json::json!(["right_arm"]),
         "{r}"
     );
 }
 
 #[test]
 fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_retry() {
-    // both_feet seed 13: the legs' pull frees the left leg; the right leg, no longer seen on the quilt,
-    // has the quilt's edge under its shin, away from its foot, and the loop ends after the one pull. The
-    // shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line; off in the committed tree,
-    // which it did not improve on fresh seeds) pulls it again: freed in 3.
+    // both_feet seed 9: the legs' pull frees the right leg; after two more pulls the left leg, no longer
+    // seen on the quilt, has the quilt's edge under its shin, away from its foot, and the loop ends after
+    // those three pulls. The shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line; off in
+    // the committed tree, which it did not improve on fresh seeds) pulls it again: freed in 6 (two pulls
+    // for the left leg, then one for the right leg, which the last hid). (Seed 13 until the cloth's
+    // self-contact friction held a layer over a pinned vertex: its pulls now free both without the retry.)
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
-        13,
-        "high-lift-before-union-both_feet-13",
+        9,
+        "high-lift-before-union-both_feet-9",
     );
     assert_eq!(
         r["interferences_final"],
-        serde_json::json!(["right_leg"]),
+        serde_json::json!(["left_leg"]),
         "{r}"
     );
-    assert_eq!(r["actions"], serde_json::json!(1), "{r}");
+    assert_eq!(r["actions"], serde_json::json!(3), "{r}");
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_union(&[
@@ -564,14 +574,14 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
             ),
         ]),
         "both_feet",
-        13,
-        "high-lift-shin-retry-both_feet-13",
+        9,
+        "high-lift-shin-retry-both_feet-9",
     );
-    assert_result_freed(&r, &["left_leg", "right_leg"], 3);
-    let events = last_run_events("high-lift-shin-retry-both_feet-13");
+    assert_result_freed(&r, &["left_leg", "right_leg"], 6);
+    let events = last_run_events("high-lift-shin-retry-both_feet-9");
     assert!(
         events.contains(
-            "the quilt's edge still at its hand, foot or shin after its resolution: RightLeg"
+            "the quilt's edge still at its hand, foot or shin after its resolution: LeftLeg"
         ),
         "the shin retry"
     );
@@ -579,14 +589,16 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
 
 #[test]
 fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
-    // both_feet seed 408: the first frame also lists the left arm, 0.41 inside the quilt's hull (a false
-    // alarm: no arm lies on the quilt). The legs' pull frees both legs; the arm is then seen with its
-    // wrist and guessed hand more than 10 px from the quilt. Kept regardless (the tree before
-    // `keep_seen_doubt_px`), its drag toward the feet moves the quilt back under the left leg, which four
-    // more pulls leave on it; `keep_seen_min: 0.55` (off in the tree) also drops that sighting.
-    let r = high_lift_before_ahead("both_feet", 408);
-    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("high-lift-before-ahead-both_feet-408");
+    // both_feet seed 61: the first frame also lists the left arm (a false alarm: no arm lies on the
+    // quilt). The legs' pull and two more for the right leg free both legs, the arm's sighting dropped
+    // by the doubt tests. Kept regardless (the tree before `keep_seen_doubt_px`), the arm is dragged for
+    // after the right leg's second pull, and that drag moves the quilt back under the right leg, which two
+    // more pulls leave on it. (Seed 408 until the cloth's self-contact friction held a layer over a
+    // pinned vertex: the kept sighting's drag now leaves both legs free there. On 408 `keep_seen_min:
+    // 0.55`, off in the tree, also dropped the sighting; on this seed it does not, so it is not tested.)
+    let r = high_lift_before_ahead("both_feet", 61);
+    assert_result_freed(&r, &["left_leg", "right_leg"], 3);
+    let events = last_run_events("high-lift-before-ahead-both_feet-61");
     assert!(
         !events.contains("out of view, not yet resolved: LeftArm"),
         "the arm's sighting was dropped"
@@ -595,50 +607,50 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
         "resolve_high_lift.ron",
         &on_the_tree_before_ahead(&KEEP_EVERY_SIGHTING),
         "both_feet",
-        408,
-        "high-lift-keep-every-sighting-both_feet-408",
+        61,
+        "high-lift-keep-every-sighting-both_feet-61",
     );
     assert_eq!(
         r["interferences_final"],
-        serde_json::json!(["left_leg"]),
+        serde_json::json!(["right_leg"]),
         "{r}"
     );
-    let events = last_run_events("high-lift-keep-every-sighting-both_feet-408");
+    let events = last_run_events("high-lift-keep-every-sighting-both_feet-61");
     assert!(
-        events.contains("out of view, not yet resolved: LeftArm"),
-        "the arm's sighting was kept"
+        events.contains("resolving LeftArm"),
+        "the arm's sighting was kept and dragged for"
     );
-    let mut keep_enveloped = on_the_tree_before_ahead(&KEEP_EVERY_SIGHTING);
-    keep_enveloped.push(("keep_seen: true,", "keep_seen: true, keep_seen_min: 0.55,"));
-    let r = run_edits(
-        "resolve_high_lift.ron",
-        &keep_enveloped,
-        "both_feet",
-        408,
-        "high-lift-keep-enveloped-both_feet-408",
-    );
-    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
 }
 
 #[test]
 fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_puts_its_hand_back() {
-    // all_limbs seed 217: the legs' pull frees both arms (seen away from the quilt: not dragged for) and
-    // the right leg. The left leg's second pull moves the quilt under the left hand (7 particles), whose
-    // guessed centre then lies 6 px from the quilt: the sighting, kept, is judged again on that frame, by
-    // the loop's condition too, and the arm's drag frees it. That drag moves the quilt under the left
-    // shin, which one more pull frees.
+    // all_limbs seed 23: the legs' pull frees all four limbs (ground truth), but hides the left leg; its
+    // second pull moves the quilt back under the left arm. The arm's sighting, kept, is judged again on
+    // that frame and by the loop's condition too, and, after one more pull for the edge at the left foot,
+    // the arm's drag frees it. That drag moves the quilt under the left leg, which one more pull frees.
+    // (Seed 217 until the cloth's self-contact friction held a layer over a pinned vertex: no pull there
+    // puts the left hand back on the quilt now.)
     // Without `legs_union`, on which this episode was found (with it the legs' pulls take other ways).
     let r = run_edits(
         "resolve_high_lift.ron",
         &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "all_limbs",
-        217,
-        "high-lift-no-union-all_limbs-217",
+        23,
+        "high-lift-no-union-all_limbs-23",
     );
-    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 4);
-    let events = last_run_events("high-lift-no-union-all_limbs-217");
+    assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 5);
+    let events = last_run_events("high-lift-no-union-all_limbs-23");
     assert_eq!(events.matches("resolving LeftArm").count(), 1, "one drag");
-    let second_leg_pull = events.match_indices("resolving LeftLeg").nth(1).unwrap().0;
+    // The second resolution is the left leg's second pull (planned as RightLeg+LeftLeg).
+    let second_leg_pull = events
+        .match_indices(r#""message":"resolving "#)
+        .nth(1)
+        .unwrap()
+        .0;
+    assert!(
+        events[second_leg_pull..].starts_with(r#""message":"resolving RightLeg+LeftLeg""#),
+        "the legs' second pull"
+    );
     let kept = events
         .find("out of view, not yet resolved: LeftArm")
         .unwrap();
@@ -650,14 +662,15 @@ fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_put
 
 #[test]
 fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under_it() {
-    // both_feet seed 508: the legs' pull frees both; the quilt's edge is left at the right foot, so the
-    // edge retry pulls for it. With `legs_union` the left leg's pixels join that pull's (it was seen on
-    // the quilt), and the way chosen drags no quilt toward either leg: freed in 2. Planned for the right
-    // leg alone, the pull leaves a particle under the right foot and three more pulls end with the right
-    // leg on the quilt.
-    let r = high_lift_before_ahead("both_feet", 508);
+    // both_feet seed 128: after the legs' pull the right leg is still seen on the quilt and is pulled
+    // again. With `legs_union` the left leg's pixels join that pull's (it was seen on the quilt), and the
+    // way chosen drags no quilt toward either leg: freed in 2. Planned for the right leg alone, the pull
+    // leaves the quilt under the right leg, unseen there, and the loop ends with it on the quilt. (Seed
+    // 508 until the cloth's self-contact friction held a layer over a pinned vertex: its retry no longer
+    // takes the union there.)
+    let r = high_lift_before_ahead("both_feet", 128);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("high-lift-before-ahead-both_feet-508");
+    let events = last_run_events("high-lift-before-ahead-both_feet-128");
     assert!(
         events.contains("the pull also clears LeftLeg, seen on the quilt before"),
         "the union"
@@ -666,8 +679,8 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
         "resolve_high_lift.ron",
         &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "both_feet",
-        508,
-        "high-lift-no-union-both_feet-508",
+        128,
+        "high-lift-no-union-both_feet-128",
     );
     assert_eq!(
         r["interferences_final"],
@@ -678,13 +691,14 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
 
 #[test]
 fn the_legs_quilt_grasped_farther_in_front_of_them_comes_out_from_under_both() {
-    // both_feet seed 727: the legs' pull toward the bed's side edge grasped 15 cm in front of the left
-    // leg (`leg_ahead_m`) frees both legs; the left leg is then listed again (a false alarm), and its
-    // pull leaves both free. Grasped 5 cm in front, as before, the same pull leaves the left leg on the
-    // quilt, and five more leave it there (README, "The legs' grasp farther ahead").
-    let r = high_lift("both_feet", 727);
+    // both_feet seed 14: the legs' pull grasped 15 cm in front of them (`leg_ahead_m`) leaves the left
+    // leg hidden under the quilt, and its second pull leaves both free. Grasped 5 cm in front, as before,
+    // the left leg is still seen on the quilt after that pull, and three more leave it there (README,
+    // "The legs' grasp farther ahead"). (Seed 727 until the cloth's self-contact friction held a layer
+    // over a pinned vertex: the grasp 5 cm in front now frees both there too.)
+    let r = high_lift("both_feet", 14);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let r = high_lift_before_ahead("both_feet", 727);
+    let r = high_lift_before_ahead("both_feet", 14);
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_leg"]),
