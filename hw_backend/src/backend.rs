@@ -241,6 +241,8 @@ struct Incoming {
     info: Option<CameraInfo>,
     latest: Option<FrameSet>,
     camera_alive: bool,
+    /// A twin's token (see [`Keys::twin_alive`]) is present.
+    twin_alive: bool,
     arm_alive: bool,
     /// The arm's liveliness token was seen at least once this session.
     arm_seen: bool,
@@ -312,10 +314,9 @@ pub struct ZenohBackend {
     settled_ns: u64,
     /// Set once the camera was seen: its liveliness token going away is then a dead link.
     saw_camera: bool,
-    /// Set once a twin answered for ground truth: no answer after that is a twin gone, not a real robot.
-    truth_answered: bool,
-    /// The same for captures.
-    capture_answered: bool,
+    /// The peer is a twin (its token was present when the first frame came): decided once at connect, so
+    /// a twin slow to answer a query is never taken for a real robot, and a real robot is never asked.
+    twin: bool,
 }
 
 fn sample_bytes(sample: &Sample) -> Vec<u8> {
@@ -458,7 +459,7 @@ impl ZenohBackend {
         }
         {
             let s = shared.clone();
-            let (camera, arm) = (keys.camera_alive(), keys.arm_alive());
+            let (camera, arm, twin) = (keys.camera_alive(), keys.arm_alive(), keys.twin_alive());
             let sub = session
                 .liveliness()
                 .declare_subscriber(format!("tuck/{}/*/alive", keys.robot))
@@ -469,6 +470,8 @@ impl ZenohBackend {
                     s.update(|st| {
                         if key == camera {
                             st.camera_alive = alive;
+                        } else if key == twin {
+                            st.twin_alive = alive;
                         } else if key == arm {
                             st.arm_alive = alive;
                             st.arm_seen |= alive;
@@ -490,8 +493,7 @@ impl ZenohBackend {
             next_id: 1,
             settled_ns: 0,
             saw_camera: false,
-            truth_answered: false,
-            capture_answered: false,
+            twin: false,
         };
         backend.wait_for_camera()?;
         Ok(backend)
@@ -515,6 +517,11 @@ impl ZenohBackend {
         }
         if st.latest.is_some() {
             self.saw_camera = true;
+            self.twin = st.twin_alive;
+            drop(st);
+            if !self.twin {
+                self.twin = self.ask_for_twin_token()?;
+            }
             return Ok(());
         }
         let garbage = st.garbage.clone();
@@ -539,6 +546,25 @@ impl ZenohBackend {
                 if camera_alive { "present" } else { "absent" }
             )),
         })
+    }
+
+    /// Whether a twin's token exists, asked outright: the twin declares it before its first frame, so its
+    /// declaration has normally arrived with that frame; this covers one that has not.
+    fn ask_for_twin_token(&self) -> Result<bool, BackendError> {
+        let replies = self
+            .session
+            .liveliness()
+            .get(self.keys.twin_alive())
+            .timeout(self.settings.connect_timeout.min(Duration::from_secs(1)))
+            .wait()
+            .map_err(|e| BackendError::LinkDown(format!("cannot ask for a twin's token: {e}")))?;
+        Ok(replies.recv().is_ok_and(|r| r.result().is_ok()))
+    }
+
+    /// How long a twin gets to answer a capture or ground-truth query: it renders first, and on a loaded
+    /// machine that can take seconds; no safety hangs on either.
+    fn twin_timeout(&self) -> Duration {
+        self.settings.frame_timeout.max(Duration::from_secs(10))
     }
 
     fn send_estop(&self, reason: &str) -> Result<(), BackendError> {
@@ -581,27 +607,24 @@ impl ZenohBackend {
     /// it, or `None` from a real robot (no twin answers), or when the twin cannot capture now (the arm moving):
     /// the streamed frames are then served as from a robot.
     fn capture(&mut self) -> Result<Option<u64>, BackendError> {
-        if !self.settings.capture {
+        if !self.settings.capture || !self.twin {
             return Ok(None);
         }
         let replies = self
             .session
             .get(self.keys.twin_capture())
             .consolidation(ConsolidationMode::None)
-            // A twin renders before it answers: at least 2 s, as for ground truth.
-            .timeout(self.settings.frame_timeout.max(Duration::from_secs(2)))
+            .timeout(self.twin_timeout())
             .wait()
             .map_err(|e| BackendError::LinkDown(format!("cannot ask for a capture: {e}")))?;
         let Ok(reply) = replies.recv() else {
-            if self.capture_answered {
-                return Err(BackendError::LinkDown(format!(
-                    "the twin that answered captures earlier gives none now ({})",
-                    self.keys.twin_capture()
-                )));
-            }
-            return Ok(None);
+            return Err(BackendError::LinkDown(format!(
+                "the twin gives no capture ({}): it is gone or did not answer within {} s",
+                self.keys.twin_capture(),
+                self.twin_timeout().as_secs()
+            )));
         };
-        self.capture_answered = true;
+        // An error reply: the twin cannot capture now (the arm moving); the streamed frames serve.
         let Ok(sample) = reply.result() else {
             return Ok(None);
         };
@@ -611,7 +634,8 @@ impl ZenohBackend {
     }
 
     fn truth_of(&mut self, seq: u64) -> Result<BTreeMap<String, Value>, BackendError> {
-        if !self.settings.truth {
+        // A real robot has no ground truth.
+        if !self.settings.truth || !self.twin {
             return Ok(BTreeMap::new());
         }
         let replies = self
@@ -619,24 +643,17 @@ impl ZenohBackend {
             .get(self.keys.twin_truth())
             .payload(protocol::encode(&TruthRequest { seq }))
             .consolidation(ConsolidationMode::None)
-            // Ground truth is the twin's, for reports and tests, and no safety hangs on it: a twin busy
-            // rendering gets at least 2 s, whatever a short camera timeout says.
-            .timeout(self.settings.frame_timeout.max(Duration::from_secs(2)))
+            .timeout(self.twin_timeout())
             .wait()
             .map_err(|e| BackendError::LinkDown(format!("cannot ask for ground truth: {e}")))?;
         let Ok(reply) = replies.recv() else {
-            if self.truth_answered {
-                // The twin answered before: it is gone with its camera and arm, and the frame just taken
-                // from the cache may be its last.
-                return Err(BackendError::LinkDown(format!(
-                    "the twin that answered ground truth earlier gives none now ({})",
-                    self.keys.twin_truth()
-                )));
-            }
-            // No twin answers: a real robot has no ground truth.
-            return Ok(BTreeMap::new());
+            // The twin is gone with its camera and arm, and the frame just taken from the cache may be its last.
+            return Err(BackendError::LinkDown(format!(
+                "the twin gives no ground truth ({}): it is gone or did not answer within {} s",
+                self.keys.twin_truth(),
+                self.twin_timeout().as_secs()
+            )));
         };
-        self.truth_answered = true;
         let sample = reply
             .result()
             .map_err(|e| BackendError::Timeout(format!("ground truth: {e}")))?;
@@ -919,11 +936,14 @@ impl Backend for ZenohBackend {
     }
 
     fn episode_report(&mut self) -> BTreeMap<String, Value> {
+        if !self.twin {
+            return BTreeMap::new();
+        }
         let Ok(replies) = self
             .session
             .get(self.keys.twin_report())
             .consolidation(ConsolidationMode::None)
-            .timeout(self.settings.frame_timeout)
+            .timeout(self.twin_timeout())
             .wait()
         else {
             return BTreeMap::new();
@@ -941,6 +961,11 @@ impl Backend for ZenohBackend {
 }
 
 impl ZenohBackend {
+    /// Whether the peer is a twin (decided once, when the first frame set came; see [`Keys::twin_alive`]).
+    pub fn is_twin(&self) -> bool {
+        self.twin
+    }
+
     /// A final status that came as the first reply; `poll` reports it next.
     fn pending_final(&mut self, status: ExecuteStatus) {
         self.pending = Some(status);

@@ -67,6 +67,11 @@ impl Keys {
     pub fn arm_alive(&self) -> String {
         self.key("arm/alive")
     }
+    /// Twin only, liveliness token: declared before the twin's queryables and camera, so a peer that sees
+    /// frames knows whether ground truth and captures will be answered.
+    pub fn twin_alive(&self) -> String {
+        self.key("twin/alive")
+    }
     /// Twin only, queryable: [`TruthRequest`] in, [`Truth`] out (the simulator's ground truth of a frame).
     pub fn twin_truth(&self) -> String {
         self.key("twin/truth")

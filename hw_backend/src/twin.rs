@@ -224,6 +224,17 @@ impl Twin {
         let mut keep: Vec<Box<dyn std::any::Any + Send + Sync>> = Vec::new();
         let mut threads = Vec::new();
 
+        // The twin's own token first: a peer that sees its frames then knows a twin serves it (see
+        // `Keys::twin_alive`). Without ground truth the twin passes for a real robot and declares none.
+        if options.truth {
+            keep.push(Box::new(
+                session
+                    .liveliness()
+                    .declare_token(keys.twin_alive())
+                    .wait()
+                    .map_err(zerr("twin token"))?,
+            ));
+        }
         // The camera node.
         keep.push(Box::new(
             session

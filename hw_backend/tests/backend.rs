@@ -187,3 +187,35 @@ fn a_twin_that_dies_after_a_frame_is_a_dead_link_not_a_stale_observation() {
         "{err:?}"
     );
 }
+
+/// Whether the peer is a twin is decided once, at connect, from its token: every observation of a twin has
+/// ground truth (the first included, however slow its first answer), and a peer without the token (a robot,
+/// here a twin serving no truth) is never asked.
+#[test]
+fn the_peer_is_known_for_a_twin_or_a_robot_from_the_first_frame() {
+    let t = twin("kind", 5.0);
+    let mut b = backend(&t, "kind", &[]);
+    assert!(b.is_twin());
+    for _ in 0..3 {
+        let obs = b.observe().unwrap();
+        assert!(
+            obs.ground_truth.contains_key("keypoints"),
+            "{:?}",
+            obs.ground_truth.keys()
+        );
+    }
+
+    let mut o = TwinOptions::new("right_arm", 1);
+    o.robot = "robotlike".into();
+    o.truth = false;
+    o.link = LinkOptions {
+        listen: vec!["tcp/127.0.0.1:0".into()],
+        ..Default::default()
+    };
+    let robot = Twin::serve(o).unwrap();
+    let mut b = backend(&robot, "robotlike", &[]);
+    assert!(!b.is_twin());
+    let obs = b.observe().unwrap();
+    assert!(obs.ground_truth.is_empty());
+    assert!(b.episode_report().is_empty());
+}

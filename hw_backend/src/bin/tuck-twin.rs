@@ -63,7 +63,8 @@ struct Args {
     /// Serve no arm (a camera-only robot).
     #[arg(long)]
     no_arm: bool,
-    /// Serve no ground truth.
+    /// Serve no ground truth and pass for a real robot (no `twin/alive` token: tuck asks for neither ground
+    /// truth nor captures, and takes the streamed frames).
     #[arg(long)]
     no_truth: bool,
 }
