@@ -106,8 +106,8 @@ enum Command {
     },
     /// One spreading plan on a scenario with its interferences resolved, executed in the simulator.
     Plan(plan_cli::PlanArgs),
-    /// One observation through the perception pipeline, scored against ground truth (or a sweep).
-    Perceive(perceive_cli::PerceiveArgs),
+    /// A tree's `perceive` subtree on scenarios and seeds, scored against the ground truth (pose error, masks, interferences).
+    Perceive(perceive::PerceiveArgs),
     /// The simulator: scenarios, pictures, the physics check.
     Sim {
         #[command(subcommand)]
@@ -118,7 +118,7 @@ enum Command {
 mod emd_cli;
 mod eval_cli;
 mod overlay;
-mod perceive_cli;
+mod perceive;
 mod plan_cli;
 mod replay_cli;
 mod sim_cli;
@@ -210,7 +210,7 @@ fn main() -> ExitCode {
                 2
             }
         },
-        Command::Perceive(args) => match perceive_cli::run(args) {
+        Command::Perceive(args) => match perceive::run(args) {
             Ok(()) => 0,
             Err(e) => {
                 eprintln!("error: {e}");
