@@ -200,11 +200,15 @@ impl Perceive {
             }
         }
         tree.main = PERCEIVE.to_string();
-        Self::from_tree(tree, path)
+        let pose_flag = overrides
+            .iter()
+            .any(|o| o.node == DETECT_POSE && o.param == "model");
+        Self::from_tree(tree, path, pose_flag)
     }
 
     /// Finds what is scored in the subtree and checks that a model reading ground truth gets it.
-    fn from_tree(tree: TreeFile, path: &Path) -> Result<Self, String> {
+    /// `pose_flag`: the pose model came from `--pose` (the message about its truth port says so).
+    fn from_tree(tree: TreeFile, path: &Path, pose_flag: bool) -> Result<Self, String> {
         let mut all = Vec::new();
         leaves(&tree, PERCEIVE, &mut Vec::new(), &mut all);
         let output = |leaf: &LeafSpec, port: &str| leaf.outputs.get(port).cloned();
@@ -234,7 +238,14 @@ impl Perceive {
             }
         };
         if pose_model == "pose.sim" {
-            wants_truth(pose, "pose.sim")?;
+            wants_truth(
+                pose,
+                if pose_flag {
+                    "pose.sim (--pose)"
+                } else {
+                    "pose.sim"
+                },
+            )?;
         }
         let recognize = all.iter().rev().find(|l| l.name == RECOGNIZE);
         let segment = recognize.and_then(|r| text(r, "segment"));
