@@ -509,6 +509,7 @@ fn perceive_json_reports_the_interferences_and_mask_ious_and_writes_the_overlay(
     let out_dir = log_dir("perceive_overlay");
     let out = tuck(&[
         "perceive",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron"),
         "--scenario",
         "right_foot",
         "--seed",
