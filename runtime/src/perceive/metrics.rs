@@ -127,6 +127,9 @@ pub struct PoseSummary {
     pub found: usize,
     visible: Vec<f64>,
     hidden: Vec<f64>,
+    /// The errors of the frames whose left and right are not exchanged: a swap moves every limb point to
+    /// the other side, which says nothing about how well the model places a joint.
+    unswapped: [Vec<f64>; 2],
     missed: [usize; 2],
     defined: [usize; 2],
     pub swaps: usize,
@@ -147,6 +150,10 @@ impl PoseSummary {
             self.defined[c] += s.defined[c];
         }
         self.swaps += usize::from(s.swapped);
+        if !s.swapped {
+            self.unswapped[0].extend(&s.visible);
+            self.unswapped[1].extend(&s.hidden);
+        }
     }
 
     pub fn found_fraction(&self) -> Option<f64> {
@@ -158,20 +165,22 @@ impl PoseSummary {
         [&self.visible, &self.hidden].map(|v| (percentile(v, 0.5), percentile(v, 0.95)))
     }
 
-    /// The `pose_found`, `pose_error_px`, `pose_missed` and `lr_swaps` fields of the JSON line (`null`
-    /// where nothing was measured, never NaN).
+    /// The `pose_found`, `pose_error_px` (and `pose_error_px_unswapped`), `pose_missed` and `lr_swaps`
+    /// fields of the JSON line (`null` where nothing was measured, never NaN).
     pub fn json(&self) -> serde_json::Map<String, Json> {
-        let [(vm, v95), (hm, h95)] = self.errors();
+        let errors = |[(vm, v95), (hm, h95)]: [(Option<f64>, Option<f64>); 2]| json!({ "visible_median": vm, "visible_p95": v95, "hidden_median": hm, "hidden_p95": h95 });
+        let unswapped = self
+            .unswapped
+            .each_ref()
+            .map(|v| (percentile(v, 0.5), percentile(v, 0.95)));
         let share = |c: usize| {
             (self.defined[c] > 0).then(|| self.missed[c] as f64 / self.defined[c] as f64)
         };
         let mut m = serde_json::Map::new();
         m.insert("frames".into(), json!(self.frames));
         m.insert("pose_found".into(), json!(self.found_fraction()));
-        m.insert(
-            "pose_error_px".into(),
-            json!({ "visible_median": vm, "visible_p95": v95, "hidden_median": hm, "hidden_p95": h95 }),
-        );
+        m.insert("pose_error_px".into(), errors(self.errors()));
+        m.insert("pose_error_px_unswapped".into(), errors(unswapped));
         m.insert(
             "pose_points".into(),
             json!({ "visible": self.visible.len(), "hidden": self.hidden.len() }),
@@ -310,6 +319,12 @@ mod tests {
         sum.add(Some(&score_pose(&mirrored(&t, &LEFT_RIGHT), &t)));
         assert_eq!(sum.found, 1);
         assert_eq!(sum.swaps, 1);
+        let j = Json::Object(sum.json());
+        assert!(
+            j["pose_error_px"]["visible_p95"].as_f64().unwrap() > 70.0,
+            "{j}"
+        );
+        assert!(j["pose_error_px_unswapped"]["visible_p95"].is_null(), "{j}");
         assert!((sum.found_fraction().unwrap() - 1.0 / 3.0).abs() < 1e-12);
     }
 
