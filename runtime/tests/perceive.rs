@@ -158,6 +158,22 @@ fn a_tree_without_a_perceive_subtree_is_an_error_naming_the_file() {
     let err = stderr(&out);
     assert!(err.contains(path.to_str().unwrap()), "{err}");
     assert!(err.contains("no `perceive` tree"), "{err}");
+
+    // --subtree names another tree of the file: one with no DetectPose has nothing to score.
+    let out = tuck(&[
+        "perceive",
+        path.to_str().unwrap(),
+        "--subtree",
+        "wait",
+        "--scenario",
+        "none",
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("`wait` has no DetectPose"),
+        "{}",
+        stderr(&out)
+    );
 }
 
 #[test]

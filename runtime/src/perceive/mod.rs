@@ -24,6 +24,9 @@ pub struct PerceiveArgs {
     /// The tree file whose `perceive` subtree is run.
     #[arg(default_value = "trees/resolve.ron")]
     tree: PathBuf,
+    /// The tree of the file to run (trees/resolve.ron's observe → pose → recognition is `perceive`).
+    #[arg(long, default_value = subtree::PERCEIVE)]
+    subtree: String,
     /// A simulator scenario, or `all`.
     #[arg(long)]
     scenario: String,
@@ -320,6 +323,7 @@ fn summary(
     let ratio = |a: usize, b: usize| if b == 0 { 1.0 } else { a as f64 / b as f64 };
     let mut m = serde_json::Map::new();
     m.insert("tree".into(), json!(args.tree.display().to_string()));
+    m.insert("subtree".into(), json!(args.subtree));
     m.insert("pose".into(), json!(perceive.pose));
     m.insert("segment".into(), json!(perceive.segment));
     m.insert("first_seed".into(), json!(args.first_seed));
@@ -419,7 +423,13 @@ pub fn run(args: PerceiveArgs) -> Result<(), String> {
         vec![args.scenario.clone()]
     };
     let mut registry = Registry::with_builtins();
-    let perceive = Perceive::load(&args.tree, &mut registry, &overrides(&args), args.no_depth)?;
+    let perceive = Perceive::load(
+        &args.tree,
+        &args.subtree,
+        &mut registry,
+        &overrides(&args),
+        args.no_depth,
+    )?;
     let jobs: Vec<(String, u64)> = scenarios
         .iter()
         .flat_map(|s| (args.first_seed..end).map(move |k| (s.clone(), k)))

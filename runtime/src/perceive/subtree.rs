@@ -11,7 +11,7 @@ use tuck_runtime::observer::Observer;
 use tuck_runtime::tree::{LeafSpec, NodeSpec, NodeSpecKind, TreeFile};
 use tuck_runtime::{ExecOptions, Executor, Outcome, Registry};
 
-/// The subtree `tuck perceive` runs (trees/resolve.ron's name for observe → pose → recognition).
+/// The subtree `tuck perceive` runs by default (trees/resolve.ron's name for observe → pose → recognition).
 pub const PERCEIVE: &str = "perceive";
 
 const DETECT_POSE: &str = "DetectPose";
@@ -94,10 +94,10 @@ fn leaves<'a>(tree: &'a TreeFile, name: &str, seen: &mut Vec<String>, out: &mut 
     }
 }
 
-/// Names of the trees the perceive subtree runs: itself and those it calls.
-fn reachable(tree: &TreeFile) -> Vec<String> {
+/// Names of the trees the subtree `name` runs: itself and those it calls.
+fn reachable(tree: &TreeFile, name: &str) -> Vec<String> {
     let mut seen = Vec::new();
-    leaves(tree, PERCEIVE, &mut seen, &mut Vec::new());
+    leaves(tree, name, &mut seen, &mut Vec::new());
     seen
 }
 
@@ -121,24 +121,25 @@ fn text(leaf: &LeafSpec, param: &str) -> Option<String> {
 }
 
 impl Perceive {
-    /// Loads `path` (its plugins into `registry`), takes its `perceive` subtree and applies `overrides`,
+    /// Loads `path` (its plugins into `registry`), takes its tree `subtree` and applies `overrides`,
     /// each checked as the loader checks a parameter written in the file. `no_depth` unbinds
     /// RecognizeState's depth.
     pub fn load(
         path: &Path,
+        subtree: &str,
         registry: &mut Registry,
         overrides: &[Override],
         no_depth: bool,
     ) -> Result<Self, String> {
         let mut tree = tuck_runtime::tree::load(path, registry).map_err(|e| e.to_string())?;
-        if !tree.trees.contains_key(PERCEIVE) {
+        if !tree.trees.contains_key(subtree) {
             return Err(format!(
-                "{}: the tree file has no `{PERCEIVE}` tree to run (trees: {}); tuck perceive runs a file's perceive subtree, as trees/resolve.ron defines it",
+                "{}: the tree file has no `{subtree}` tree to run (trees: {}); tuck perceive runs a file's perceive subtree, as trees/resolve.ron defines it (--subtree names another)",
                 path.display(),
                 tree.trees.keys().cloned().collect::<Vec<_>>().join(", ")
             ));
         }
-        let names = reachable(&tree);
+        let names = reachable(&tree, subtree);
         for o in overrides {
             let spec = registry
                 .manifest(o.node)
@@ -179,7 +180,7 @@ impl Perceive {
             }
             if hits == 0 {
                 return Err(format!(
-                    "{}: {} sets {}'s `{}`, and the perceive subtree has no {}",
+                    "{}: {} sets {}'s `{}`, and the subtree `{subtree}` has no {}",
                     path.display(),
                     o.flag,
                     o.node,
@@ -199,7 +200,7 @@ impl Perceive {
                 }
             }
         }
-        tree.main = PERCEIVE.to_string();
+        tree.main = subtree.to_string();
         let pose_flag = overrides
             .iter()
             .any(|o| o.node == DETECT_POSE && o.param == "model");
@@ -210,19 +211,21 @@ impl Perceive {
     /// `pose_flag`: the pose model came from `--pose` (the message about its truth port says so).
     fn from_tree(tree: TreeFile, path: &Path, pose_flag: bool) -> Result<Self, String> {
         let mut all = Vec::new();
-        leaves(&tree, PERCEIVE, &mut Vec::new(), &mut all);
+        leaves(&tree, &tree.main, &mut Vec::new(), &mut all);
         let output = |leaf: &LeafSpec, port: &str| leaf.outputs.get(port).cloned();
         let Some(pose) = all.iter().rev().find(|l| l.name == DETECT_POSE) else {
             return Err(format!(
-                "{}: the perceive subtree has no DetectPose, so there is no pose to score",
-                path.display()
+                "{}: the subtree `{}` has no DetectPose, so there is no pose to score",
+                path.display(),
+                tree.main
             ));
         };
         let pose_model = text(pose, "model").unwrap_or_default();
         let keypoints = output(pose, "keypoints").ok_or_else(|| {
             format!(
-                "{}: the perceive subtree's DetectPose writes its keypoints nowhere",
-                path.display()
+                "{}: the subtree `{}`'s DetectPose writes its keypoints nowhere",
+                path.display(),
+                tree.main
             )
         })?;
         // pose.sim (and segment.sim) copy ground truth: without the port they fail on every frame.
@@ -231,8 +234,9 @@ impl Perceive {
                 Ok(())
             } else {
                 Err(format!(
-                    "{}: the perceive subtree's {} runs {what}, which reads the simulator's ground truth through its `truth` port, and the tree does not connect it; wire `truth: \"{{truth}}\"` from Observe, or pick another model",
+                    "{}: the subtree `{}`'s {} runs {what}, which reads the simulator's ground truth through its `truth` port, and the tree does not connect it; wire `truth: \"{{truth}}\"` from Observe, or pick another model",
                     path.display(),
+                    tree.main,
                     leaf.name
                 ))
             }
