@@ -113,6 +113,28 @@ fn leaves_mut<'a>(spec: &'a mut NodeSpec, out: &mut Vec<&'a mut LeafSpec>) {
     }
 }
 
+/// `f` on every `node` leaf of the trees `names`; how many there were.
+fn each_leaf(
+    tree: &mut TreeFile,
+    names: &[String],
+    node: &str,
+    mut f: impl FnMut(&mut LeafSpec),
+) -> usize {
+    let mut hits = 0;
+    for name in names {
+        let Some(root) = tree.trees.get_mut(name) else {
+            continue;
+        };
+        let mut found = Vec::new();
+        leaves_mut(root, &mut found);
+        for leaf in found.into_iter().filter(|l| l.name == node) {
+            f(leaf);
+            hits += 1;
+        }
+    }
+    hits
+}
+
 fn text(leaf: &LeafSpec, param: &str) -> Option<String> {
     match leaf.params.values.get(param) {
         Some(Value::Text(t)) => Some(t.clone()),
@@ -164,20 +186,11 @@ impl Perceive {
                 o.value.clone().coerce(spec.ty).ok_or_else(|| {
                     format!("{} {}: expected {}", o.flag, show(&o.value), spec.ty)
                 })?;
-            let mut hits = 0;
-            for name in &names {
-                let Some(root) = tree.trees.get_mut(name) else {
-                    continue;
-                };
-                let mut found = Vec::new();
-                leaves_mut(root, &mut found);
-                for leaf in found.into_iter().filter(|l| l.name == o.node) {
-                    leaf.params
-                        .values
-                        .insert(o.param.to_string(), value.clone());
-                    hits += 1;
-                }
-            }
+            let hits = each_leaf(&mut tree, &names, o.node, |leaf| {
+                leaf.params
+                    .values
+                    .insert(o.param.to_string(), value.clone());
+            });
             if hits == 0 {
                 return Err(format!(
                     "{}: {} sets {}'s `{}`, and the subtree `{subtree}` has no {}",
@@ -190,15 +203,9 @@ impl Perceive {
             }
         }
         if no_depth {
-            for name in &names {
-                if let Some(root) = tree.trees.get_mut(name) {
-                    let mut found = Vec::new();
-                    leaves_mut(root, &mut found);
-                    for leaf in found.into_iter().filter(|l| l.name == RECOGNIZE) {
-                        leaf.inputs.remove("depth");
-                    }
-                }
-            }
+            each_leaf(&mut tree, &names, RECOGNIZE, |leaf| {
+                leaf.inputs.remove("depth");
+            });
         }
         tree.main = subtree.to_string();
         let pose_flag = overrides
