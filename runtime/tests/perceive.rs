@@ -23,10 +23,6 @@ fn last_json_line(out: &Output) -> Json {
     serde_json::from_str(line).unwrap_or_else(|e| panic!("last line is not JSON ({e}): {line}"))
 }
 
-fn resolve_tree() -> String {
-    concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron").to_string()
-}
-
 /// A tree file whose only tree is a perceive subtree: `pose` is DetectPose's arguments besides its ports,
 /// `truth` whether the ground truth is wired to DetectPose and RecognizeState.
 fn perceive_tree(name: &str, pose: &str, truth: bool) -> PathBuf {
@@ -62,9 +58,10 @@ fn err_px(j: &Json, field: &str) -> f64 {
 
 #[test]
 fn pose_sim_reports_zero_error_without_noise_and_about_its_sigma_with_it() {
-    let tree = resolve_tree();
+    // A tree of its own: the committed trees stop wiring ground truth (issue 26 item 5).
+    let tree = perceive_tree("sim", "model: \"pose.sim\"", true);
     let base = [
-        tree.as_str(),
+        tree.to_str().unwrap(),
         "--scenario",
         "right_foot",
         "--first-seed",
@@ -109,6 +106,21 @@ fn pose_sim_reports_zero_error_without_noise_and_about_its_sigma_with_it() {
     assert!(p95 > median && p95 < 20.0, "{noisy}");
     assert_eq!(noisy["lr_swaps"], 0, "{noisy}");
     assert_eq!(noisy["pose_found"], 1.0, "{noisy}");
+}
+
+#[test]
+fn without_a_tree_argument_the_committed_resolve_tree_runs() {
+    let out = Command::new(env!("CARGO_BIN_EXE_tuck"))
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .args(["perceive", "--scenario", "none", "--json"])
+        .output()
+        .unwrap();
+    let j = last_json_line(&out);
+    assert_eq!(j["tree"], "trees/resolve.ron", "{j}");
+    assert_eq!(j["subtree"], "perceive", "{j}");
+    assert_eq!(j["frames"], 1, "{j}");
+    assert!(j["pose_found"].is_number(), "{j}");
+    assert!(j["lr_swaps"].is_number(), "{j}");
 }
 
 #[test]
