@@ -50,6 +50,19 @@ struct Strategy {
     tree: PathBuf,
     /// Its episodes' log folders go under `runs/<folder>/`.
     folder: String,
+    /// Paths of its tree's nodes that read the simulator's ground truth (found when the tree is checked).
+    ground_truth: Vec<String>,
+}
+
+impl Strategy {
+    /// Its name in results.md: marked † when it read ground truth (a robot has none of it).
+    fn label(&self) -> String {
+        if self.ground_truth.is_empty() {
+            self.name.clone()
+        } else {
+            format!("{} †", self.name)
+        }
+    }
 }
 
 #[derive(Clone)]
@@ -143,6 +156,7 @@ fn strategies(args: &EvalArgs, copies: &mut Copies) -> Result<Vec<Strategy>, Str
                 name: label,
                 tree,
                 folder: String::new(),
+                ground_truth: Vec::new(),
             });
             continue;
         }
@@ -169,6 +183,7 @@ fn strategies(args: &EvalArgs, copies: &mut Copies) -> Result<Vec<Strategy>, Str
                 name: format!("{label}/{p}"),
                 tree: path,
                 folder: String::new(),
+                ground_truth: Vec::new(),
             });
         }
     }
@@ -182,7 +197,7 @@ fn strategies(args: &EvalArgs, copies: &mut Copies) -> Result<Vec<Strategy>, Str
 
 /// Everything that would make an episode meaningless, checked before any runs: the seeds, the scenarios,
 /// the planners (against the registry) and every strategy's tree (it must load).
-fn check(args: &EvalArgs, scenarios: &[String], strategies: &[Strategy]) -> Result<(), String> {
+fn check(args: &EvalArgs, scenarios: &[String], strategies: &mut [Strategy]) -> Result<(), String> {
     if args.seeds == 0 {
         return Err("--seeds 0 runs nothing; give 1 or more".into());
     }
@@ -200,10 +215,30 @@ fn check(args: &EvalArgs, scenarios: &[String], strategies: &[Strategy]) -> Resu
         registry.check_reference(tuck_api::Refers::Planner, p)?;
     }
     for st in strategies {
-        tuck_runtime::tree::load(&st.tree, &mut Registry::with_builtins())
+        let mut registry = Registry::with_builtins();
+        let tree = tuck_runtime::tree::load(&st.tree, &mut registry)
             .map_err(|e| format!("strategy {}: {e}", st.name))?;
+        st.ground_truth = tuck_runtime::tree::ground_truth_nodes(&tree, &registry);
     }
     Ok(())
+}
+
+/// The footnote to †: which strategies read the simulator's ground truth, and through which nodes.
+fn ground_truth_note(strategies: &[Strategy]) -> String {
+    let marked: Vec<&Strategy> = strategies
+        .iter()
+        .filter(|s| !s.ground_truth.is_empty())
+        .collect();
+    if marked.is_empty() {
+        return String::new();
+    }
+    let mut note = String::from(
+        "\n† reads the simulator's ground truth, which no robot has (its figures are not a robot's):\n\n",
+    );
+    for st in marked {
+        let _ = writeln!(note, "- {}: {}", st.name, st.ground_truth.join(", "));
+    }
+    note
 }
 
 /// Every planning time the run log holds (one per `PlanSpreading` call), seconds.
@@ -535,7 +570,7 @@ fn plot_strategies(path: &Path, bars: &[(String, f64)]) -> Result<(), String> {
 /// all the same, the errors counted in them). Bad arguments are an `Err` before any episode runs.
 pub fn run(args: EvalArgs) -> Result<u8, String> {
     let mut copies = Copies(Vec::new());
-    let strategies = strategies(&args, &mut copies)?;
+    let mut strategies = strategies(&args, &mut copies)?;
     let scenarios: Vec<String> = if args.scenarios == "all" {
         tuck_sim::scenario::names()
             .into_iter()
@@ -547,7 +582,7 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
             .map(|s| s.trim().to_string())
             .collect()
     };
-    check(&args, &scenarios, &strategies)?;
+    check(&args, &scenarios, &mut strategies)?;
     let mut jobs = Vec::new();
     for st in &strategies {
         for sc in &scenarios {
@@ -666,7 +701,7 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
             let _ = writeln!(
                 md,
                 "| {sc} | {} | {n} | {errors} | {ok}/{n} | {:.1} | {:.1} | {:.3} | {} |",
-                st.name,
+                st.label(),
                 mean(
                     &rows
                         .iter()
@@ -708,7 +743,7 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
                 md,
                 "| {} | {} | {} | {}/{} | {:.0}–{:.0}% | {:.2} |",
                 sc.map_or("**all**", |s| s.as_str()),
-                st.name,
+                st.label(),
                 r.episodes,
                 r.freed,
                 r.episodes,
@@ -741,6 +776,7 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
             );
         }
     }
+    md.push_str(&ground_truth_note(&strategies));
     md.push_str("\nPlots: `score_over_steps.png` (mean score after each action), `strategies.png` (mean final score); legend in the plot.\n");
     write("results.md", &md)?;
     // Plots.

@@ -270,10 +270,30 @@ fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
             .iter()
             .map(|(k, p)| json!({ "name": k, "doc": p.doc, "origin": p.origin }))
             .collect();
+        let perception = |entries: Vec<(&String, &str, &str, bool)>| -> Vec<serde_json::Value> {
+            entries
+                .into_iter()
+                .map(|(k, doc, origin, truth)| json!({ "name": k, "doc": doc, "origin": origin, "reads_ground_truth": truth }))
+                .collect()
+        };
+        let pose_models = perception(
+            registry
+                .pose_models
+                .iter()
+                .map(|(k, e)| (k, e.doc.as_str(), e.origin.as_str(), e.reads_ground_truth))
+                .collect(),
+        );
+        let segmenters = perception(
+            registry
+                .segmenters
+                .iter()
+                .map(|(k, e)| (k, e.doc.as_str(), e.origin.as_str(), e.reads_ground_truth))
+                .collect(),
+        );
         let _ = writeln!(
             out,
             "{}",
-            json!({ "nodes": nodes, "backends": backends, "forward_models": models, "planners": planners, "control_nodes": CONTROL_NODES })
+            json!({ "nodes": nodes, "backends": backends, "forward_models": models, "planners": planners, "pose_models": pose_models, "segmenters": segmenters, "control_nodes": CONTROL_NODES })
         );
         emit(&out);
         return 0;
@@ -302,6 +322,31 @@ fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
         let _ = writeln!(out, "Planners:");
         for (name, p) in &registry.planners {
             let _ = writeln!(out, "  {name:<12} {}  [{}]", p.doc, p.origin);
+        }
+    }
+    let truth = |reads: bool| if reads { " (reads ground truth)" } else { "" };
+    if !registry.pose_models.is_empty() {
+        let _ = writeln!(out, "Pose models (DetectPose's `model`):");
+        for (name, e) in &registry.pose_models {
+            let _ = writeln!(
+                out,
+                "  {name:<18} {}{}  [{}]",
+                e.doc,
+                truth(e.reads_ground_truth),
+                e.origin
+            );
+        }
+    }
+    if !registry.segmenters.is_empty() {
+        let _ = writeln!(out, "Segmenters (`segment`):");
+        for (name, e) in &registry.segmenters {
+            let _ = writeln!(
+                out,
+                "  {name:<18} {}{}  [{}]",
+                e.doc,
+                truth(e.reads_ground_truth),
+                e.origin
+            );
         }
     }
     emit(&out);
@@ -384,6 +429,16 @@ fn validate(path: &std::path::Path, plugins: &[PathBuf]) -> u8 {
                 t.main,
                 t.trees.len()
             );
+            // Which results lean on the simulator's oracle: a robot has none of it.
+            let truth = tree::ground_truth_nodes(&t, &registry);
+            if truth.is_empty() {
+                println!("ground truth: read by no node");
+            } else {
+                println!("ground truth: read by {} node(s):", truth.len());
+                for path in truth {
+                    println!("  {path}");
+                }
+            }
             0
         }
         Err(e) => {

@@ -3,8 +3,10 @@
 use crate::error::PluginError;
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use tuck_api::plugin::{BackendFactory, ModelFactory, NodeFactory, PlannerFactory};
-use tuck_api::{Manifest, Refers, Registrar};
+use tuck_api::plugin::{
+    BackendFactory, ModelFactory, NodeFactory, PlannerFactory, PoseModelFactory, SegmenterFactory,
+};
+use tuck_api::{Manifest, Models, NodeError, Params, PoseModel, Refers, Registrar, SegmentModel};
 
 pub struct RegisteredNode {
     pub manifest: Manifest,
@@ -30,6 +32,14 @@ pub struct RegisteredPlanner {
     pub origin: String,
 }
 
+/// A pose model or segmenter, as registered.
+pub struct RegisteredPerception<F> {
+    pub doc: String,
+    pub factory: F,
+    pub origin: String,
+    pub reads_ground_truth: bool,
+}
+
 /// The merged registrations of the built-in and loaded plugins.
 #[derive(Default)]
 pub struct Registry {
@@ -37,6 +47,8 @@ pub struct Registry {
     pub backends: BTreeMap<String, RegisteredBackend>,
     pub models: BTreeMap<String, Arc<RegisteredModel>>,
     pub planners: BTreeMap<String, RegisteredPlanner>,
+    pub pose_models: BTreeMap<String, RegisteredPerception<PoseModelFactory>>,
+    pub segmenters: BTreeMap<String, RegisteredPerception<SegmenterFactory>>,
     /// Canonical paths of the dynamic plugins loaded so far, so a library named twice loads once.
     pub(crate) loaded: Vec<std::path::PathBuf>,
 }
@@ -61,14 +73,16 @@ impl Registry {
         registry
     }
 
-    /// `Ok` when `word` names a registered planner or forward model (`backend`, the backend's own model,
-    /// counts as one); the error lists what is registered, with "did you mean" for a near miss.
+    /// `Ok` when `word` names a registered entry of `kind` (`backend`, the backend's own model, counts as a
+    /// forward model); the error lists what is registered, with "did you mean" for a near miss.
     pub fn check_reference(&self, kind: Refers, word: &str) -> Result<(), String> {
         let known: Vec<&str> = match kind {
             Refers::Planner => self.planners.keys().map(String::as_str).collect(),
             Refers::ForwardModel => std::iter::once("backend")
                 .chain(self.models.keys().map(String::as_str))
                 .collect(),
+            Refers::PoseModel => self.pose_models.keys().map(String::as_str).collect(),
+            Refers::Segmenter => self.segmenters.keys().map(String::as_str).collect(),
         };
         if known.contains(&word) {
             return Ok(());
@@ -116,7 +130,48 @@ impl Registry {
                 return Err(taken("planner", &e.name, &existing.origin));
             }
         }
-        for e in registrar.planners {
+        for e in &registrar.pose_models {
+            if let Some(existing) = self.pose_models.get(&e.name) {
+                return Err(taken("pose model", &e.name, &existing.origin));
+            }
+        }
+        for e in &registrar.segmenters {
+            if let Some(existing) = self.segmenters.get(&e.name) {
+                return Err(taken("segmenter", &e.name, &existing.origin));
+            }
+        }
+        let Registrar {
+            nodes,
+            backends,
+            models,
+            planners,
+            pose_models,
+            segmenters,
+            ..
+        } = registrar;
+        for e in pose_models {
+            self.pose_models.insert(
+                e.name,
+                RegisteredPerception {
+                    doc: e.doc,
+                    factory: e.factory,
+                    origin: origin.clone(),
+                    reads_ground_truth: e.reads_ground_truth,
+                },
+            );
+        }
+        for e in segmenters {
+            self.segmenters.insert(
+                e.name,
+                RegisteredPerception {
+                    doc: e.doc,
+                    factory: e.factory,
+                    origin: origin.clone(),
+                    reads_ground_truth: e.reads_ground_truth,
+                },
+            );
+        }
+        for e in planners {
             self.planners.insert(
                 e.name,
                 RegisteredPlanner {
@@ -126,7 +181,7 @@ impl Registry {
                 },
             );
         }
-        for e in registrar.nodes {
+        for e in nodes {
             let name = e.manifest.name.clone();
             self.nodes.insert(
                 name,
@@ -137,7 +192,7 @@ impl Registry {
                 },
             );
         }
-        for e in registrar.backends {
+        for e in backends {
             self.backends.insert(
                 e.name,
                 RegisteredBackend {
@@ -147,7 +202,7 @@ impl Registry {
                 },
             );
         }
-        for e in registrar.models {
+        for e in models {
             self.models.insert(
                 e.name,
                 Arc::new(RegisteredModel {
@@ -162,6 +217,60 @@ impl Registry {
 
     pub fn manifest(&self, name: &str) -> Option<&Manifest> {
         self.nodes.get(name).map(|n| &n.manifest)
+    }
+
+    /// Whether a node of type `manifest` with `params` reads the simulator's ground truth: by its own
+    /// declaration, or through a pose model or segmenter a parameter names that is registered as reading it.
+    pub fn node_reads_ground_truth(&self, manifest: &Manifest, params: &Params) -> bool {
+        manifest.declares_ground_truth(params)
+            || manifest
+                .params
+                .iter()
+                .any(|p| match (p.refers, params.values.get(&p.name)) {
+                    (Some(kind), Some(tuck_api::Value::Text(word))) => {
+                        self.reads_ground_truth(kind, word)
+                    }
+                    _ => false,
+                })
+    }
+}
+
+impl Models for Registry {
+    fn pose_model(&self, name: &str, params: &Params) -> Result<Box<dyn PoseModel>, NodeError> {
+        let entry = self.pose_models.get(name).ok_or_else(|| {
+            NodeError::Data(
+                self.check_reference(Refers::PoseModel, name)
+                    .err()
+                    .unwrap_or_default(),
+            )
+        })?;
+        (entry.factory)(params)
+            .map_err(|e| tuck_api::perception::build_error("pose model", name, e))
+    }
+
+    fn segmenter(&self, name: &str, params: &Params) -> Result<Box<dyn SegmentModel>, NodeError> {
+        let entry = self.segmenters.get(name).ok_or_else(|| {
+            NodeError::Data(
+                self.check_reference(Refers::Segmenter, name)
+                    .err()
+                    .unwrap_or_default(),
+            )
+        })?;
+        (entry.factory)(params).map_err(|e| tuck_api::perception::build_error("segmenter", name, e))
+    }
+
+    fn reads_ground_truth(&self, kind: Refers, name: &str) -> bool {
+        match kind {
+            Refers::PoseModel => self
+                .pose_models
+                .get(name)
+                .is_some_and(|e| e.reads_ground_truth),
+            Refers::Segmenter => self
+                .segmenters
+                .get(name)
+                .is_some_and(|e| e.reads_ground_truth),
+            Refers::Planner | Refers::ForwardModel => false,
+        }
     }
 }
 

@@ -107,6 +107,9 @@ pub struct RunReport {
     pub error: Option<String>,
     pub faults: usize,
     pub interrupted: bool,
+    /// Paths of the tree's nodes that read the simulator's ground truth (empty: the run used none, or the
+    /// tree was not built).
+    pub ground_truth_nodes: Vec<String>,
 }
 
 impl RunReport {
@@ -119,6 +122,7 @@ impl RunReport {
             "log": self.log.as_ref().map(|p| p.display().to_string()),
             "faults": self.faults,
             "error": self.error,
+            "ground_truth_nodes": self.ground_truth_nodes,
         });
         if let serde_json::Value::Object(map) = &mut out {
             map.extend(self.backend_report.clone());
@@ -183,6 +187,7 @@ fn error_report(started: Instant, log: Option<PathBuf>, error: String) -> RunRep
         error: Some(error),
         faults: 0,
         interrupted: false,
+        ground_truth_nodes: Vec::new(),
     }
 }
 
@@ -384,6 +389,7 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         error,
         faults: exec.faults().len(),
         interrupted,
+        ground_truth_nodes: exec.ground_truth_nodes(),
     };
     close(&log, config, report, exec.faults(), signal.as_deref())
 }

@@ -7,11 +7,14 @@ use tuck_api::{
     Context, DepthImage, Interference, Keypoint, Keypoints, Manifest, Mask, Node, NodeError,
     NodeResult, NodeType, Params, QuiltEdge, RgbImage, Status, Ty, Value,
 };
+use tuck_api::{Models, SegmentModel};
 use tuck_segment::{Frame, Segmenter};
 
 pub struct RecognizeState {
-    segmenter: Segmenter,
+    segmenter: Box<dyn SegmentModel>,
     params: RecognizeParams,
+    /// The segmenter reads ground truth (segment.sim) or `from_truth` is set: only then is `truth` read.
+    reads_truth: bool,
 }
 
 impl RecognizeState {
@@ -156,6 +159,7 @@ impl NodeType for RecognizeState {
             d.from_truth,
             "ablation, simulator only: list exactly the limbs the ground truth has on the quilt (needs `truth`), to measure what the recognition's errors cost",
         )
+        .uses_ground_truth_when("from_truth")
         .param(
             "face_hidden_fallback",
             d.face_hidden_fallback,
@@ -163,9 +167,17 @@ impl NodeType for RecognizeState {
         )
     }
 
+    /// Standalone (no runtime): tuck-segment's segmenters only.
     fn create(p: &Params) -> Result<Self, NodeError> {
+        Self::create_with(p, &tuck_segment::segmenter::own_models()?)
+    }
+
+    fn create_with(p: &Params, models: &dyn Models) -> Result<Self, NodeError> {
+        let (segmenter, segmenter_reads_truth) = Segmenter::named(p, models)?;
+        let from_truth: bool = p.get("from_truth")?;
         Ok(RecognizeState {
-            segmenter: Segmenter::from_params(p)?,
+            segmenter,
+            reads_truth: segmenter_reads_truth || from_truth,
             params: RecognizeParams {
                 interval_px: p.get("interval_px")?,
                 envelopment_threshold: p.get("envelopment_threshold")?,
@@ -193,14 +205,18 @@ impl Node for RecognizeState {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let rgb: RgbImage = ctx.input(Self::RGB)?;
         let depth: Option<DepthImage> = ctx.optional_input(Self::DEPTH)?;
-        let truth: Option<BTreeMap<String, Value>> = ctx.optional_input(Self::TRUTH)?;
+        let truth: Option<BTreeMap<String, Value>> = if self.reads_truth {
+            ctx.optional_input(Self::TRUTH)?
+        } else {
+            None
+        };
         let kp: Keypoints = ctx.input(Self::KEYPOINTS)?;
         let frame = Frame {
             rgb: &rgb,
             depth: depth.as_ref(),
             truth: truth.as_ref(),
         };
-        let r = match recognize(&frame, &kp, &mut self.segmenter, &self.params) {
+        let r = match recognize(&frame, &kp, self.segmenter.as_mut(), &self.params) {
             Ok(r) => r,
             // What the camera shows does not allow a recognition: the tree decides (observe again, stop).
             Err(e @ (RecognizeError::NoFace | RecognizeError::NoBodyAxis)) => {

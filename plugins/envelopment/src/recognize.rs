@@ -4,8 +4,9 @@
 
 use crate::hull::Point;
 use crate::recognition::{body_axis, check_limbs, inside, quilt_prompt_points, LimbCheck, FACE};
+use tuck_api::SegmentModel;
 use tuck_api::{DepthImage, Interference, Keypoints, Limb, Mask, Value};
-use tuck_segment::{Frame, Prompt, SegmentError, Segmenter, SupportPlane};
+use tuck_segment::{Frame, Prompt, SupportPlane};
 
 /// Tuning of [`recognize`]; the node exposes each as a tree parameter.
 #[derive(Clone, Debug, PartialEq)]
@@ -126,7 +127,7 @@ pub enum RecognizeError {
     #[error("no nose and shoulders visible: cannot find the body axis to prompt for the quilt")]
     NoBodyAxis,
     #[error("segmentation failed: {0}")]
-    Segment(#[from] SegmentError),
+    Segment(#[from] tuck_api::SegmentFailure),
     #[error(
         "from_truth needs the simulator's ground truth (`limbs_on_quilt`): connect `truth` to Observe's `truth` on the sim backend"
     )]
@@ -183,7 +184,7 @@ fn to_f32(points: &[Point]) -> Vec<[f32; 2]> {
 pub fn recognize(
     frame: &Frame,
     kp: &Keypoints,
-    segmenter: &mut Segmenter,
+    segmenter: &mut dyn SegmentModel,
     params: &RecognizeParams,
 ) -> Result<Recognition, RecognizeError> {
     // Before any work: the ablation cannot run without the simulator's answer.

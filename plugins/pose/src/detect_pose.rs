@@ -1,46 +1,34 @@
-use crate::{sim, BlazePose, DwPose};
-use std::path::{Path, PathBuf};
+use crate::blazepose::BlazePoseThresholds;
+use crate::sim::SimErrors;
 use tuck_api::{
-    Context, Keypoints, Manifest, Node, NodeError, NodeResult, NodeType, Params, RgbImage, Status,
-    Ty, Value,
+    Context, Frame, Keypoints, Manifest, Models, Node, NodeError, NodeResult, NodeType, Params,
+    PoseModel, Refers, RgbImage, Status, Ty, Value,
 };
 
-/// Puts COCO-WholeBody keypoints on the infant with the model named in the tree.
+/// Puts COCO-WholeBody keypoints on the infant with the pose model named in the tree (any registered
+/// one: `tuck nodes` lists them).
 pub struct DetectPose {
-    model: Model,
-    ticks: u64,
-}
-
-enum Model {
-    /// Ground truth from the simulator, with noise and dropout.
-    Sim {
-        noise_px: f32,
-        dropout: f32,
-        seed: u64,
-    },
-    DwPose(Box<DwPose>),
-    BlazePose(Box<BlazePose>),
+    model: Box<dyn PoseModel>,
+    /// The model reads the simulator's ground truth (pose.sim): only then is `truth` read.
+    reads_truth: bool,
 }
 
 impl DetectPose {
     pub const RGB: &'static str = "rgb";
     pub const TRUTH: &'static str = "truth";
     pub const KEYPOINTS: &'static str = "keypoints";
+    pub const MODEL: &'static str = "model";
     pub const BLAZEPOSE_DETECTOR: &'static str = "blazepose_detector";
     pub const BLAZEPOSE_LANDMARK: &'static str = "blazepose_landmark";
-}
-
-/// A path parameter, or `default` when the tree leaves it empty.
-fn path_or(param: String, default: PathBuf) -> PathBuf {
-    if param.is_empty() {
-        default
-    } else {
-        PathBuf::from(param)
-    }
+    pub const BLAZEPOSE_DETECTION_SCORE: &'static str = "blazepose_detection_score";
+    pub const BLAZEPOSE_PRESENCE: &'static str = "blazepose_presence";
+    pub const BLAZEPOSE_VISIBILITY: &'static str = "blazepose_visibility";
 }
 
 impl NodeType for DetectPose {
     fn manifest() -> Manifest {
+        let bp = BlazePoseThresholds::default();
+        let sim = SimErrors::default();
         Manifest::action(
             "DetectPose",
             "COCO-WholeBody keypoints of the infant; Failure when no person is found",
@@ -49,15 +37,15 @@ impl NodeType for DetectPose {
         .optional_input(
             Self::TRUTH,
             Ty::Map,
-            "Observe's ground truth (pose.sim only)",
+            "Observe's ground truth (read only by a model that reads ground truth: pose.sim)",
         )
         .output(
             Self::KEYPOINTS,
             Ty::Keypoints,
             "133 scored keypoints, image pixels",
         )
-        .param("model", "pose.sim", "pose model")
-        .choices(&["pose.sim", "pose.dwpose", "pose.blazepose"])
+        .param(Self::MODEL, crate::models::SIM, "pose model (a registered name: pose.blazepose, pose.dwpose, pose.sim, or a plugin's)")
+        .refers(Refers::PoseModel)
         .param("detector", "", "pose.dwpose: path of yolox_l.onnx")
         .param("pose", "", "pose.dwpose: path of dw-ll_ucoco_384.onnx")
         .param(
@@ -71,98 +59,83 @@ impl NodeType for DetectPose {
             "pose.blazepose: path of pose_landmark_full.onnx; empty for the committed model",
         )
         .param(
-            "noise_px",
+            Self::BLAZEPOSE_DETECTION_SCORE,
+            f64::from(bp.detection_score),
+            "pose.blazepose: a person detection counts from this score (MediaPipe's min_score_thresh)",
+        )
+        .range(0.0, 1.0)
+        .param(
+            Self::BLAZEPOSE_PRESENCE,
+            f64::from(bp.pose_presence),
+            "pose.blazepose: the landmark model's pose presence from which a person is found",
+        )
+        .range(0.0, 1.0)
+        .param(
+            Self::BLAZEPOSE_VISIBILITY,
             0.0,
-            "pose.sim: pixel noise (standard deviation)",
+            "pose.blazepose: landmarks less visible than this are reported missing (score 0)",
+        )
+        .range(0.0, 1.0)
+        // pose.sim's error model; defaults to be calibrated against pose.blazepose (see sim::SimErrors).
+        .param(
+            "noise_px",
+            f64::from(sim.noise_px),
+            "pose.sim: error of a visible joint, pixels (standard deviation per axis)",
         )
         .range(0.0, 100.0)
         .param(
+            "hidden_noise_px",
+            f64::from(sim.hidden_noise_px),
+            "pose.sim: error of a joint hidden under the quilt, pixels (a detector's guess)",
+        )
+        .range(0.0, 500.0)
+        .param(
             "dropout",
-            0.0,
+            f64::from(sim.dropout),
             "pose.sim: probability that a keypoint is missed",
+        )
+        .range(0.0, 1.0)
+        .param(
+            "swap_rate",
+            f64::from(sim.swap_rate),
+            "pose.sim: probability per frame that left and right are exchanged",
         )
         .range(0.0, 1.0)
         .param("seed", 0, "pose.sim: noise seed")
     }
 
+    /// Standalone (no runtime): the built-in pose models of this crate only.
     fn create(p: &Params) -> Result<Self, NodeError> {
-        let model = match p.get::<String>("model")?.as_str() {
-            "pose.dwpose" => {
-                let (det, pose): (String, String) = (p.get("detector")?, p.get("pose")?);
-                let dw = DwPose::load(Path::new(&det), Path::new(&pose))
-                    .map_err(|e| NodeError::Data(e.to_string()))?;
-                Model::DwPose(Box::new(dw))
-            }
-            "pose.blazepose" => {
-                let detector = path_or(
-                    p.get(Self::BLAZEPOSE_DETECTOR)?,
-                    crate::blazepose::default_detector_path(),
-                );
-                let landmark = path_or(
-                    p.get(Self::BLAZEPOSE_LANDMARK)?,
-                    crate::blazepose::default_landmark_path(),
-                );
-                let bp = BlazePose::load(&detector, &landmark)
-                    .map_err(|e| NodeError::Data(e.to_string()))?;
-                Model::BlazePose(Box::new(bp))
-            }
-            _ => Model::Sim {
-                noise_px: p.get::<f64>("noise_px")? as f32,
-                dropout: p.get::<f64>("dropout")? as f32,
-                seed: p.get::<i64>("seed")? as u64,
-            },
-        };
-        Ok(DetectPose { model, ticks: 0 })
+        let mut own = tuck_api::Registrar::new("built-in tuck-pose");
+        crate::models::register(&mut own).map_err(|e| NodeError::Logic(e.to_string()))?;
+        Self::create_with(p, &own)
+    }
+
+    fn create_with(p: &Params, models: &dyn Models) -> Result<Self, NodeError> {
+        let name: String = p.get(Self::MODEL)?;
+        Ok(DetectPose {
+            model: models.pose_model(&name, p)?,
+            reads_truth: models.reads_ground_truth(Refers::PoseModel, &name),
+        })
     }
 }
 
 impl Node for DetectPose {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        self.ticks += 1;
-        let keypoints = match &mut self.model {
-            Model::Sim {
-                noise_px,
-                dropout,
-                seed,
-            } => {
-                let truth = match ctx.read(Self::TRUTH)? {
-                    Some(Value::Map(m)) => m.get("keypoints").cloned(),
-                    _ => None,
-                };
-                let Some(Value::Keypoints(truth)) = truth else {
-                    return Err(NodeError::Data(
-                        "pose.sim needs ground truth: connect `truth` to Observe's `truth` on the sim backend".into(),
-                    ));
-                };
-                // A different draw per detection, reproducible per run.
-                sim::perturb(&truth, *noise_px, *dropout, seed.wrapping_add(self.ticks))
-            }
-            Model::DwPose(dw) => {
-                let rgb: RgbImage = ctx.input(Self::RGB)?;
-                match dw
-                    .detect(&rgb)
-                    .map_err(|e| NodeError::Data(e.to_string()))?
-                {
-                    Some(k) => k,
-                    None => {
-                        ctx.log("no person found");
-                        return Ok(Status::Failure);
-                    }
-                }
-            }
-            Model::BlazePose(bp) => {
-                let rgb: RgbImage = ctx.input(Self::RGB)?;
-                match bp
-                    .detect(&rgb)
-                    .map_err(|e| NodeError::Data(e.to_string()))?
-                {
-                    Some(k) => k,
-                    None => {
-                        ctx.log("no person found");
-                        return Ok(Status::Failure);
-                    }
-                }
-            }
+        let rgb: RgbImage = ctx.input(Self::RGB)?;
+        let truth: Option<std::collections::BTreeMap<String, Value>> = if self.reads_truth {
+            ctx.optional_input(Self::TRUTH)?
+        } else {
+            None
+        };
+        let frame = Frame {
+            rgb: &rgb,
+            depth: None,
+            truth: truth.as_ref(),
+        };
+        let Some(keypoints) = self.model.detect(&frame)? else {
+            ctx.log("no person found");
+            return Ok(Status::Failure);
         };
         if !keypoints.points.iter().any(|k| k.score > 0.0) {
             ctx.log("no keypoint found");

@@ -19,6 +19,7 @@ pub mod affine;
 pub mod blazepose;
 mod detect_pose;
 pub mod letterbox;
+pub mod models;
 pub mod nms;
 pub mod sim;
 pub mod simcc;
@@ -261,9 +262,10 @@ fn batch_item(
         .map_err(|e| unexpected(format!("output `{name}`: {e}")))
 }
 
-/// Registers the `DetectPose` node (models `pose.sim`, `pose.dwpose`, `pose.blazepose`).
+/// Registers the `DetectPose` node and the pose models `pose.sim`, `pose.dwpose`, `pose.blazepose`.
 pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
-    r.node::<DetectPose>()
+    r.node::<DetectPose>()?;
+    models::register(r)
 }
 
 #[cfg(test)]

@@ -36,6 +36,8 @@ impl NodeType for Observe {
             Ty::Map,
             "ground truth, only from backends that have it (the simulator); for *.sim models",
         )
+        // Only nodes that declare reading ground truth may read what this writes.
+        .ground_truth_output()
     }
 
     fn create(_: &Params) -> Result<Self, NodeError> {

@@ -28,21 +28,32 @@ pub use node::Segment;
 pub use plane::SupportPlane;
 pub use segmenter::{Frame, Segmenter};
 
-/// Registers the `Segment` node.
+/// Registers the `Segment` node and the segmenters `segment.classical`, `segment.sim` (reads the
+/// simulator's ground truth) and `segment.sam`.
 pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
-    r.node::<Segment>()
+    r.node::<Segment>()?;
+    r.segmenter(
+        segmenter::CLASSICAL,
+        "the classical graph cut: colour and depth, no weights (min_height_m)",
+        Segmenter::classical,
+    )?;
+    r.segmenter(
+        segmenter::SIM,
+        "the simulator's instance buffer (ground truth); simulator only",
+        |_: &tuck_api::Params| Ok(Segmenter::Sim),
+    )?
+    .reads_ground_truth();
+    r.segmenter(
+        segmenter::SAM,
+        "Segment Anything from the user's ONNX exports (sam_encoder, sam_decoder)",
+        Segmenter::sam,
+    )?;
+    Ok(())
 }
 use tuck_api::{DepthImage, Mask, RgbImage};
 
-/// Prompt points in image pixels (x = column u, y = row v; pixel centres at +0.5). Points outside the
-/// image or not finite are ignored.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Prompt {
-    /// Points on the object: at least one must lie inside the image.
-    pub positive: Vec<[f32; 2]>,
-    /// Points that are not on the object (a pixel that is both is positive).
-    pub negative: Vec<[f32; 2]>,
-}
+/// Prompt points in image pixels: the perception API's, shared with every registered segmenter.
+pub use tuck_api::Prompt;
 
 /// Tuning of [`segment`]. The defaults suit a 640×480 RGB-D camera about a metre above a bed.
 #[derive(Clone, Debug, PartialEq)]

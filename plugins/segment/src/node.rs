@@ -4,12 +4,14 @@ use crate::segmenter::{Frame, Segmenter};
 use crate::Prompt;
 use std::collections::BTreeMap;
 use tuck_api::{
-    Context, DepthImage, Keypoints, Manifest, Node, NodeError, NodeResult, NodeType, Params,
-    RgbImage, Status, Ty, Value,
+    Context, DepthImage, Keypoints, Manifest, Models, Node, NodeError, NodeResult, NodeType,
+    Params, RgbImage, SegmentFailure, SegmentModel, Status, Ty, Value,
 };
 
 pub struct Segment {
-    model: Segmenter,
+    model: Box<dyn SegmentModel>,
+    /// The segmenter reads the simulator's ground truth (segment.sim): only then is `truth` read.
+    reads_truth: bool,
 }
 
 impl Segment {
@@ -58,10 +60,14 @@ impl NodeType for Segment {
         )
     }
 
+    /// Standalone (no runtime): this crate's segmenters only.
     fn create(p: &Params) -> Result<Self, NodeError> {
-        Ok(Segment {
-            model: Segmenter::from_params(p)?,
-        })
+        Self::create_with(p, &crate::segmenter::own_models()?)
+    }
+
+    fn create_with(p: &Params, models: &dyn Models) -> Result<Self, NodeError> {
+        let (model, reads_truth) = Segmenter::named(p, models)?;
+        Ok(Segment { model, reads_truth })
     }
 }
 
@@ -69,7 +75,11 @@ impl Node for Segment {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let rgb: RgbImage = ctx.input(Self::RGB)?;
         let depth: Option<DepthImage> = ctx.optional_input(Self::DEPTH)?;
-        let truth: Option<BTreeMap<String, Value>> = ctx.optional_input(Self::TRUTH)?;
+        let truth: Option<BTreeMap<String, Value>> = if self.reads_truth {
+            ctx.optional_input(Self::TRUTH)?
+        } else {
+            None
+        };
         let positive: Keypoints = ctx.input(Self::POSITIVE)?;
         let negative: Option<Keypoints> = ctx.optional_input(Self::NEGATIVE)?;
         let prompt = Prompt {
@@ -84,7 +94,7 @@ impl Node for Segment {
         let mask = match self.model.segment(&frame, &prompt) {
             Ok(mask) => mask,
             // No usable point is the prompt's fault, not a broken node: the tree decides what next.
-            Err(e @ crate::SegmentError::NoPositivePoint { .. }) => {
+            Err(e @ SegmentFailure::NoPositivePoint { .. }) => {
                 ctx.log(&e.to_string());
                 return Ok(Status::Failure);
             }

@@ -2,8 +2,10 @@
 //! node, the paper's recognition) declares the same parameters and builds its model here.
 
 use crate::{segment, truth, Prompt, SegmentError, SegmentParams};
-use std::collections::BTreeMap;
-use tuck_api::{DepthImage, Manifest, Mask, NodeError, Params, RgbImage, Value};
+use tuck_api::{
+    Manifest, Mask, ModelError, Models, NodeError, Params, Refers, Registrar, SegmentFailure,
+    SegmentModel,
+};
 
 /// The classical graph-cut segmenter: no weights, colour and depth.
 pub const CLASSICAL: &str = "segment.classical";
@@ -18,13 +20,9 @@ pub const SAM: &str = "segment.sam";
 /// with 0, 0.998 with 0.08.
 const THIN_LAYER_SEED_FRACTION: f32 = 0.08;
 
-/// What a segmenter looks at: the image, depth when the camera has it, and (simulator only) ground truth.
-#[derive(Clone, Copy, Debug)]
-pub struct Frame<'a> {
-    pub rgb: &'a RgbImage,
-    pub depth: Option<&'a DepthImage>,
-    pub truth: Option<&'a BTreeMap<String, Value>>,
-}
+/// What a segmenter looks at: the perception API's frame (image, depth, ground truth for a model that
+/// reads it).
+pub use tuck_api::Frame;
 
 /// A prompted segmentation model.
 pub enum Segmenter {
@@ -37,8 +35,12 @@ impl Segmenter {
     /// Adds the parameters that choose and configure the model to a node's manifest.
     pub fn declare(manifest: Manifest) -> Manifest {
         manifest
-            .param("segment", CLASSICAL, "segmentation model")
-            .choices(&[CLASSICAL, SIM, SAM])
+            .param(
+                "segment",
+                CLASSICAL,
+                "segmentation model (a registered name: segment.classical, segment.sam, segment.sim, or a plugin's)",
+            )
+            .refers(Refers::Segmenter)
             .param(
                 "sam_encoder",
                 "",
@@ -57,28 +59,40 @@ impl Segmenter {
             .range(0.0005, 0.1)
     }
 
-    /// The model the parameters declared by [`Segmenter::declare`] name.
-    pub fn from_params(p: &Params) -> Result<Segmenter, NodeError> {
-        match p.get::<String>("segment")?.as_str() {
-            SIM => Ok(Segmenter::Sim),
-            SAM => {
-                let (encoder, decoder): (String, String) =
-                    (p.get("sam_encoder")?, p.get("sam_decoder")?);
-                crate::sam::Sam::load(&encoder, &decoder)
-                    .map(|sam| Segmenter::Sam(Box::new(sam)))
-                    .map_err(|e| NodeError::Data(e.to_string()))
-            }
-            _ => {
-                let params = SegmentParams {
-                    min_height_m: p.get::<f64>("min_height_m")? as f32,
-                    ..SegmentParams::default()
-                };
-                params
-                    .validate()
-                    .map_err(|e| NodeError::Param(e.to_string()))?;
-                Ok(Segmenter::Classical(params))
-            }
-        }
+    /// The registered segmenter the `segment` parameter names, and whether it reads ground truth.
+    pub fn named(
+        p: &Params,
+        models: &dyn Models,
+    ) -> Result<(Box<dyn SegmentModel>, bool), NodeError> {
+        let name: String = p.get("segment")?;
+        let model = models.segmenter(&name, p)?;
+        Ok((model, models.reads_ground_truth(Refers::Segmenter, &name)))
+    }
+
+    /// `segment.classical`, tuned by the parameters [`Segmenter::declare`] adds.
+    pub fn classical(p: &Params) -> Result<Segmenter, ModelError> {
+        let min_height_m = p
+            .get::<f64>("min_height_m")
+            .map_err(|e| ModelError::Input(e.to_string()))?;
+        let params = SegmentParams {
+            min_height_m: min_height_m as f32,
+            ..SegmentParams::default()
+        };
+        params
+            .validate()
+            .map_err(|e| ModelError::Input(e.to_string()))?;
+        Ok(Segmenter::Classical(params))
+    }
+
+    /// `segment.sam`, from the exported encoder and decoder the parameters name.
+    pub fn sam(p: &Params) -> Result<Segmenter, ModelError> {
+        let path = |name: &str| {
+            p.get::<String>(name)
+                .map_err(|e| ModelError::Input(e.to_string()))
+        };
+        crate::sam::Sam::load(&path("sam_encoder")?, &path("sam_decoder")?)
+            .map(|sam| Segmenter::Sam(Box::new(sam)))
+            .map_err(|e| ModelError::Load(e.to_string()))
     }
 
     /// The model's name as a tree writes it.
@@ -129,4 +143,38 @@ impl Segmenter {
             }),
         }
     }
+}
+
+impl SegmentModel for Segmenter {
+    fn name(&self) -> &str {
+        Segmenter::name(self)
+    }
+
+    fn segment(&mut self, frame: &Frame, prompt: &Prompt) -> Result<Mask, SegmentFailure> {
+        Segmenter::segment(self, frame, prompt).map_err(failure)
+    }
+
+    fn segment_thin_layer(
+        &mut self,
+        frame: &Frame,
+        prompt: &Prompt,
+    ) -> Result<Mask, SegmentFailure> {
+        Segmenter::segment_thin_layer(self, frame, prompt).map_err(failure)
+    }
+}
+
+fn failure(e: SegmentError) -> SegmentFailure {
+    match e {
+        SegmentError::NoPositivePoint { width, height } => {
+            SegmentFailure::NoPositivePoint { width, height }
+        }
+        other => SegmentFailure::Failed(other.to_string()),
+    }
+}
+
+/// This crate's segmenters, for building its nodes without a runtime.
+pub fn own_models() -> Result<Registrar, NodeError> {
+    let mut own = Registrar::new("built-in tuck-segment");
+    crate::register(&mut own).map_err(|e| NodeError::Logic(e.to_string()))?;
+    Ok(own)
 }

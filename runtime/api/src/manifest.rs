@@ -22,6 +22,10 @@ pub struct PortSpec {
     pub doc: String,
     /// Inputs only: a required port must be connected in the tree.
     pub required: bool,
+    /// Outputs only: the port carries the simulator's ground truth. Only nodes that declare reading ground
+    /// truth may read a key it writes (the runtime refuses the others).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub ground_truth: bool,
 }
 
 /// A parameter: a literal fixed when the tree is loaded and read once, at construction.
@@ -50,6 +54,20 @@ pub enum Refers {
     Planner,
     /// A forward model (`Registrar::forward_model`), or `backend`: the backend's own.
     ForwardModel,
+    /// A pose model (`Registrar::pose_model`).
+    PoseModel,
+    /// A prompted segmenter (`Registrar::segmenter`).
+    Segmenter,
+}
+
+/// When a node reads the simulator's ground truth (besides through a model it names that reads it).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TruthUse {
+    /// Whatever its parameters.
+    Always,
+    /// When this `Bool` parameter is true (an ablation switch).
+    When(String),
 }
 
 impl Refers {
@@ -58,6 +76,8 @@ impl Refers {
         match self {
             Refers::Planner => "planner",
             Refers::ForwardModel => "forward model",
+            Refers::PoseModel => "pose model",
+            Refers::Segmenter => "segmenter",
         }
     }
 }
@@ -71,6 +91,10 @@ pub struct Manifest {
     pub inputs: Vec<PortSpec>,
     pub outputs: Vec<PortSpec>,
     pub params: Vec<ParamSpec>,
+    /// When the node reads ground truth; a parameter that [`Refers`] to a model registered as reading it
+    /// counts too. A node that declares nothing here cannot read a ground-truth key.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ground_truth: Vec<TruthUse>,
 }
 
 impl Manifest {
@@ -92,7 +116,37 @@ impl Manifest {
             inputs: Vec::new(),
             outputs: Vec::new(),
             params: Vec::new(),
+            ground_truth: Vec::new(),
         }
+    }
+
+    /// Declares that the node reads the simulator's ground truth, whatever its parameters.
+    pub fn uses_ground_truth(mut self) -> Self {
+        self.ground_truth.push(TruthUse::Always);
+        self
+    }
+
+    /// Declares that the node reads ground truth when the `Bool` parameter `param` is true.
+    pub fn uses_ground_truth_when(mut self, param: &str) -> Self {
+        self.ground_truth.push(TruthUse::When(param.to_string()));
+        self
+    }
+
+    /// Whether the node, with these parameters, reads ground truth by its own declaration (the models its
+    /// parameters name are the registry's to add).
+    pub fn declares_ground_truth(&self, params: &Params) -> bool {
+        self.ground_truth.iter().any(|u| match u {
+            TruthUse::Always => true,
+            TruthUse::When(p) => matches!(params.values.get(p), Some(Value::Bool(true))),
+        })
+    }
+
+    /// Marks the last added output port as carrying the simulator's ground truth.
+    pub fn ground_truth_output(mut self) -> Self {
+        if let Some(p) = self.outputs.last_mut() {
+            p.ground_truth = true;
+        }
+        self
     }
 
     /// A required input port.
@@ -102,6 +156,7 @@ impl Manifest {
             ty,
             doc: doc.into(),
             required: true,
+            ground_truth: false,
         });
         self
     }
@@ -113,6 +168,7 @@ impl Manifest {
             ty,
             doc: doc.into(),
             required: false,
+            ground_truth: false,
         });
         self
     }
@@ -124,6 +180,7 @@ impl Manifest {
             ty,
             doc: doc.into(),
             required: false,
+            ground_truth: false,
         });
         self
     }

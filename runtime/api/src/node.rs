@@ -5,6 +5,7 @@ use crate::backend::Backend;
 use crate::error::NodeError;
 use crate::manifest::{Manifest, Params, Refers};
 use crate::model::ForwardModel;
+use crate::perception::Models;
 use crate::planner::{SpreadingPlan, SpreadingProblem};
 use crate::value::{FromValue, Value};
 
@@ -136,4 +137,11 @@ pub trait NodeType: Node + Sized + 'static {
     fn manifest() -> Manifest;
     /// Builds an instance; `params` holds every parameter of the manifest, defaults filled in and checked.
     fn create(params: &Params) -> Result<Self, NodeError>;
+
+    /// Builds an instance that may use registered perception models (pose models, segmenters): the
+    /// runtime calls this one, with its registry. Node types that use none keep the default.
+    fn create_with(params: &Params, models: &dyn Models) -> Result<Self, NodeError> {
+        let _ = models;
+        Self::create(params)
+    }
 }

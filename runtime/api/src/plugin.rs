@@ -8,17 +8,18 @@
 
 use crate::backend::{Backend, BackendOptions, Motion, Observation};
 use crate::error::{BackendError, ModelError, NodeError, RegisterError};
-use crate::manifest::{Manifest, Params};
+use crate::manifest::{Manifest, Params, Refers};
 use crate::model::{ForwardModel, GridAction, Latent, LevelMap};
 use crate::node::{Context, Node, NodeResult, NodeType};
+use crate::perception::{Frame, Models, PoseModel, Prompt, SegmentFailure, SegmentModel};
 use crate::planner::{Planner, SpreadingPlan, SpreadingProblem};
-use crate::value::{Grid, Manipulation};
+use crate::value::{Grid, Keypoints, Manipulation, Mask};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// First bytes of every tuck plugin header.
 pub const PLUGIN_MAGIC: [u8; 8] = *b"TUCKPLG\0";
 /// Bumped on every change to the Rust types that cross the plugin boundary.
-pub const API_VERSION: u32 = 6;
+pub const API_VERSION: u32 = 7;
 /// The compiler that built this copy of tuck-api (host and plugin must agree: Rust has no stable ABI).
 pub const RUSTC_VERSION: &str = env!("TUCK_RUSTC_VERSION");
 /// This crate's version.
@@ -112,8 +113,36 @@ impl PluginHeader {
 /// Signature of the entry function behind [`REGISTER_SYMBOL`].
 pub type RegisterFn = fn(&mut Registrar) -> Result<(), RegisterError>;
 
-/// Builds a node from checked parameters.
-pub type NodeFactory = Box<dyn Fn(&Params) -> Result<Box<dyn Node>, NodeError> + Send + Sync>;
+/// Builds a node from checked parameters, with the registry's perception models at hand.
+pub type NodeFactory =
+    Box<dyn Fn(&Params, &dyn Models) -> Result<Box<dyn Node>, NodeError> + Send + Sync>;
+/// Builds a pose model from the parameters of the node that names it.
+pub type PoseModelFactory =
+    Box<dyn Fn(&Params) -> Result<Box<dyn PoseModel>, ModelError> + Send + Sync>;
+/// Builds a segmenter from the parameters of the node that names it.
+pub type SegmenterFactory =
+    Box<dyn Fn(&Params) -> Result<Box<dyn SegmentModel>, ModelError> + Send + Sync>;
+
+/// A registered perception model (pose model or segmenter).
+pub struct PerceptionEntry<F> {
+    pub name: String,
+    pub doc: String,
+    pub factory: F,
+    /// The model reads the simulator's ground truth (`pose.sim`, `segment.sim`): the node that names it
+    /// is then a ground-truth reader, and only such a model is handed the truth.
+    pub reads_ground_truth: bool,
+}
+
+impl<F> PerceptionEntry<F> {
+    /// Declares that the model reads the simulator's ground truth.
+    pub fn reads_ground_truth(&mut self) -> &mut Self {
+        self.reads_ground_truth = true;
+        self
+    }
+}
+
+pub type PoseModelEntry = PerceptionEntry<PoseModelFactory>;
+pub type SegmenterEntry = PerceptionEntry<SegmenterFactory>;
 /// Builds a backend from the run's options.
 pub type BackendFactory =
     Box<dyn Fn(&BackendOptions) -> Result<Box<dyn Backend>, BackendError> + Send + Sync>;
@@ -152,6 +181,8 @@ pub struct Registrar {
     pub backends: Vec<BackendEntry>,
     pub models: Vec<ModelEntry>,
     pub planners: Vec<PlannerEntry>,
+    pub pose_models: Vec<PoseModelEntry>,
+    pub segmenters: Vec<SegmenterEntry>,
 }
 
 impl Registrar {
@@ -163,6 +194,8 @@ impl Registrar {
             backends: Vec::new(),
             models: Vec::new(),
             planners: Vec::new(),
+            pose_models: Vec::new(),
+            segmenters: Vec::new(),
         }
     }
 
@@ -180,8 +213,8 @@ impl Registrar {
                 name: manifest.name,
             });
         }
-        let factory: NodeFactory = Box::new(|params: &Params| {
-            let node = guard(|| T::create(params)).map_err(NodeError::Panic)??;
+        let factory: NodeFactory = Box::new(|params: &Params, models: &dyn Models| {
+            let node = guard(|| T::create_with(params, models)).map_err(NodeError::Panic)??;
             Ok(Box::new(Guarded(node)) as Box<dyn Node>)
         });
         self.nodes.push(NodeEntry { manifest, factory });
@@ -265,6 +298,138 @@ impl Registrar {
             factory,
         });
         Ok(())
+    }
+}
+
+impl Registrar {
+    /// Registers a pose model that `DetectPose(model: NAME)` picks. The factory gets DetectPose's
+    /// parameters (its model settings are DetectPose parameters) and runs when the tree is built: a
+    /// missing weights file is an error then, naming the path. Chain `.reads_ground_truth()` on the
+    /// result for a model that reads the simulator's truth.
+    pub fn pose_model<M, F>(
+        &mut self,
+        name: &str,
+        doc: &str,
+        factory: F,
+    ) -> Result<&mut PoseModelEntry, RegisterError>
+    where
+        M: PoseModel + 'static,
+        F: Fn(&Params) -> Result<M, ModelError> + Send + Sync + 'static,
+    {
+        if self.pose_models.iter().any(|e| e.name == name) {
+            return Err(RegisterError::Duplicate {
+                kind: "pose model",
+                name: name.into(),
+            });
+        }
+        let factory: PoseModelFactory = Box::new(move |params: &Params| {
+            let model = guard(|| factory(params)).map_err(ModelError::Panic)??;
+            Ok(Box::new(Guarded(model)) as Box<dyn PoseModel>)
+        });
+        self.pose_models.push(PerceptionEntry {
+            name: name.into(),
+            doc: doc.into(),
+            factory,
+            reads_ground_truth: false,
+        });
+        Ok(self.pose_models.last_mut().expect("just pushed"))
+    }
+
+    /// Registers a prompted segmenter that `Segment(segment: NAME)` and `RecognizeState(segment: NAME)`
+    /// pick; as [`Registrar::pose_model`], the factory gets the naming node's parameters.
+    pub fn segmenter<S, F>(
+        &mut self,
+        name: &str,
+        doc: &str,
+        factory: F,
+    ) -> Result<&mut SegmenterEntry, RegisterError>
+    where
+        S: SegmentModel + 'static,
+        F: Fn(&Params) -> Result<S, ModelError> + Send + Sync + 'static,
+    {
+        if self.segmenters.iter().any(|e| e.name == name) {
+            return Err(RegisterError::Duplicate {
+                kind: "segmenter",
+                name: name.into(),
+            });
+        }
+        let factory: SegmenterFactory = Box::new(move |params: &Params| {
+            let model = guard(|| factory(params)).map_err(ModelError::Panic)??;
+            Ok(Box::new(Guarded(model)) as Box<dyn SegmentModel>)
+        });
+        self.segmenters.push(PerceptionEntry {
+            name: name.into(),
+            doc: doc.into(),
+            factory,
+            reads_ground_truth: false,
+        });
+        Ok(self.segmenters.last_mut().expect("just pushed"))
+    }
+}
+
+/// A registrar serves its own perception models, so a plugin's nodes can be built without a runtime.
+impl Models for Registrar {
+    fn pose_model(&self, name: &str, params: &Params) -> Result<Box<dyn PoseModel>, NodeError> {
+        let entry = find(&self.pose_models, "pose model", name)?;
+        (entry.factory)(params).map_err(|e| crate::perception::build_error("pose model", name, e))
+    }
+    fn segmenter(&self, name: &str, params: &Params) -> Result<Box<dyn SegmentModel>, NodeError> {
+        let entry = find(&self.segmenters, "segmenter", name)?;
+        (entry.factory)(params).map_err(|e| crate::perception::build_error("segmenter", name, e))
+    }
+    fn reads_ground_truth(&self, kind: Refers, name: &str) -> bool {
+        match kind {
+            Refers::PoseModel => self
+                .pose_models
+                .iter()
+                .any(|e| e.name == name && e.reads_ground_truth),
+            Refers::Segmenter => self
+                .segmenters
+                .iter()
+                .any(|e| e.name == name && e.reads_ground_truth),
+            Refers::Planner | Refers::ForwardModel => false,
+        }
+    }
+}
+
+fn find<'a, F>(
+    entries: &'a [PerceptionEntry<F>],
+    what: &str,
+    name: &str,
+) -> Result<&'a PerceptionEntry<F>, NodeError> {
+    entries.iter().find(|e| e.name == name).ok_or_else(|| {
+        let known: Vec<&str> = entries.iter().map(|e| e.name.as_str()).collect();
+        NodeError::Data(format!(
+            "no {what} `{name}` is registered; known: {}",
+            known.join(", ")
+        ))
+    })
+}
+
+impl<M: PoseModel> PoseModel for Guarded<M> {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn detect(&mut self, frame: &Frame) -> Result<Option<Keypoints>, ModelError> {
+        guard(|| self.0.detect(frame)).map_err(ModelError::Panic)?
+    }
+}
+
+impl<S: SegmentModel> SegmentModel for Guarded<S> {
+    fn name(&self) -> &str {
+        self.0.name()
+    }
+    fn segment(&mut self, frame: &Frame, prompt: &Prompt) -> Result<Mask, SegmentFailure> {
+        guard(|| self.0.segment(frame, prompt))
+            .map_err(|m| SegmentFailure::Failed(format!("panicked: {m}")))?
+    }
+    fn segment_thin_layer(
+        &mut self,
+        frame: &Frame,
+        prompt: &Prompt,
+    ) -> Result<Mask, SegmentFailure> {
+        guard(|| self.0.segment_thin_layer(frame, prompt))
+            .map_err(|m| SegmentFailure::Failed(format!("panicked: {m}")))?
     }
 }
 

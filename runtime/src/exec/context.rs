@@ -26,6 +26,8 @@ pub enum Resolved {
 pub struct Blackboard {
     pub names: Vec<String>,
     pub values: Vec<Option<Value>>,
+    /// Entries written by a port that carries ground truth (Observe's `truth`).
+    pub truth: std::collections::BTreeSet<EntryId>,
 }
 
 impl Blackboard {
@@ -89,6 +91,10 @@ impl World<'_> {
             Refers::Planner => self
                 .build_planner(name)
                 .map_err(|e| described("planner", name, e)),
+            // Built with the node that names them (each from its node's parameters), already.
+            Refers::PoseModel | Refers::Segmenter => {
+                self.registry.check_reference(kind, name)
+            }
         }
     }
 
@@ -147,6 +153,9 @@ pub struct Bindings {
     pub manifest: Manifest,
     pub inputs: BTreeMap<String, Resolved>,
     pub outputs: BTreeMap<String, EntryId>,
+    /// The node declared reading ground truth (itself or through a model it names): only then may it read
+    /// an entry in [`Blackboard::truth`].
+    pub reads_ground_truth: bool,
 }
 
 pub struct LeafCtx<'a, 'r> {
@@ -183,7 +192,16 @@ impl Context for LeafCtx<'_, '_> {
         Ok(match self.bindings.inputs.get(port) {
             None => None,
             Some(Resolved::Literal(v)) => Some(v),
-            Some(Resolved::Entry(id)) => self.world.blackboard.get(*id),
+            Some(Resolved::Entry(id)) => {
+                if !self.bindings.reads_ground_truth && self.world.blackboard.truth.contains(id) {
+                    return Err(NodeError::Port(format!(
+                        "input `{port}` of {} is connected to `{{{}}}`, the simulator's ground truth, but the node does not declare reading it (a node declares it in its manifest, or names a model registered as reading it, e.g. pose.sim); disconnect `{port}`",
+                        self.bindings.manifest.name,
+                        self.world.blackboard.names.get(*id).map_or("?", String::as_str)
+                    )));
+                }
+                self.world.blackboard.get(*id)
+            }
         })
     }
 

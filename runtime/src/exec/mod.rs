@@ -274,6 +274,16 @@ impl<'r> Executor<'r> {
     }
 
     /// The blackboard; entries are named by scope (`key` in the main tree, `id#n/key` in subtrees).
+    /// Paths of the leaves that read the simulator's ground truth (declared by the node or by a model it
+    /// names), in tree order.
+    pub fn ground_truth_nodes(&self) -> Vec<String> {
+        self.slots
+            .iter()
+            .filter(|s| matches!(&s.kind, SlotKind::Leaf { bindings, .. } if bindings.reads_ground_truth))
+            .map(|s| s.path.clone())
+            .collect()
+    }
+
     pub fn blackboard(&self) -> &Blackboard {
         &self.world.blackboard
     }
@@ -484,7 +494,7 @@ impl<'r> Lowering<'_, 'r> {
                 let Some(entry) = self.registry.nodes.get(&leaf.name) else {
                     return Err(self.error(spec.pos, format!("unknown node `{}`", leaf.name)));
                 };
-                let node = (entry.factory)(&leaf.params).map_err(|e| {
+                let node = (entry.factory)(&leaf.params, self.registry).map_err(|e| {
                     self.error(spec.pos, format!("cannot build {}: {e}", leaf.name))
                 })?;
                 for (kind, name) in node.uses() {
@@ -509,10 +519,22 @@ impl<'r> Lowering<'_, 'r> {
                         }
                     }
                 }
+                for (port, &e) in &outputs {
+                    if entry
+                        .manifest
+                        .find_output(port)
+                        .is_some_and(|p| p.ground_truth)
+                    {
+                        self.blackboard.truth.insert(e);
+                    }
+                }
                 let bindings = Bindings {
                     manifest: entry.manifest.clone(),
                     inputs,
                     outputs,
+                    reads_ground_truth: self
+                        .registry
+                        .node_reads_ground_truth(&entry.manifest, &leaf.params),
                 };
                 self.slots.push(Slot {
                     path: path.to_string(),

@@ -6,9 +6,11 @@ mod checks;
 mod load;
 pub mod syntax;
 mod text;
+mod truth;
 
 pub use load::{load, parse_header, read_header, validate, RawTree};
 pub use text::MAX_TREE_BYTES;
+pub use truth::ground_truth_nodes;
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
