@@ -665,7 +665,21 @@ fn eval_passes_backend_settings_to_every_episode_and_names_a_bad_one() {
         "{j}"
     );
     let md = std::fs::read_to_string(out.join("results.md")).unwrap();
-    assert!(md.contains("| none | resolve | 1 | 1 | 0/1 |"), "{md}");
+    // A strategy whose tree reads ground truth is marked †, with the reading nodes in a footnote.
+    let mut registry = tuck_runtime::Registry::with_builtins();
+    let tree_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../trees/resolve.ron");
+    let resolve = tuck_runtime::tree::load(&tree_path, &mut registry).unwrap();
+    let truth = tuck_runtime::tree::ground_truth_nodes(&resolve, &registry);
+    if truth.is_empty() {
+        assert!(md.contains("| none | resolve | 1 | 1 | 0/1 |"), "{md}");
+        assert!(!md.contains('†'), "{md}");
+    } else {
+        assert!(md.contains("| none | resolve † | 1 | 1 | 0/1 |"), "{md}");
+        assert!(
+            md.contains(&format!("- resolve: {}\n", truth.join(", "))),
+            "{md}"
+        );
+    }
     assert!(md.contains("**1 of 1 episodes ended in error**"), "{md}");
 }
 

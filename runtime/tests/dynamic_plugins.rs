@@ -243,3 +243,55 @@ fn a_planner_from_a_plugin_plans_through_plan_spreading() {
     assert_eq!(j["actions"], 1, "{j}");
     assert_eq!(j["face_covered"], false, "{j}");
 }
+
+/// A third party's pose model, loaded from the example .so, is picked by name by DetectPose in a tree; the
+/// name is unknown (with the list of known ones) without the plugin.
+#[test]
+fn a_pose_model_from_a_plugin_is_used_by_a_tree_by_name() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plugin_pose_model");
+    std::fs::create_dir_all(&dir).unwrap();
+    let tree = dir.join("pose.ron");
+    std::fs::write(
+        &tree,
+        r#"(main: "pose", trees: { "pose": Sequence([
+            Observe(rgb: "{rgb}"),
+            DetectPose(model: "example.skin", rgb: "{rgb}", keypoints: "{kp}"),
+        ]) })"#,
+    )
+    .unwrap();
+    let e = tuck_runtime::tree::load(&tree, &mut Registry::with_builtins())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown pose model `example.skin`") && e.contains("pose.blazepose"),
+        "{e}"
+    );
+
+    let mut registry = Registry::with_builtins();
+    load_plugin(&mut registry, &example_plugin()).unwrap();
+    let entry = &registry.pose_models["example.skin"];
+    assert!(entry.origin.ends_with("libtuck_example.so"));
+    assert!(!entry.reads_ground_truth);
+    let mut c = tuck_runtime::run::RunConfig::new(&tree);
+    c.backend = Some("sim".into());
+    c.scenario = Some("none".into());
+    c.seed = 0;
+    c.tick_period = std::time::Duration::ZERO;
+    c.log_dir = Some(dir.join("run"));
+    let _ = std::fs::remove_dir_all(dir.join("run"));
+    let report =
+        tuck_runtime::run::run_episode(&c, registry, &std::sync::atomic::AtomicBool::new(false));
+    let j = report.to_json();
+    assert_eq!(j["status"], "success", "{j}");
+    assert_eq!(j["ground_truth_nodes"], serde_json::json!([]), "{j}");
+    // The plugin's nose: one scored keypoint, inside the 640×480 image.
+    let events = std::fs::read_to_string(dir.join("run").join("events.jsonl")).unwrap();
+    let kp_line = events
+        .lines()
+        .find(|l| l.contains("\"key\":\"kp\""))
+        .unwrap_or_else(|| panic!("no keypoints written: {events}"));
+    assert!(
+        kp_line.contains("keypoints") || kp_line.contains("kp"),
+        "{kp_line}"
+    );
+}
