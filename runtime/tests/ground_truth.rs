@@ -74,13 +74,14 @@ fn a_tree_with_blazepose_and_the_classical_segmenter_reads_no_ground_truth() {
         "ablation",
         r#"Sequence([
             Observe(rgb: "{rgb}", truth: "{truth}"),
+            DetectPose(model: "pose.blazepose", rgb: "{rgb}", keypoints: "{kp}"),
             RecognizeState(from_truth: true, rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}", interferences: "{i}"),
         ])"#,
     );
     let t = tree::load(&ablation, &mut registry).unwrap();
     assert_eq!(
         tree::ground_truth_nodes(&t, &registry),
-        ["t/RecognizeState[1]"]
+        ["t/RecognizeState[2]"]
     );
     if !tuck_onnx::runtime_or_skip(
         "a_tree_with_blazepose_and_the_classical_segmenter_reads_no_ground_truth",

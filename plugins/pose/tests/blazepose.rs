@@ -434,3 +434,28 @@ fn the_node_loads_models_from_given_paths_and_names_a_missing_one() {
         .to_string();
     assert!(msg.contains("/nowhere/landmark.onnx"), "{msg}");
 }
+
+/// BlazePose's thresholds are DetectPose parameters: each, raised to 1, turns the astronaut BlazePose finds
+/// with the defaults into no person (detection score, pose presence) or no keypoint (visibility).
+#[test]
+fn blazepose_thresholds_are_detect_pose_parameters() {
+    if !runtime_or_skip("blazepose_thresholds_are_detect_pose_parameters") {
+        return;
+    }
+    let with = |name: &str, value: f64| {
+        let mut p = params(&[("model", "pose.blazepose")]);
+        p.values.insert(name.to_string(), Value::Float(value));
+        DetectPose::create(&p).unwrap()
+    };
+    for (name, log) in [
+        (DetectPose::BLAZEPOSE_DETECTION_SCORE, "no person found"),
+        (DetectPose::BLAZEPOSE_PRESENCE, "no person found"),
+        (DetectPose::BLAZEPOSE_VISIBILITY, "no keypoint found"),
+    ] {
+        let (status, _) = run_node(&mut with(name, 0.0), astronaut());
+        assert_eq!(status, Status::Success, "{name} 0");
+        let (status, ports) = run_node(&mut with(name, 1.0), astronaut());
+        assert_eq!(status, Status::Failure, "{name} 1");
+        assert_eq!(ports.log, [log], "{name} 1");
+    }
+}
