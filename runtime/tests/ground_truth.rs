@@ -69,6 +69,14 @@ fn a_tree_with_blazepose_and_the_classical_segmenter_reads_no_ground_truth() {
     let mut registry = Registry::with_builtins();
     let t = tree::load(&path, &mut registry).unwrap();
     assert!(tree::ground_truth_nodes(&t, &registry).is_empty());
+    // `{truth}` still connected to both: a warning each, at the node, saying to disconnect it.
+    assert_eq!(t.warnings.len(), 2, "{:?}", t.warnings);
+    for (w, node) in t.warnings.iter().zip(["DetectPose", "RecognizeState"]) {
+        assert!(
+            w.contains(&format!("`{{truth}}` carries the simulator's ground truth, which {node} here does not read as configured")) && w.contains("disconnect it"),
+            "{w}"
+        );
+    }
     // An ablation switch makes the same node a reader.
     let ablation = write_tree(
         "ablation",

@@ -125,6 +125,18 @@ struct KeyUse {
     write: bool,
     /// A read through a required input port.
     required: bool,
+    /// A write: the port carries ground truth. A read: the node may read ground truth (it declares it).
+    truth: bool,
+    /// The node type, for messages.
+    node: String,
+}
+
+/// Whose use of a key [`Walk::note`] records.
+struct By<'a> {
+    node: &'a str,
+    truth: bool,
+    /// A read through a required input port.
+    required: bool,
 }
 
 /// Every reader of a blackboard entry must accept what its writers write, and writers must agree, across
@@ -160,7 +172,7 @@ pub(super) fn check_types(
             ty: Ty,
             pos: Pos,
             write: bool,
-            required: bool,
+            by: By,
         ) -> Result<(), Fail> {
             match Self::resolve(scope, key) {
                 Source::Entry(entry) => {
@@ -169,7 +181,9 @@ pub(super) fn check_types(
                         ty,
                         pos,
                         write,
-                        required,
+                        required: by.required,
+                        truth: by.truth,
+                        node: by.node.to_string(),
                     });
                     Ok(())
                 }
@@ -193,16 +207,29 @@ pub(super) fn check_types(
                     let Some(manifest) = self.registry.manifest(&leaf.name) else {
                         return Ok(());
                     };
+                    let reads_truth = self
+                        .registry
+                        .node_reads_ground_truth(manifest, &leaf.params);
                     for (port, binding) in &leaf.inputs {
                         if let (Binding::Key(key), Some(spec)) =
                             (binding, manifest.find_input(port))
                         {
-                            self.note(scope, key, spec.ty, node.pos, false, spec.required)?;
+                            let by = By {
+                                node: &leaf.name,
+                                truth: reads_truth,
+                                required: spec.required,
+                            };
+                            self.note(scope, key, spec.ty, node.pos, false, by)?;
                         }
                     }
                     for (port, key) in &leaf.outputs {
                         if let Some(spec) = manifest.find_output(port) {
-                            self.note(scope, key, spec.ty, node.pos, true, false)?;
+                            let by = By {
+                                node: &leaf.name,
+                                truth: spec.ground_truth,
+                                required: false,
+                            };
+                            self.note(scope, key, spec.ty, node.pos, true, by)?;
                         }
                     }
                     Ok(())
@@ -236,6 +263,8 @@ pub(super) fn check_types(
             pos: *pos,
             write: true,
             required: false,
+            truth: false,
+            node: String::new(),
         });
     }
     walk.walk(&trees[main], &(String::new(), BTreeMap::new()))?;
@@ -258,6 +287,19 @@ pub(super) fn check_types(
                     format!(
                         "optional input `{{{}}}` is read here but no node, initial blackboard value or remap writes it",
                         r.key
+                    ),
+                ));
+            }
+        }
+        // Ground truth connected to a node that, as configured, does not read it: harmless (the runtime
+        // refuses the read), but a connection a robot's tree should not have.
+        if uses.iter().any(|u| u.write && u.truth) {
+            for r in uses.iter().filter(|u| !u.write && !u.truth) {
+                warnings.push((
+                    r.pos,
+                    format!(
+                        "`{{{}}}` carries the simulator's ground truth, which {} here does not read as configured (it declares no use of it, nor names a model that reads it); disconnect it",
+                        r.key, r.node
                     ),
                 ));
             }
