@@ -284,14 +284,26 @@ fn a_pose_model_from_a_plugin_is_used_by_a_tree_by_name() {
     let j = report.to_json();
     assert_eq!(j["status"], "success", "{j}");
     assert_eq!(j["ground_truth_nodes"], serde_json::json!([]), "{j}");
-    // The plugin's nose: one scored keypoint, inside the 640×480 image.
-    let events = std::fs::read_to_string(dir.join("run").join("events.jsonl")).unwrap();
-    let kp_line = events
-        .lines()
-        .find(|l| l.contains("\"key\":\"kp\""))
-        .unwrap_or_else(|| panic!("no keypoints written: {events}"));
+    // The plugin's nose, written by DetectPose: the one scored keypoint, inside the image.
+    let written: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("run").join("00002_kp.json")).unwrap(),
+    )
+    .unwrap();
+    let points = written["Keypoints"]["points"].as_array().unwrap();
+    assert_eq!(points.len(), 133);
+    let scored: Vec<&serde_json::Value> = points.iter().filter(|p| p["score"] != 0.0).collect();
+    assert_eq!(scored.len(), 1, "{written}");
+    assert_eq!(scored[0], &points[0], "the nose");
+    let (x, y) = (
+        points[0]["x"].as_f64().unwrap(),
+        points[0]["y"].as_f64().unwrap(),
+    );
+    // The frame's size from its PNG header (IHDR: width, height as big-endian u32 at bytes 16 and 20).
+    let png = std::fs::read(dir.join("run").join("00001_rgb.png")).unwrap();
+    let be = |at: usize| f64::from(u32::from_be_bytes(png[at..at + 4].try_into().unwrap()));
+    let (w, h) = (be(16), be(20));
     assert!(
-        kp_line.contains("keypoints") || kp_line.contains("kp"),
-        "{kp_line}"
+        (0.0..w).contains(&x) && (0.0..h).contains(&y),
+        "{x}, {y} in {w}×{h}"
     );
 }

@@ -1,5 +1,5 @@
 use crate::blazepose::BlazePoseThresholds;
-use crate::sim::SimErrors;
+use crate::sim;
 use tuck_api::{
     Context, Frame, Keypoints, Manifest, Models, Node, NodeError, NodeResult, NodeType, Params,
     PoseModel, Refers, RgbImage, Status, Ty, Value,
@@ -28,7 +28,6 @@ impl DetectPose {
 impl NodeType for DetectPose {
     fn manifest() -> Manifest {
         let bp = BlazePoseThresholds::default();
-        let sim = SimErrors::default();
         Manifest::action(
             "DetectPose",
             "COCO-WholeBody keypoints of the infant; Failure when no person is found",
@@ -76,28 +75,28 @@ impl NodeType for DetectPose {
             "pose.blazepose: landmarks less visible than this are reported missing (score 0)",
         )
         .range(0.0, 1.0)
-        // pose.sim's error model; defaults to be calibrated against pose.blazepose (see sim::SimErrors).
+        // pose.sim's error model; the defaults are to be calibrated against pose.blazepose (sim::SimErrors).
         .param(
             "noise_px",
-            f64::from(sim.noise_px),
+            sim::DEFAULT_NOISE_PX,
             "pose.sim: error of a visible joint, pixels (standard deviation per axis)",
         )
         .range(0.0, 100.0)
         .param(
             "hidden_noise_px",
-            f64::from(sim.hidden_noise_px),
+            sim::DEFAULT_HIDDEN_NOISE_PX,
             "pose.sim: error of a joint hidden under the quilt, pixels (a detector's guess)",
         )
         .range(0.0, 500.0)
         .param(
             "dropout",
-            f64::from(sim.dropout),
+            sim::DEFAULT_DROPOUT,
             "pose.sim: probability that a keypoint is missed",
         )
         .range(0.0, 1.0)
         .param(
             "swap_rate",
-            f64::from(sim.swap_rate),
+            sim::DEFAULT_SWAP_RATE,
             "pose.sim: probability per frame that left and right are exchanged",
         )
         .range(0.0, 1.0)

@@ -16,9 +16,9 @@ use tuck_api::{Keypoint, Keypoints, WHOLEBODY_KEYPOINTS};
 /// Truth scores at or above this are joints the camera sees; the simulator gives 1.0 (seen) or 0.2 (hidden).
 pub const VISIBLE_SCORE: f32 = 0.5;
 
-/// pose.sim's error model. The defaults are plausible placeholders, not yet measured: they are to be
-/// calibrated against pose.blazepose's errors on the same renders (`tuck perceive`'s `pose_error_px` and
-/// `lr_swaps`; the measurement goes in docs/experiments/).
+/// pose.sim's error model. The defaults ([`DEFAULT_NOISE_PX`] …) are plausible placeholders, not yet
+/// measured: they are to be calibrated against pose.blazepose's errors on the same renders (`tuck
+/// perceive`'s `pose_error_px` and `lr_swaps`; the measurement goes in docs/experiments/).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimErrors {
     /// Standard deviation, pixels per axis, of a visible joint's error.
@@ -41,14 +41,20 @@ impl SimErrors {
     };
 }
 
+/// The defaults, as DetectPose declares them. To be calibrated (issue 26 item 4): placeholders of a
+/// plausible detector until pose.blazepose's errors are measured (docs/experiments/).
+pub const DEFAULT_NOISE_PX: f64 = 3.0;
+pub const DEFAULT_HIDDEN_NOISE_PX: f64 = 25.0;
+pub const DEFAULT_DROPOUT: f64 = 0.05;
+pub const DEFAULT_SWAP_RATE: f64 = 0.0;
+
 impl Default for SimErrors {
     fn default() -> Self {
-        // To be calibrated (issue 26 item 4): placeholders of a plausible detector.
         SimErrors {
-            noise_px: 3.0,
-            hidden_noise_px: 25.0,
-            dropout: 0.05,
-            swap_rate: 0.0,
+            noise_px: DEFAULT_NOISE_PX as f32,
+            hidden_noise_px: DEFAULT_HIDDEN_NOISE_PX as f32,
+            dropout: DEFAULT_DROPOUT as f32,
+            swap_rate: DEFAULT_SWAP_RATE as f32,
         }
     }
 }

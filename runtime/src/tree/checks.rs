@@ -295,13 +295,17 @@ pub(super) fn check_types(
         // refuses the read), but a connection a robot's tree should not have.
         if uses.iter().any(|u| u.write && u.truth) {
             for r in uses.iter().filter(|u| !u.write && !u.truth) {
-                warnings.push((
+                let warning = (
                     r.pos,
                     format!(
                         "`{{{}}}` carries the simulator's ground truth, which {} here does not read as configured (it declares no use of it, nor names a model that reads it); disconnect it",
                         r.key, r.node
                     ),
-                ));
+                );
+                // A subtree used twice would say it twice, at the same place.
+                if !warnings.contains(&warning) {
+                    warnings.push(warning);
+                }
             }
         }
         let writers: Vec<&KeyUse> = uses.iter().filter(|u| u.write && u.ty != Ty::Any).collect();
