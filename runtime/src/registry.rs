@@ -236,7 +236,11 @@ impl Registry {
 }
 
 impl Models for Registry {
-    fn pose_model(&self, name: &str, params: &Params) -> Result<Box<dyn PoseModel>, NodeError> {
+    fn build_pose_model(
+        &self,
+        name: &str,
+        params: &Params,
+    ) -> Result<Box<dyn PoseModel>, NodeError> {
         let entry = self.pose_models.get(name).ok_or_else(|| {
             NodeError::Data(
                 self.check_reference(Refers::PoseModel, name)
@@ -248,7 +252,11 @@ impl Models for Registry {
             .map_err(|e| tuck_api::perception::build_error("pose model", name, e))
     }
 
-    fn segmenter(&self, name: &str, params: &Params) -> Result<Box<dyn SegmentModel>, NodeError> {
+    fn build_segmenter(
+        &self,
+        name: &str,
+        params: &Params,
+    ) -> Result<Box<dyn SegmentModel>, NodeError> {
         let entry = self.segmenters.get(name).ok_or_else(|| {
             NodeError::Data(
                 self.check_reference(Refers::Segmenter, name)

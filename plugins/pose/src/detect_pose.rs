@@ -113,7 +113,7 @@ impl NodeType for DetectPose {
     fn create_with(p: &Params, models: &dyn Models) -> Result<Self, NodeError> {
         let name: String = p.get(Self::MODEL)?;
         Ok(DetectPose {
-            model: models.pose_model(&name, p)?,
+            model: models.build_pose_model(&name, p)?,
             reads_truth: models.reads_ground_truth(Refers::PoseModel, &name),
         })
     }

@@ -65,7 +65,7 @@ impl Segmenter {
         models: &dyn Models,
     ) -> Result<(Box<dyn SegmentModel>, bool), NodeError> {
         let name: String = p.get("segment")?;
-        let model = models.segmenter(&name, p)?;
+        let model = models.build_segmenter(&name, p)?;
         Ok((model, models.reads_ground_truth(Refers::Segmenter, &name)))
     }
 

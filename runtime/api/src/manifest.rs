@@ -40,8 +40,9 @@ pub struct ParamSpec {
     pub range: Option<(f64, f64)>,
     /// Allowed values of a `Text` parameter; empty means any.
     pub choices: Vec<String>,
-    /// A `Text` parameter that names a planner or forward model: the loader checks the name against the
-    /// registry, and the executor builds what it names before the first tick.
+    /// A `Text` parameter that names a registry entry (planner, forward model, pose model, segmenter): the
+    /// loader checks the name against the registry (with "did you mean"), and what it names is built
+    /// before the first tick.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub refers: Option<Refers>,
 }

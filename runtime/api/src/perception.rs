@@ -66,26 +66,19 @@ pub trait SegmentModel: Send {
 /// one; a [`crate::Registrar`] is another, so a plugin's own nodes can be built without a runtime (tests).
 pub trait Models {
     /// The pose model `name`, configured from the node's parameters.
-    fn pose_model(&self, name: &str, params: &Params) -> Result<Box<dyn PoseModel>, NodeError>;
+    fn build_pose_model(
+        &self,
+        name: &str,
+        params: &Params,
+    ) -> Result<Box<dyn PoseModel>, NodeError>;
     /// The segmenter `name`, configured from the node's parameters.
-    fn segmenter(&self, name: &str, params: &Params) -> Result<Box<dyn SegmentModel>, NodeError>;
+    fn build_segmenter(
+        &self,
+        name: &str,
+        params: &Params,
+    ) -> Result<Box<dyn SegmentModel>, NodeError>;
     /// Whether the entry `name` of `kind` was registered as reading the simulator's ground truth.
     fn reads_ground_truth(&self, kind: Refers, name: &str) -> bool;
-}
-
-/// Models for node types that use none (a constructor that asks for one gets a clear error).
-pub struct NoModels;
-
-impl Models for NoModels {
-    fn pose_model(&self, name: &str, _: &Params) -> Result<Box<dyn PoseModel>, NodeError> {
-        Err(NodeError::Data(format!("no pose model `{name}` here")))
-    }
-    fn segmenter(&self, name: &str, _: &Params) -> Result<Box<dyn SegmentModel>, NodeError> {
-        Err(NodeError::Data(format!("no segmenter `{name}` here")))
-    }
-    fn reads_ground_truth(&self, _: Refers, _: &str) -> bool {
-        false
-    }
 }
 
 /// A model's build error as a node's, naming the model.

@@ -369,11 +369,19 @@ impl Registrar {
 
 /// A registrar serves its own perception models, so a plugin's nodes can be built without a runtime.
 impl Models for Registrar {
-    fn pose_model(&self, name: &str, params: &Params) -> Result<Box<dyn PoseModel>, NodeError> {
+    fn build_pose_model(
+        &self,
+        name: &str,
+        params: &Params,
+    ) -> Result<Box<dyn PoseModel>, NodeError> {
         let entry = find(&self.pose_models, "pose model", name)?;
         (entry.factory)(params).map_err(|e| crate::perception::build_error("pose model", name, e))
     }
-    fn segmenter(&self, name: &str, params: &Params) -> Result<Box<dyn SegmentModel>, NodeError> {
+    fn build_segmenter(
+        &self,
+        name: &str,
+        params: &Params,
+    ) -> Result<Box<dyn SegmentModel>, NodeError> {
         let entry = find(&self.segmenters, "segmenter", name)?;
         (entry.factory)(params).map_err(|e| crate::perception::build_error("segmenter", name, e))
     }
@@ -630,6 +638,71 @@ mod tests {
             .check_compatible(&host)
             .unwrap_err()
             .contains("not a tuck plugin"));
+    }
+
+    struct Nobody;
+    impl PoseModel for Nobody {
+        fn name(&self) -> &str {
+            "nobody"
+        }
+        fn detect(&mut self, _: &Frame) -> Result<Option<Keypoints>, ModelError> {
+            Ok(None)
+        }
+    }
+
+    #[test]
+    fn pose_models_register_once_declare_ground_truth_and_build_by_name() {
+        let mut r = Registrar::new("test");
+        r.pose_model("nobody", "finds no one", |_: &Params| Ok(Nobody))
+            .unwrap();
+        r.pose_model("oracle", "reads truth", |_: &Params| Ok(Nobody))
+            .unwrap()
+            .reads_ground_truth();
+        let twice = r.pose_model("nobody", "again", |_: &Params| Ok(Nobody));
+        assert!(matches!(
+            twice,
+            Err(RegisterError::Duplicate {
+                kind: "pose model",
+                ..
+            })
+        ));
+        assert!(!r.reads_ground_truth(Refers::PoseModel, "nobody"));
+        assert!(r.reads_ground_truth(Refers::PoseModel, "oracle"));
+        assert!(!r.reads_ground_truth(Refers::Segmenter, "oracle"));
+        let mut model = Models::build_pose_model(&r, "nobody", &Params::default()).unwrap();
+        let rgb = crate::value::RgbImage {
+            width: 0,
+            height: 0,
+            data: Vec::new(),
+        };
+        let frame = Frame {
+            rgb: &rgb,
+            depth: None,
+            truth: None,
+        };
+        assert_eq!(model.detect(&frame), Ok(None));
+        let Err(e) = Models::build_pose_model(&r, "nobdy", &Params::default()) else {
+            panic!("an unknown name builds nothing");
+        };
+        assert_eq!(
+            e.to_string(),
+            "no pose model `nobdy` is registered; known: nobody, oracle"
+        );
+    }
+
+    #[test]
+    fn a_panicking_model_factory_is_an_error() {
+        let mut r = Registrar::new("test");
+        r.pose_model(
+            "boom",
+            "panics",
+            |_: &Params| -> Result<Nobody, ModelError> { panic!("no weights") },
+        )
+        .unwrap();
+        let Err(e) = Models::build_pose_model(&r, "boom", &Params::default()) else {
+            panic!("a panic builds nothing");
+        };
+        assert!(e.to_string().contains("no weights"), "{e}");
     }
 
     #[test]
