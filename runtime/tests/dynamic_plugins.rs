@@ -267,6 +267,43 @@ fn a_pose_model_from_a_plugin_is_used_by_a_tree_by_name() {
         "{e}"
     );
 
+    // Its settings reach its factory through `model_options`, checked when the tree is built.
+    let with_options = |name: &str, options: &str| {
+        let path = dir.join(format!("{name}.ron"));
+        std::fs::write(
+            &path,
+            format!(
+                r#"(main: "pose", trees: {{ "pose": Sequence([
+                    Observe(rgb: "{{rgb}}"),
+                    DetectPose(model: "example.skin", model_options: {options}, rgb: "{{rgb}}", keypoints: "{{kp}}"),
+                ]) }})"#
+            ),
+        )
+        .unwrap();
+        let mut registry = Registry::with_builtins();
+        load_plugin(&mut registry, &example_plugin()).unwrap();
+        let mut c = tuck_runtime::run::RunConfig::new(&path);
+        c.backend = Some("sim".into());
+        c.scenario = Some("none".into());
+        c.tick_period = std::time::Duration::ZERO;
+        c.log_dir = Some(dir.join(format!("run_{name}")));
+        let _ = std::fs::remove_dir_all(dir.join(format!("run_{name}")));
+        tuck_runtime::run::run_episode(&c, registry, &std::sync::atomic::AtomicBool::new(false))
+            .to_json()
+    };
+    let j = with_options("bogus", r#"{"min_pixel": 10}"#);
+    assert_eq!(j["status"], "error", "{j}");
+    assert!(
+        j["error"]
+            .as_str()
+            .unwrap()
+            .contains("example.skin: unknown option `min_pixel`; it takes min_pixels"),
+        "{j}"
+    );
+    // More skin than the image has pixels: nobody in view, DetectPose fails (not an error).
+    let j = with_options("strict", r#"{"min_pixels": 100000000}"#);
+    assert_eq!(j["status"], "failure", "{j}");
+
     let mut registry = Registry::with_builtins();
     load_plugin(&mut registry, &example_plugin()).unwrap();
     let entry = &registry.pose_models["example.skin"];

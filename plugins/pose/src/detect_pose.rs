@@ -18,6 +18,8 @@ impl DetectPose {
     pub const TRUTH: &'static str = "truth";
     pub const KEYPOINTS: &'static str = "keypoints";
     pub const MODEL: &'static str = "model";
+    /// A map a plugin's pose model reads its own settings from.
+    pub const MODEL_OPTIONS: &'static str = "model_options";
     pub const BLAZEPOSE_DETECTOR: &'static str = "blazepose_detector";
     pub const BLAZEPOSE_LANDMARK: &'static str = "blazepose_landmark";
     pub const BLAZEPOSE_DETECTION_SCORE: &'static str = "blazepose_detection_score";
@@ -101,6 +103,11 @@ impl NodeType for DetectPose {
         )
         .range(0.0, 1.0)
         .param("seed", 0, "pose.sim: noise seed")
+        .param(
+            Self::MODEL_OPTIONS,
+            Value::Map(Default::default()),
+            "settings of a plugin's pose model, handed to its factory as written (the built-in models take theirs as the parameters above)",
+        )
     }
 
     /// Standalone (no runtime): the built-in pose models of this crate only.

@@ -42,6 +42,11 @@ impl Segmenter {
             )
             .refers(Refers::Segmenter)
             .param(
+                "segment_options",
+                tuck_api::Value::Map(Default::default()),
+                "settings of a plugin's segmenter, handed to its factory as written",
+            )
+            .param(
                 "sam_encoder",
                 "",
                 "segment.sam: path of the exported image encoder (input_image → image_embeddings)",

@@ -23,11 +23,12 @@ pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
         "a third party's planner: grasp × release on an 8-cell lattice, one step",
         || Ok(lattice::Lattice),
     )?;
-    // DetectPose(model: "example.skin") picks it; the factory gets DetectPose's parameters (none used).
+    // DetectPose(model: "example.skin") picks it; the factory gets DetectPose's parameters, and reads its
+    // own settings from `model_options`.
     r.pose_model(
         "example.skin",
-        "a third party's pose model: the nose at the centroid of the skin-coloured pixels, nothing else",
-        |_: &tuck_api::Params| Ok(skin::Skin),
+        "a third party's pose model: the nose at the centroid of the skin-coloured pixels, nothing else (model_options: min_pixels)",
+        skin::Skin::from_params,
     )?;
     Ok(())
 }

@@ -2,12 +2,41 @@
 //! detector: it puts the nose (COCO-WholeBody keypoint 0) at the centroid of the skin-coloured pixels and
 //! leaves the other 132 keypoints missing. Nothing downstream should be run on it but a demonstration.
 
-use tuck_api::{Frame, Keypoint, Keypoints, ModelError, PoseModel, WHOLEBODY_KEYPOINTS};
+use tuck_api::{
+    Frame, Keypoint, Keypoints, ModelError, Params, PoseModel, Value, WHOLEBODY_KEYPOINTS,
+};
 
-pub struct Skin;
+pub struct Skin {
+    /// Fewer skin pixels than this is nobody in view.
+    min_pixels: usize,
+}
 
-/// Fewer skin pixels than this is nobody in view.
-const MIN_PIXELS: usize = 50;
+impl Skin {
+    /// Reads its one setting, `min_pixels` (default 50), from DetectPose's `model_options`; any other key
+    /// is an error when the tree is built.
+    pub fn from_params(p: &Params) -> Result<Skin, ModelError> {
+        let mut skin = Skin { min_pixels: 50 };
+        let Some(Value::Map(options)) = p.values.get("model_options") else {
+            return Ok(skin);
+        };
+        for (key, value) in options {
+            match (key.as_str(), value) {
+                ("min_pixels", Value::Int(n)) if *n >= 1 => skin.min_pixels = *n as usize,
+                ("min_pixels", other) => {
+                    return Err(ModelError::Input(format!(
+                        "example.skin: min_pixels must be a whole number from 1, found {other:?}"
+                    )))
+                }
+                (other, _) => {
+                    return Err(ModelError::Input(format!(
+                        "example.skin: unknown option `{other}`; it takes min_pixels"
+                    )))
+                }
+            }
+        }
+        Ok(skin)
+    }
+}
 
 /// Kovac et al.'s rule for skin under daylight, on 8-bit RGB.
 fn is_skin(r: u8, g: u8, b: u8) -> bool {
@@ -37,7 +66,7 @@ impl PoseModel for Skin {
                 sy += (i / w) as f64 + 0.5;
             }
         }
-        if n < MIN_PIXELS {
+        if n < self.min_pixels {
             return Ok(None);
         }
         let mut points = vec![
