@@ -243,3 +243,104 @@ fn a_planner_from_a_plugin_plans_through_plan_spreading() {
     assert_eq!(j["actions"], 1, "{j}");
     assert_eq!(j["face_covered"], false, "{j}");
 }
+
+/// A third party's pose model, loaded from the example .so, is picked by name by DetectPose in a tree; the
+/// name is unknown (with the list of known ones) without the plugin.
+#[test]
+fn a_pose_model_from_a_plugin_is_used_by_a_tree_by_name() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("plugin_pose_model");
+    std::fs::create_dir_all(&dir).unwrap();
+    let tree = dir.join("pose.ron");
+    std::fs::write(
+        &tree,
+        r#"(main: "pose", trees: { "pose": Sequence([
+            Observe(rgb: "{rgb}"),
+            DetectPose(model: "example.skin", rgb: "{rgb}", keypoints: "{kp}"),
+        ]) })"#,
+    )
+    .unwrap();
+    let e = tuck_runtime::tree::load(&tree, &mut Registry::with_builtins())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("unknown pose model `example.skin`") && e.contains("pose.blazepose"),
+        "{e}"
+    );
+
+    // Its settings reach its factory through `model_options`, checked when the tree is built.
+    let with_options = |name: &str, options: &str| {
+        let path = dir.join(format!("{name}.ron"));
+        std::fs::write(
+            &path,
+            format!(
+                r#"(main: "pose", trees: {{ "pose": Sequence([
+                    Observe(rgb: "{{rgb}}"),
+                    DetectPose(model: "example.skin", model_options: {options}, rgb: "{{rgb}}", keypoints: "{{kp}}"),
+                ]) }})"#
+            ),
+        )
+        .unwrap();
+        let mut registry = Registry::with_builtins();
+        load_plugin(&mut registry, &example_plugin()).unwrap();
+        let mut c = tuck_runtime::run::RunConfig::new(&path);
+        c.backend = Some("sim".into());
+        c.scenario = Some("none".into());
+        c.tick_period = std::time::Duration::ZERO;
+        c.log_dir = Some(dir.join(format!("run_{name}")));
+        let _ = std::fs::remove_dir_all(dir.join(format!("run_{name}")));
+        tuck_runtime::run::run_episode(&c, registry, &std::sync::atomic::AtomicBool::new(false))
+            .to_json()
+    };
+    let j = with_options("bogus", r#"{"min_pixel": 10}"#);
+    assert_eq!(j["status"], "error", "{j}");
+    assert!(
+        j["error"]
+            .as_str()
+            .unwrap()
+            .contains("example.skin: unknown option `min_pixel`; it takes min_pixels"),
+        "{j}"
+    );
+    // More skin than the image has pixels: nobody in view, DetectPose fails (not an error).
+    let j = with_options("strict", r#"{"min_pixels": 100000000}"#);
+    assert_eq!(j["status"], "failure", "{j}");
+
+    let mut registry = Registry::with_builtins();
+    load_plugin(&mut registry, &example_plugin()).unwrap();
+    let entry = &registry.pose_models["example.skin"];
+    assert!(entry.origin.ends_with("libtuck_example.so"));
+    assert!(!entry.reads_ground_truth);
+    let mut c = tuck_runtime::run::RunConfig::new(&tree);
+    c.backend = Some("sim".into());
+    c.scenario = Some("none".into());
+    c.seed = 0;
+    c.tick_period = std::time::Duration::ZERO;
+    c.log_dir = Some(dir.join("run"));
+    let _ = std::fs::remove_dir_all(dir.join("run"));
+    let report =
+        tuck_runtime::run::run_episode(&c, registry, &std::sync::atomic::AtomicBool::new(false));
+    let j = report.to_json();
+    assert_eq!(j["status"], "success", "{j}");
+    assert_eq!(j["ground_truth_nodes"], serde_json::json!([]), "{j}");
+    // The plugin's nose, written by DetectPose: the one scored keypoint, inside the image.
+    let written: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("run").join("00002_kp.json")).unwrap(),
+    )
+    .unwrap();
+    let points = written["Keypoints"]["points"].as_array().unwrap();
+    assert_eq!(points.len(), 133);
+    let scored: Vec<&serde_json::Value> = points.iter().filter(|p| p["score"] != 0.0).collect();
+    assert_eq!(scored.len(), 1, "{written}");
+    assert_eq!(scored[0], &points[0], "the nose");
+    let (x, y) = (
+        points[0]["x"].as_f64().unwrap(),
+        points[0]["y"].as_f64().unwrap(),
+    );
+    // The frame's size from its PNG header (IHDR: width, height as big-endian u32 at bytes 16 and 20).
+    let png = std::fs::read(dir.join("run").join("00001_rgb.png")).unwrap();
+    let be = |at: usize| f64::from(u32::from_be_bytes(png[at..at + 4].try_into().unwrap()));
+    let (w, h) = (be(16), be(20));
+    assert!(
+        (0.0..w).contains(&x) && (0.0..h).contains(&y),
+        "{x}, {y} in {w}×{h}"
+    );
+}
