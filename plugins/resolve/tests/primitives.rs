@@ -1,6 +1,8 @@
-//! The resolution primitives with perception in the loop: `trees/resolve.ron` (pose.sim + the classical
-//! segmenter) on the simulator frees a limb from the quilt — ground truth decides — without covering the
-//! face.
+//! The resolution primitives with perception in the loop: the committed resolutions with the perfect pose
+//! oracle (`trees/ablations/resolve_pose_oracle.ron`, `resolve_high_lift_pose_oracle.ron`: pose.sim with no
+//! error, the classical segmenter) on the simulator free a limb from the quilt — ground truth decides —
+//! without covering the face. The oracle keeps each pinned episode about its primitive, not about the pose
+//! detector's misses (those are measured by `tuck eval` on the committed trees).
 
 use std::sync::atomic::AtomicBool;
 use tuck_runtime::run::{run_episode, RunConfig};
@@ -13,23 +15,24 @@ fn committed(file: &str) -> std::path::PathBuf {
         .join(file)
 }
 
-/// One episode of `trees/resolve.ron`, logged in `runs/resolve-SCENARIO-SEED`.
+/// One episode of `trees/ablations/resolve_pose_oracle.ron`, logged in `runs/resolve-SCENARIO-SEED`.
 fn resolve(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("resolve-{scenario}-{seed}");
-    run(&committed("resolve.ron"), scenario, seed, &log)
+    run(&committed("ablations/resolve_pose_oracle.ron"), scenario, seed, &log)
 }
 
-/// One episode of `trees/resolve_high_lift.ron`, logged in `runs/resolve_high_lift-SCENARIO-SEED`.
+/// One episode of `trees/ablations/resolve_high_lift_pose_oracle.ron`, logged in
+/// `runs/resolve_high_lift-SCENARIO-SEED`.
 fn high_lift(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("resolve_high_lift-{scenario}-{seed}");
-    run(&committed("resolve_high_lift.ron"), scenario, seed, &log)
+    run(&committed("ablations/resolve_high_lift_pose_oracle.ron"), scenario, seed, &log)
 }
 
-/// One episode of `trees/resolve_high_lift.ron` as it was before the legs' grasp moved ahead
+/// One episode of `trees/ablations/resolve_high_lift_pose_oracle.ron` as it was before the legs' grasp moved ahead
 /// ([`BEFORE_AHEAD`]), logged in `runs/high-lift-before-ahead-SCENARIO-SEED`.
 fn high_lift_before_ahead(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("high-lift-before-ahead-{scenario}-{seed}");
-    run_edits("resolve_high_lift.ron", &BEFORE_AHEAD, scenario, seed, &log)
+    run_edits("ablations/resolve_high_lift_pose_oracle.ron", &BEFORE_AHEAD, scenario, seed, &log)
 }
 
 /// [`high_lift_before_ahead`] without `keep_seen` (nor `retry_hidden`, which also resolves limbs out of
@@ -41,7 +44,7 @@ fn high_lift_without_keep_seen(scenario: &str, seed: u64) -> serde_json::Value {
         "keep_seen: false, retry_hidden: false,",
     );
     run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_ahead(&[edit]),
         scenario,
         seed,
@@ -114,7 +117,8 @@ fn on_the_tree_before_union<'a>(edits: &[(&'a str, &'a str)]) -> Vec<(&'a str, &
     all
 }
 
-/// The two calls of the face guard in `trees/resolve_high_lift.ron` (before the loop and in its body), to
+/// The two calls of the face guard in `trees/ablations/resolve_high_lift_pose_oracle.ron` (before the loop and
+/// in its body), to
 /// be edited out: the episodes pinned before it was added ran without it.
 fn face_guard_calls() -> Vec<String> {
     [12, 20]
@@ -132,7 +136,7 @@ fn face_guard_calls() -> Vec<String> {
         .collect()
 }
 
-/// [`run_edits`] on `trees/resolve_high_lift.ron` with its face guard edited out first.
+/// [`run_edits`] on `trees/ablations/resolve_high_lift_pose_oracle.ron` with its face guard edited out first.
 fn run_without_face_guard(
     edits: &[(&str, &str)],
     scenario: &str,
@@ -142,10 +146,10 @@ fn run_without_face_guard(
     let calls = face_guard_calls();
     let mut all: Vec<(&str, &str)> = calls.iter().map(|c| (c.as_str(), "")).collect();
     all.extend_from_slice(edits);
-    run_edits("resolve_high_lift.ron", &all, scenario, seed, log)
+    run_edits("ablations/resolve_high_lift_pose_oracle.ron", &all, scenario, seed, log)
 }
 
-/// One episode of `trees/resolve_high_lift.ron` without its face guard, logged in
+/// One episode of `trees/ablations/resolve_high_lift_pose_oracle.ron` without its face guard, logged in
 /// `runs/high-lift-no-face-guard-SCENARIO-SEED`.
 fn high_lift_without_face_guard(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("high-lift-no-face-guard-{scenario}-{seed}");
@@ -215,7 +219,7 @@ fn a_limb_first_seen_after_a_resolution_gets_max_tries_new() {
         "head_penalty_m: 0.5, max_tries_new: 1,",
     );
     let r = run_edited(
-        "resolve.ron",
+        "ablations/resolve_pose_oracle.ron",
         edit,
         "left_foot",
         3,
@@ -304,7 +308,7 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
     // quilt's edge at a foot). Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
     let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[edge_off]),
         "both_feet",
         23,
@@ -318,7 +322,7 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
     );
     let edit = ("retry_hidden: true,", "retry_hidden: false,");
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[edit]),
         "both_feet",
         23,
@@ -343,7 +347,7 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
         "retry_hidden: false, between_headward_m: 0.15,",
     );
     let r = run_edited(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         edit,
         "both_feet",
         8,
@@ -365,7 +369,7 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
     // 0–47: 352 of 383 freed with five, against 340 with three). (Seed 8 until the cloth's self-contact
     // friction held a layer over a pinned vertex: it now frees both legs in 3.)
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
         3,
@@ -375,7 +379,7 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
     let three = ("max_tries: 5,", "max_tries: 3,");
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[three]),
         "both_feet",
         3,
@@ -444,7 +448,7 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
     // seeds: 225 of 255 freed against 220). (Seed 9 until the cloth's self-contact friction held a layer
     // over a pinned vertex: there the pulls now free the left leg without the retry.)
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[]),
         "all_limbs",
         3,
@@ -461,7 +465,7 @@ fn a_limb_its_resolution_left_with_the_quilts_edge_under_its_foot_is_resolved_ag
     // Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
     let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[edge_off]),
         "all_limbs",
         3,
@@ -480,7 +484,7 @@ fn one_drag_frees_only_with_the_cue(scenario: &str, seed: u64, limb: &str, edit:
     let r = high_lift(scenario, seed);
     assert_result_freed(&r, &[limb], 1);
     let log = format!("high-lift-without-cue-{scenario}-{seed}");
-    let r = run_edited("resolve_high_lift.ron", edit, scenario, seed, &log);
+    let r = run_edited("ablations/resolve_high_lift_pose_oracle.ron", edit, scenario, seed, &log);
     assert_eq!(r["interferences_final"], serde_json::json!([limb]), "{r}");
     assert_eq!(r["actions"], serde_json::json!(0), "{r}");
 }
@@ -549,7 +553,7 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
     // for the left leg, then one for the right leg, which the last hid). (Seed 13 until the cloth's
     // self-contact friction held a layer over a pinned vertex: its pulls now free both without the retry.)
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
         9,
@@ -562,7 +566,7 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
     );
     assert_eq!(r["actions"], serde_json::json!(3), "{r}");
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[
             (
                 "retry_edge_px: 10.0,",
@@ -604,7 +608,7 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
         "the arm's sighting was dropped"
     );
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_ahead(&KEEP_EVERY_SIGHTING),
         "both_feet",
         61,
@@ -632,7 +636,7 @@ fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_put
     // puts the left hand back on the quilt now.)
     // Without `legs_union`, on which this episode was found (with it the legs' pulls take other ways).
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "all_limbs",
         23,
@@ -676,7 +680,7 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
         "the union"
     );
     let r = run_edits(
-        "resolve_high_lift.ron",
+        "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "both_feet",
         128,
