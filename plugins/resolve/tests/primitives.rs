@@ -118,8 +118,7 @@ fn on_the_tree_before_union<'a>(edits: &[(&'a str, &'a str)]) -> Vec<(&'a str, &
 }
 
 /// The two calls of the face guard in `trees/ablations/resolve_high_lift_pose_oracle.ron` (before the loop and
-/// in its body), to
-/// be edited out: the episodes pinned before it was added ran without it.
+/// in its body), to be edited out: the episodes pinned before it was added ran without it.
 fn face_guard_calls() -> Vec<String> {
     [12, 20]
         .iter()
