@@ -618,11 +618,17 @@ fn eval_passes_backend_settings_to_every_episode_and_names_a_bad_one() {
     let out = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval_settings");
     let _ = std::fs::remove_dir_all(&out);
     let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron");
+    let oracle = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../trees/ablations/resolve_pose_oracle.ron"
+    );
     let eval = |setting: &str| {
         tuck(&[
             "eval",
             "--tree",
             tree,
+            "--tree",
+            oracle,
             "--scenarios",
             "none",
             "--seeds",
@@ -648,15 +654,15 @@ fn eval_passes_backend_settings_to_every_episode_and_names_a_bad_one() {
         "{csv}\n{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    // The errored episode is counted as an error, in the JSON, the table and the exit code.
+    // The errored episodes are counted as errors, in the JSON, the table and the exit code.
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{stderr}");
     assert!(
-        stderr.contains("error: 1 of 1 episodes ended in error"),
+        stderr.contains("error: 2 of 2 episodes ended in error"),
         "{stderr}"
     );
     let j = last_json_line(&run);
-    assert_eq!(j["errors"], 1, "{j}");
+    assert_eq!(j["errors"], 2, "{j}");
     assert_eq!(j["error_episodes"][0]["scenario"], "none", "{j}");
     assert!(
         j["error_episodes"][0]["error"]
@@ -666,22 +672,22 @@ fn eval_passes_backend_settings_to_every_episode_and_names_a_bad_one() {
         "{j}"
     );
     let md = std::fs::read_to_string(out.join("results.md")).unwrap();
-    // A strategy whose tree reads ground truth is marked †, with the reading nodes in a footnote.
+    // A strategy whose tree reads ground truth is marked †, with the reading nodes in a footnote; the
+    // committed tree reads none.
+    assert!(md.contains("| none | resolve | 1 | 1 | 0/1 |"), "{md}");
+    assert!(
+        md.contains("| none | resolve_pose_oracle † | 1 | 1 | 0/1 |"),
+        "{md}"
+    );
     let mut registry = tuck_runtime::Registry::with_builtins();
-    let tree_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../trees/resolve.ron");
-    let resolve = tuck_runtime::tree::load(&tree_path, &mut registry).unwrap();
-    let truth = tuck_runtime::tree::ground_truth_nodes(&resolve, &registry);
-    if truth.is_empty() {
-        assert!(md.contains("| none | resolve | 1 | 1 | 0/1 |"), "{md}");
-        assert!(!md.contains('†'), "{md}");
-    } else {
-        assert!(md.contains("| none | resolve † | 1 | 1 | 0/1 |"), "{md}");
-        assert!(
-            md.contains(&format!("- resolve: {}\n", truth.join(", "))),
-            "{md}"
-        );
-    }
-    assert!(md.contains("**1 of 1 episodes ended in error**"), "{md}");
+    let oracle_tree = tuck_runtime::tree::load(Path::new(oracle), &mut registry).unwrap();
+    let truth = tuck_runtime::tree::ground_truth_nodes(&oracle_tree, &registry);
+    assert!(!truth.is_empty());
+    assert!(
+        md.contains(&format!("- resolve_pose_oracle: {}\n", truth.join(", "))),
+        "{md}"
+    );
+    assert!(md.contains("**2 of 2 episodes ended in error**"), "{md}");
 }
 
 #[test]

@@ -18,21 +18,37 @@ fn committed(file: &str) -> std::path::PathBuf {
 /// One episode of `trees/ablations/resolve_pose_oracle.ron`, logged in `runs/resolve-SCENARIO-SEED`.
 fn resolve(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("resolve-{scenario}-{seed}");
-    run(&committed("ablations/resolve_pose_oracle.ron"), scenario, seed, &log)
+    run(
+        &committed("ablations/resolve_pose_oracle.ron"),
+        scenario,
+        seed,
+        &log,
+    )
 }
 
 /// One episode of `trees/ablations/resolve_high_lift_pose_oracle.ron`, logged in
 /// `runs/resolve_high_lift-SCENARIO-SEED`.
 fn high_lift(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("resolve_high_lift-{scenario}-{seed}");
-    run(&committed("ablations/resolve_high_lift_pose_oracle.ron"), scenario, seed, &log)
+    run(
+        &committed("ablations/resolve_high_lift_pose_oracle.ron"),
+        scenario,
+        seed,
+        &log,
+    )
 }
 
 /// One episode of `trees/ablations/resolve_high_lift_pose_oracle.ron` as it was before the legs' grasp moved ahead
 /// ([`BEFORE_AHEAD`]), logged in `runs/high-lift-before-ahead-SCENARIO-SEED`.
 fn high_lift_before_ahead(scenario: &str, seed: u64) -> serde_json::Value {
     let log = format!("high-lift-before-ahead-{scenario}-{seed}");
-    run_edits("ablations/resolve_high_lift_pose_oracle.ron", &BEFORE_AHEAD, scenario, seed, &log)
+    run_edits(
+        "ablations/resolve_high_lift_pose_oracle.ron",
+        &BEFORE_AHEAD,
+        scenario,
+        seed,
+        &log,
+    )
 }
 
 /// [`high_lift_before_ahead`] without `keep_seen` (nor `retry_hidden`, which also resolves limbs out of
@@ -145,7 +161,13 @@ fn run_without_face_guard(
     let calls = face_guard_calls();
     let mut all: Vec<(&str, &str)> = calls.iter().map(|c| (c.as_str(), "")).collect();
     all.extend_from_slice(edits);
-    run_edits("ablations/resolve_high_lift_pose_oracle.ron", &all, scenario, seed, log)
+    run_edits(
+        "ablations/resolve_high_lift_pose_oracle.ron",
+        &all,
+        scenario,
+        seed,
+        log,
+    )
 }
 
 /// One episode of `trees/ablations/resolve_high_lift_pose_oracle.ron` without its face guard, logged in
@@ -483,7 +505,13 @@ fn one_drag_frees_only_with_the_cue(scenario: &str, seed: u64, limb: &str, edit:
     let r = high_lift(scenario, seed);
     assert_result_freed(&r, &[limb], 1);
     let log = format!("high-lift-without-cue-{scenario}-{seed}");
-    let r = run_edited("ablations/resolve_high_lift_pose_oracle.ron", edit, scenario, seed, &log);
+    let r = run_edited(
+        "ablations/resolve_high_lift_pose_oracle.ron",
+        edit,
+        scenario,
+        seed,
+        &log,
+    );
     assert_eq!(r["interferences_final"], serde_json::json!([limb]), "{r}");
     assert_eq!(r["actions"], serde_json::json!(0), "{r}");
 }
