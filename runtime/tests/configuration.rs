@@ -77,15 +77,16 @@ fn a_missing_onnx_runtime_is_an_error_before_the_robot_moves() {
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert_eq!(json["status"], "error");
     let error = json["error"].as_str().unwrap();
+    // The first node built that needs ONNX Runtime: the pose model of the included perceive subtree.
     for needle in [
-        "PlanSpreading",
-        "emd.cautious",
+        "DetectPose",
+        "pose.blazepose",
         "/nope",
         "scripts/fetch_onnxruntime.py",
     ] {
         assert!(error.contains(needle), "{needle:?} not in {error}");
     }
-    assert!(error.starts_with("trees/recover.ron:"), "{error}");
+    assert!(error.starts_with("trees/resolve.ron:"), "{error}");
     assert_no_node_ran(&events);
 }
 

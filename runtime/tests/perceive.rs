@@ -59,7 +59,12 @@ fn err_px(j: &Json, field: &str) -> f64 {
 #[test]
 fn pose_sim_reports_zero_error_without_noise_and_about_its_sigma_with_it() {
     // A tree of its own: the committed trees stop wiring ground truth (issue 26 item 5).
-    let tree = perceive_tree("sim", "model: \"pose.sim\"", true);
+    // pose.sim with every error set to 0: the perfect oracle.
+    let tree = perceive_tree(
+        "sim",
+        "model: \"pose.sim\", noise_px: 0.0, hidden_noise_px: 0.0, dropout: 0.0, swap_rate: 0.0",
+        true,
+    );
     let base = [
         tree.to_str().unwrap(),
         "--scenario",
@@ -190,7 +195,12 @@ fn a_tree_without_a_perceive_subtree_is_an_error_naming_the_file() {
 
 #[test]
 fn pose_and_segment_override_the_models_the_tree_names() {
-    let tree = perceive_tree("blazepose", "model: \"pose.blazepose\"", true);
+    // pose.sim's errors set to 0 for the override below.
+    let tree = perceive_tree(
+        "blazepose",
+        "model: \"pose.blazepose\", noise_px: 0.0, hidden_noise_px: 0.0, dropout: 0.0, swap_rate: 0.0",
+        true,
+    );
     let tree = tree.to_str().unwrap();
     let run = |extra: &[&str]| {
         last_json_line(&tuck(
