@@ -219,7 +219,7 @@ fn a_planner_from_a_plugin_plans_through_plan_spreading() {
         &tree,
         r#"(main: "plan", trees: { "plan": Sequence([
             Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", truth: "{truth}"),
-            DetectPose(rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+            DetectPose(model: "pose.sim", rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
             RecognizeState(rgb: "{rgb}", depth: "{depth}", keypoints: "{kp}", infant_mask: "{infant}", quilt_mask: "{quilt}", interferences: "{i}"),
             QuiltGrid(depth: "{depth}", quilt_mask: "{quilt}", camera: "{camera}", workspace: "{ws}", grid: "{grid}"),
             PlanSpreading(planner: "example.lattice", grid: "{grid}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}",

@@ -19,7 +19,7 @@ fn plan_once(name: &str, stop_at: f64) -> (serde_json::Value, String) {
         format!(
             r#"(main: "plan", trees: {{ "plan": Sequence([
             Observe(rgb: "{{rgb}}", depth: "{{depth}}", camera: "{{camera}}", workspace: "{{ws}}", truth: "{{truth}}"),
-            DetectPose(rgb: "{{rgb}}", truth: "{{truth}}", keypoints: "{{kp}}"),
+            DetectPose(model: "pose.sim", rgb: "{{rgb}}", truth: "{{truth}}", keypoints: "{{kp}}"),
             RecognizeState(rgb: "{{rgb}}", depth: "{{depth}}", keypoints: "{{kp}}", infant_mask: "{{infant}}", quilt_mask: "{{quilt}}", interferences: "{{i}}"),
             QuiltGrid(depth: "{{depth}}", quilt_mask: "{{quilt}}", camera: "{{camera}}", workspace: "{{ws}}", grid: "{{grid}}"),
             ForceSuccess(PlanSpreading(planner: "random", model: "backend", population: 4, stop_at: {stop_at:.1},

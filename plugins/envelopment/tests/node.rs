@@ -50,7 +50,7 @@ fn the_segment_node_answers_a_prompt() {
 
 #[test]
 fn segment_sam_with_missing_weights_fails_the_load_naming_the_file() {
-    let tree = r#"Sequence([Observe(rgb: "{rgb}"), DetectPose(rgb: "{rgb}", keypoints: "{kp}"),
+    let tree = r#"Sequence([Observe(rgb: "{rgb}", truth: "{truth}"), DetectPose(model: "pose.sim", rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
         Segment(segment: "segment.sam", sam_encoder: "/nowhere/sam_encoder.onnx", sam_decoder: "/nowhere/sam_decoder.onnx", rgb: "{rgb}", positive: "{kp}", mask: "{m}")])"#;
     let report = run("sam_missing", "none", tree);
     assert_eq!(report.status, RunStatus::Error);

@@ -32,7 +32,7 @@ impl NodeType for DetectPose {
         let bp = BlazePoseThresholds::default();
         Manifest::action(
             "DetectPose",
-            "COCO-WholeBody keypoints of the infant; Failure when no person is found",
+            "COCO-WholeBody keypoints of the infant; Failure when no person is found (the keypoints written then all score 0)",
         )
         .input(Self::RGB, Ty::Rgb, "camera image")
         .optional_input(
@@ -45,7 +45,7 @@ impl NodeType for DetectPose {
             Ty::Keypoints,
             "133 scored keypoints, image pixels",
         )
-        .param(Self::MODEL, crate::models::SIM, "pose model (a registered name: pose.blazepose, pose.dwpose, pose.sim, or a plugin's)")
+        .param(Self::MODEL, crate::models::BLAZEPOSE, "pose model (a registered name: pose.blazepose, pose.dwpose, pose.sim, or a plugin's)")
         .refers(Refers::PoseModel)
         .param("detector", "", "pose.dwpose: path of yolox_l.onnx")
         .param("pose", "", "pose.dwpose: path of dw-ll_ucoco_384.onnx")
@@ -139,14 +139,20 @@ impl Node for DetectPose {
             depth: None,
             truth: truth.as_ref(),
         };
-        let Some(keypoints) = self.model.detect(&frame)? else {
-            ctx.log("no person found");
-            return Ok(Status::Failure);
+        let keypoints = match self.model.detect(&frame)? {
+            Some(k) if k.points.iter().any(|k| k.score > 0.0) => k,
+            found => {
+                ctx.log(if found.is_none() {
+                    "no person found"
+                } else {
+                    "no keypoint found"
+                });
+                // Nobody seen is this observation's keypoints too: a face guard downstream must judge a
+                // face it cannot see (hidden: covered), never by the last frame's.
+                ctx.output(Self::KEYPOINTS, Value::Keypoints(nobody_seen()))?;
+                return Ok(Status::Failure);
+            }
         };
-        if !keypoints.points.iter().any(|k| k.score > 0.0) {
-            ctx.log("no keypoint found");
-            return Ok(Status::Failure);
-        }
         ctx.output(
             Self::KEYPOINTS,
             Value::Keypoints(Keypoints {
@@ -154,5 +160,19 @@ impl Node for DetectPose {
             }),
         )?;
         Ok(Status::Success)
+    }
+}
+
+/// Every COCO-WholeBody keypoint unseen (score 0).
+fn nobody_seen() -> Keypoints {
+    Keypoints {
+        points: vec![
+            tuck_api::Keypoint {
+                x: 0.0,
+                y: 0.0,
+                score: 0.0,
+            };
+            tuck_api::WHOLEBODY_KEYPOINTS
+        ],
     }
 }

@@ -401,7 +401,13 @@ fn the_node_finds_the_astronaut_and_fails_on_an_empty_scene() {
     for rgb in [grey(320, 240), load_png(&data("brick.png"))] {
         let (status, ports) = run_node(&mut node, rgb);
         assert_eq!(status, Status::Failure);
-        assert!(!ports.values.contains_key(DetectPose::KEYPOINTS));
+        // Nobody seen is written too, so no node downstream judges this frame by the last one's keypoints.
+        let Some(Value::Keypoints(Keypoints { points })) = ports.values.get(DetectPose::KEYPOINTS)
+        else {
+            panic!("no keypoints written: {:?}", ports.values.keys());
+        };
+        assert_eq!(points.len(), WHOLEBODY_KEYPOINTS);
+        assert!(points.iter().all(|p| p.score == 0.0));
         assert_eq!(ports.log, ["no person found"]);
     }
 }

@@ -39,7 +39,7 @@ fn pose_sim_writes_noisy_ground_truth_keypoints() {
 fn pose_sim_without_ground_truth_is_a_clear_fault() {
     let report = run(
         "no_truth",
-        r#"Sequence([Observe(rgb: "{rgb}"), DetectPose(rgb: "{rgb}", keypoints: "{kp}")])"#,
+        r#"Sequence([Observe(rgb: "{rgb}"), DetectPose(model: "pose.sim", rgb: "{rgb}", keypoints: "{kp}")])"#,
     );
     assert_eq!(report.status, RunStatus::Failure);
     let summary = std::fs::read_to_string(report.log.unwrap().join("summary.json")).unwrap();

@@ -26,7 +26,11 @@ impl NodeType for FaceCovered {
             "FaceCovered",
             "Success when quilt lies on the head (within `head_scale` × the nose-to-ear distance of the nose) or the nose is no longer seen",
         )
-        .input("keypoints", Ty::Keypoints, "the infant's keypoints (this observation)")
+        .optional_input(
+            "keypoints",
+            Ty::Keypoints,
+            "the infant's keypoints (this observation); none written yet counts as a covered face",
+        )
         .optional_input(
             "quilt_mask",
             Ty::Mask,
@@ -58,7 +62,11 @@ impl NodeType for FaceCovered {
 
 impl Node for FaceCovered {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        let kp: Keypoints = ctx.input("keypoints")?;
+        // No keypoints at all (no pose seen yet): a face that cannot be seen is judged covered, never clear.
+        let Some(kp) = ctx.optional_input::<Keypoints>("keypoints")? else {
+            ctx.log("face covered: no keypoints, the face is not seen");
+            return Ok(Status::Success);
+        };
         let quilt: Option<Mask> = ctx.optional_input("quilt_mask")?;
         // The nose is the face's middle: hidden, the quilt is on it (an eye or an ear still showing beside
         // a fold does not make the face clear).
@@ -366,6 +374,23 @@ mod tests {
             log: Vec::new(),
         };
         node.on_start(&mut ctx).unwrap()
+    }
+
+    #[test]
+    fn a_face_never_seen_or_seen_by_nobody_counts_as_covered() {
+        let mut node = FaceCovered {
+            min_score: 0.3,
+            head_scale: 1.3,
+            chin_scale: 1.3,
+        };
+        let mut ctx = Ctx {
+            values: BTreeMap::from([("quilt_mask".to_string(), Value::Mask(quilt_below(0)))]),
+            log: Vec::new(),
+        };
+        assert_eq!(node.on_start(&mut ctx).unwrap(), Status::Success);
+        assert!(ctx.log[0].contains("no keypoints"), "{:?}", ctx.log);
+        // What DetectPose writes when it finds nobody: every point unseen.
+        assert_eq!(covered(face(0.0), quilt_below(99)), Status::Success);
     }
 
     #[test]

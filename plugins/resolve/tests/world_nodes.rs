@@ -192,7 +192,7 @@ fn observe_then_execute_moves_the_quilt_in_the_simulator() {
     let (status, report) = run(
         "observe_execute",
         r#"Sequence([Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", truth: "{truth}"),
-            DetectPose(rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+            DetectPose(model: "pose.sim", rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
             Aim(manipulation: "{m}"),
             Execute(manipulation: "{m}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}", workspace: "{ws}"),
             Observe(rgb: "{rgb}")])"#,
@@ -235,7 +235,7 @@ fn a_release_on_the_face_is_refused_before_the_backend_sees_it() {
     let (status, report) = run(
         "face_release",
         r#"Sequence([Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{ws}", truth: "{truth}"),
-            DetectPose(rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
+            DetectPose(model: "pose.sim", rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}"),
             AimAtFace(keypoints: "{kp}", depth: "{depth}", camera: "{camera}", manipulation: "{m}"),
             Execute(manipulation: "{m}", keypoints: "{kp}", depth: "{depth}", camera: "{camera}", workspace: "{ws}")])"#,
     );
