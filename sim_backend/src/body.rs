@@ -1,5 +1,6 @@
 //! The infant: a ~6-month-old (about 67 cm, 7.5 kg) lying on its back, head toward +y, made of ellipsoids
-//! (head, torso) and capsules (limbs). The pose varies by seed within comfortable joint ranges. The body never
+//! (head, torso) and capsules (limbs) for the physics, with render-only details a camera and a pose model
+//! need to recognise an infant: a face, ears, a neck, mitten hands and shaped feet. The pose varies by seed within comfortable joint ranges. The body never
 //! moves; a limb that lies on the quilt is raised onto it and presses it with its weight.
 
 use crate::geometry::Shape;
@@ -133,14 +134,48 @@ pub struct Skeleton {
     pub points: Vec<(usize, V3)>,
 }
 
+/// What a rendered surface of the body is made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Look {
+    Skin,
+    /// The sleepsuit.
+    Suit,
+    /// Skin with the face (closed eyes, brows, nostrils, lips) and the hair painted on in the head's frame.
+    Face,
+}
+
+/// A surface the camera sees but the cloth does not collide with: the face's nose, the ears, the neck,
+/// the mitten-shaped hands and the feet. Each belongs to a part (its instance id in the masks) and moves
+/// with it.
 #[derive(Clone, Debug)]
-pub struct Body {
-    pub parts: Vec<(Part, Shape)>,
-    pub skeleton: Skeleton,
-    /// Skin tone and sleepsuit colours, varied by seed.
+pub struct Detail {
+    pub part: Part,
+    pub shape: Shape,
+    pub look: Look,
+}
+
+/// The seed's colours: skin over the Fitzpatrick range, hair, lips, and the sleepsuit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Colours {
     pub skin: [u8; 3],
+    pub hair: [u8; 3],
+    /// How densely the hair covers the scalp, 0 (bald) to 1.
+    pub hair_cover: f32,
+    pub lips: [u8; 3],
     pub suit: [u8; 3],
     pub suit_print: [u8; 3],
+    /// Bare feet, or a footed sleepsuit.
+    pub bare_feet: bool,
+}
+
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// The collision shapes (one per part), which are also what ground truth measures.
+    pub parts: Vec<(Part, Shape)>,
+    /// Render-only surfaces (see [`Detail`]).
+    pub details: Vec<Detail>,
+    pub skeleton: Skeleton,
+    pub colours: Colours,
 }
 
 /// Rotates the 2-D direction `d` by `deg` degrees.
@@ -153,25 +188,117 @@ fn at(p: [f32; 2], dir: [f32; 2], len: f32, z: f32) -> V3 {
     [p[0] + dir[0] * len, p[1] + dir[1] * len, z]
 }
 
+/// Ellipsoid axes: the first along the bed direction `d`, the second across it, the third up.
+fn flat_axes(d: [f32; 2]) -> [V3; 3] {
+    [[d[0], d[1], 0.0], [-d[1], d[0], 0.0], [0.0, 0.0, 1.0]]
+}
+
+/// Head radii: across (ear to ear), chin to crown, and front to back (upward, the infant lying on its back).
+/// A 6-month-old's head is about 11.5 × 14 × 12.5 cm, a quarter of its length.
+pub const HEAD_RADII: [f32; 3] = [0.058, 0.073, 0.062];
+
+/// Face features in the head's frame (metres; x toward the infant's left, y toward the crown).
+pub mod face {
+    pub const EYE: [f32; 2] = [0.021, 0.007];
+    pub const NOSE: [f32; 2] = [0.0, -0.012];
+    pub const MOUTH: [f32; 2] = [0.0, -0.035];
+    /// The ear's centre: x from the head's centre, and its height above the head's centre.
+    pub const EAR_X: f32 = 0.06;
+    pub const EAR_Z: f32 = 0.006;
+}
+
+/// The height above the head's centre of its surface at head-frame (x, y).
+fn head_surface(x: f32, y: f32) -> f32 {
+    let [rx, ry, rz] = HEAD_RADII;
+    rz * (1.0 - (x / rx).powi(2) - (y / ry).powi(2)).max(0.0).sqrt()
+}
+
+/// Skin colours along the Fitzpatrick scale, types I to VI (sRGB, roughly as photographed).
+const FITZPATRICK: [[f32; 3]; 6] = [
+    [246.0, 224.0, 208.0],
+    [234.0, 197.0, 170.0],
+    [212.0, 164.0, 128.0],
+    [174.0, 122.0, 86.0],
+    [124.0, 83.0, 56.0],
+    [82.0, 55.0, 40.0],
+];
+
+/// Hair from platinum to black.
+const HAIR: [[f32; 3]; 5] = [
+    [222.0, 198.0, 150.0],
+    [176.0, 132.0, 78.0],
+    [118.0, 78.0, 45.0],
+    [62.0, 42.0, 28.0],
+    [28.0, 22.0, 19.0],
+];
+
+/// Linear interpolation along a colour scale at `t` in 0..len−1.
+fn along(scale: &[[f32; 3]], t: f32) -> [f32; 3] {
+    let t = t.clamp(0.0, (scale.len() - 1) as f32);
+    let k = (t.floor() as usize).min(scale.len() - 2);
+    let f = t - k as f32;
+    [0, 1, 2].map(|c| scale[k][c] + (scale[k + 1][c] - scale[k][c]) * f)
+}
+
+fn to_u8(c: [f32; 3]) -> [u8; 3] {
+    c.map(|x| x.round().clamp(0.0, 255.0) as u8)
+}
+
+impl Colours {
+    fn draw(rng: &mut impl Rng) -> Colours {
+        // Continuous over types I–VI, with a little warmth or pinkness of its own.
+        let tone = rng.random_range(0.0..5.0f32);
+        let warm = rng.random_range(-0.04..0.04f32);
+        let base = along(&FITZPATRICK, tone);
+        let skin = [base[0] * (1.0 + warm), base[1], base[2] * (1.0 - warm)];
+        // Darker skin mostly goes with darker hair.
+        let hair_t = (tone * 0.8 + rng.random_range(-1.2..1.5f32)).clamp(0.0, 4.0);
+        let hair = along(&HAIR, hair_t);
+        let lips = [skin[0] * 0.88, skin[1] * 0.62, skin[2] * 0.64];
+        let hue = rng.random_range(0.0..1.0f32);
+        let suit = crate::render::hsv(
+            hue,
+            rng.random_range(0.05..0.6),
+            rng.random_range(0.55..0.97),
+        );
+        let print = if rng.random_bool(0.3) {
+            // White or cream prints on a coloured suit.
+            crate::render::hsv(hue, 0.05, 0.97)
+        } else {
+            crate::render::hsv(
+                hue + rng.random_range(0.25..0.75),
+                rng.random_range(0.3..0.8),
+                rng.random_range(0.35..0.9),
+            )
+        };
+        Colours {
+            skin: to_u8(skin),
+            hair: to_u8(hair),
+            hair_cover: rng.random_range(0.35..1.0),
+            lips: to_u8(lips),
+            suit: to_u8(suit.map(|x| x * 255.0)),
+            suit_print: to_u8(print.map(|x| x * 255.0)),
+            bare_feet: rng.random_bool(0.5),
+        }
+    }
+}
+
 impl Body {
-    /// The body for `seed`, centred on x = 0 with the crown of the head near y = +0.34 m.
+    /// The body for `seed`, centred on x = 0 with the crown of the head near y = +0.37 m.
     pub fn new(seed: u64) -> Body {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0xB0D1);
         let mut j = |lo: f32, hi: f32| rng.random_range(lo..hi);
-        let head_c = [j(-0.01, 0.01), 0.27, 0.062];
+        let head_c = [j(-0.01, 0.01), 0.296, HEAD_RADII[2]];
         let head_tilt = j(-12.0, 12.0);
         let torso_c = [0.0, 0.08, 0.056];
-        let axes = |deg: f32| {
-            let d = turn([1.0, 0.0], deg);
-            [[d[0], d[1], 0.0], [-d[1], d[0], 0.0], [0.0, 0.0, 1.0]]
-        };
+        let head_axes = flat_axes(turn([1.0, 0.0], head_tilt));
         let mut parts = vec![
             (
                 Part::Head,
                 Shape::Ellipsoid {
                     center: head_c,
-                    radii: [0.062, 0.072, 0.062],
-                    axes: axes(head_tilt),
+                    radii: HEAD_RADII,
+                    axes: head_axes,
                 },
             ),
             (
@@ -179,20 +306,79 @@ impl Body {
                 Shape::Ellipsoid {
                     center: torso_c,
                     radii: [0.088, 0.145, 0.056],
-                    axes: axes(0.0),
+                    axes: flat_axes([1.0, 0.0]),
                 },
             ),
         ];
+        // A head-frame point (x across, y toward the crown, z above the head's centre) in the world.
+        let in_head = |x: f32, y: f32, z: f32| {
+            let [ax, ay, _] = head_axes;
+            [
+                head_c[0] + ax[0] * x + ay[0] * y,
+                head_c[1] + ax[1] * x + ay[1] * y,
+                head_c[2] + z,
+            ]
+        };
+        let mut details = Vec::new();
+        // The nose: a small bump on the face, so it shades as well as being painted.
+        let nose_z = head_surface(face::NOSE[0], face::NOSE[1]) - 0.003;
+        details.push(Detail {
+            part: Part::Head,
+            shape: Shape::Ellipsoid {
+                center: in_head(face::NOSE[0], face::NOSE[1], nose_z),
+                radii: [0.0105, 0.012, 0.0085],
+                axes: head_axes,
+            },
+            look: Look::Face,
+        });
+        // Ears on the sides of the head, standing out a little, their flat side facing outward.
+        for sign in [1.0f32, -1.0] {
+            let [ax, ay, _] = head_axes;
+            let out = [ax[0] * sign, ax[1] * sign, 0.2];
+            let out = scale(out, 1.0 / norm(out));
+            details.push(Detail {
+                part: Part::Head,
+                shape: Shape::Ellipsoid {
+                    center: in_head(sign * face::EAR_X, -0.002, face::EAR_Z),
+                    radii: [0.0075, 0.021, 0.015],
+                    axes: [out, ay, cross(out, ay)],
+                },
+                look: Look::Skin,
+            });
+        }
+        // A short neck between the chin and the sleepsuit's collar.
+        details.push(Detail {
+            part: Part::Head,
+            shape: Shape::Capsule {
+                a: [head_c[0] * 0.5, 0.205, 0.04],
+                b: [head_c[0], 0.25, 0.045],
+                radius: 0.033,
+            },
+            look: Look::Skin,
+        });
         let mut points: Vec<(usize, V3)> = Vec::new();
-        // Face points on the upper surface of the head (the infant looks up).
-        let face = |dx: f32, dy: f32, dz: f32| [head_c[0] + dx, head_c[1] + dy, head_c[2] + dz];
-        points.push((0, face(0.0, -0.012, 0.062)));
-        points.push((1, face(0.022, 0.008, 0.054)));
-        points.push((2, face(-0.022, 0.008, 0.054)));
-        points.push((3, face(0.060, 0.0, 0.012)));
-        points.push((4, face(-0.060, 0.0, 0.012)));
-        // COCO "left" is the infant's left, which lies at +x here (seen from above, head up, the infant's left
-        // is on the image's left? No: the infant faces the camera, so its left appears on the image's right).
+        // Face points where the face is drawn (the infant looks up): nose tip, eyes, ears.
+        points.push((
+            0,
+            in_head(face::NOSE[0], face::NOSE[1] - 0.002, nose_z + 0.0085),
+        ));
+        let eye_z = head_surface(face::EYE[0], face::EYE[1]);
+        points.push((1, in_head(face::EYE[0], face::EYE[1], eye_z)));
+        points.push((2, in_head(-face::EYE[0], face::EYE[1], eye_z)));
+        points.push((3, in_head(face::EAR_X + 0.003, -0.002, face::EAR_Z + 0.012)));
+        points.push((
+            4,
+            in_head(-face::EAR_X - 0.003, -0.002, face::EAR_Z + 0.012),
+        ));
+        // COCO "left" is the infant's left, which lies at +x here; the infant faces the camera, so its left
+        // appears on the image's right.
+        let colours = Colours::draw(&mut rng);
+        let mut j = |lo: f32, hi: f32| rng.random_range(lo..hi);
+        let foot_look = if colours.bare_feet {
+            Look::Skin
+        } else {
+            Look::Suit
+        };
         for (side, sign) in [(0usize, 1.0f32), (1, -1.0)] {
             let (upper, fore, hand, thigh, shin, foot) = if side == 0 {
                 (
@@ -245,6 +431,31 @@ impl Body {
                     radius: 0.02,
                 },
             ));
+            // The hand as seen: a flat mitten (a loose fist, palm down) with the thumb toward the body.
+            let palm = at([hand_c[0], hand_c[1]], fore_dir, 0.006, 0.017);
+            details.push(Detail {
+                part: hand,
+                shape: Shape::Ellipsoid {
+                    center: palm,
+                    radii: [0.026, 0.019, 0.012],
+                    axes: flat_axes(fore_dir),
+                },
+                look: Look::Skin,
+            });
+            let thumb_dir = turn(fore_dir, -sign * 35.0);
+            let medial = turn(fore_dir, -sign * 90.0);
+            details.push(Detail {
+                part: hand,
+                shape: Shape::Ellipsoid {
+                    center: add(
+                        at([palm[0], palm[1]], medial, 0.016, 0.018),
+                        [fore_dir[0] * -0.004, fore_dir[1] * -0.004, 0.0],
+                    ),
+                    radii: [0.012, 0.0068, 0.0075],
+                    axes: flat_axes(thumb_dir),
+                },
+                look: Look::Skin,
+            });
             points.push((5 + side, [shoulder[0], shoulder[1], 0.05]));
             points.push((7 + side, add(elbow, [0.0, 0.0, 0.019])));
             points.push((9 + side, add(wrist, [0.0, 0.0, 0.017])));
@@ -254,12 +465,8 @@ impl Body {
             let knee = at(hip, leg_dir, 0.12, 0.035);
             let shin_dir = turn(leg_dir, -sign * j(-5.0, 20.0));
             let ankle = at([knee[0], knee[1]], shin_dir, 0.105, 0.028);
-            let toe = at(
-                [ankle[0], ankle[1]],
-                turn(shin_dir, sign * 10.0),
-                0.06,
-                0.03,
-            );
+            let foot_dir = turn(shin_dir, sign * 10.0);
+            let toe = at([ankle[0], ankle[1]], foot_dir, 0.06, 0.03);
             parts.push((
                 thigh,
                 Shape::Capsule {
@@ -284,6 +491,25 @@ impl Body {
                     radius: 0.02,
                 },
             ));
+            // The foot as seen: a rounded heel behind the ankle and a broader, flatter forefoot to the toes.
+            details.push(Detail {
+                part: foot,
+                shape: Shape::Ellipsoid {
+                    center: at([ankle[0], ankle[1]], foot_dir, -0.004, 0.024),
+                    radii: [0.02, 0.018, 0.017],
+                    axes: flat_axes(foot_dir),
+                },
+                look: foot_look,
+            });
+            details.push(Detail {
+                part: foot,
+                shape: Shape::Ellipsoid {
+                    center: at([ankle[0], ankle[1]], foot_dir, 0.037, 0.026),
+                    radii: [0.036, 0.023, 0.0145],
+                    axes: flat_axes(foot_dir),
+                },
+                look: foot_look,
+            });
             points.push((11 + side, [hip[0], hip[1], 0.06]));
             points.push((13 + side, add(knee, [0.0, 0.0, 0.03])));
             points.push((15 + side, add(ankle, [0.0, 0.0, 0.024])));
@@ -292,42 +518,58 @@ impl Body {
             let across = [shin_dir[1] * sign, -shin_dir[0] * sign];
             points.push((
                 base,
-                add(toe, [across[0] * -0.008, across[1] * -0.008, 0.02]),
+                add(toe, [across[0] * -0.008, across[1] * -0.008, 0.01]),
             ));
             points.push((
                 base + 1,
-                add(toe, [across[0] * 0.012, across[1] * 0.012, 0.018]),
+                add(toe, [across[0] * 0.012, across[1] * 0.012, 0.008]),
             ));
             points.push((
                 base + 2,
-                add(ankle, [-shin_dir[0] * 0.012, -shin_dir[1] * 0.012, 0.005]),
+                add(ankle, [-foot_dir[0] * 0.022, -foot_dir[1] * 0.022, 0.01]),
             ));
         }
         points.sort_by_key(|(k, _)| *k);
-        let tones = [
-            [241, 194, 167],
-            [224, 172, 138],
-            [198, 134, 100],
-            [141, 85, 60],
-            [255, 214, 190],
-        ];
-        let suits = [
-            [150, 190, 230],
-            [240, 200, 210],
-            [200, 230, 190],
-            [250, 240, 200],
-            [220, 220, 220],
-        ];
-        let skin = tones[rng.random_range(0..tones.len())];
-        let suit = suits[rng.random_range(0..suits.len())];
-        let suit_print = [suit[0] / 2 + 60, suit[1] / 2 + 40, suit[2] / 2 + 50];
         Body {
             parts,
+            details,
             skeleton: Skeleton { points },
-            skin,
-            suit,
-            suit_print,
+            colours,
         }
+    }
+
+    /// The head's centre and axes (x toward the infant's left, y toward the crown, z up): the frame the
+    /// face is drawn in.
+    pub fn head_frame(&self) -> (V3, [V3; 3]) {
+        match self.shape(Part::Head) {
+            Shape::Ellipsoid { center, axes, .. } => (*center, *axes),
+            Shape::Capsule { a, .. } => (*a, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+        }
+    }
+
+    /// What the camera sees: every part's shape, except the hands and feet, which are drawn as their
+    /// details, and the details — each with its part and look.
+    pub fn surfaces(&self) -> Vec<(Part, &Shape, Look)> {
+        let drawn_by_details = |p: Part| {
+            matches!(
+                p,
+                Part::LeftHand | Part::RightHand | Part::LeftFoot | Part::RightFoot
+            )
+        };
+        let mut out: Vec<(Part, &Shape, Look)> = self
+            .parts
+            .iter()
+            .filter(|(p, _)| !drawn_by_details(*p))
+            .map(|(p, s)| {
+                let look = match p {
+                    Part::Head => Look::Face,
+                    _ => Look::Suit,
+                };
+                (*p, s, look)
+            })
+            .collect();
+        out.extend(self.details.iter().map(|d| (d.part, &d.shape, d.look)));
+        out
     }
 
     pub fn shape(&self, part: Part) -> &Shape {
@@ -346,6 +588,9 @@ impl Body {
     pub fn raise(&mut self, part: Part, dz: f32) {
         if let Some((_, s)) = self.parts.iter_mut().find(|(p, _)| *p == part) {
             *s = s.translated([0.0, 0.0, dz]);
+        }
+        for d in self.details.iter_mut().filter(|d| d.part == part) {
+            d.shape = d.shape.translated([0.0, 0.0, dz]);
         }
         let moved: &[usize] = match part {
             Part::LeftForearm => &[9],

@@ -1,12 +1,12 @@
 //! The simulated world: the quilt, the infant, the mattress and the camera, built from a scenario and a seed.
 //! Everything is deterministic from the seed.
 
-use crate::body::{Body, Part, PARTS};
+use crate::body::{Body, Look, Part, PARTS};
 use crate::cloth::{Cloth, ClothParams, StepParams};
 use crate::geometry::Shape;
 use crate::manipulate::{grasp_particle, Motion, PickPlace};
 use crate::math::*;
-use crate::render::{self, Frame, Material, Mesh, RenderOptions};
+use crate::render::{self, CameraSettings, Frame, Material, Mesh, RenderOptions};
 use crate::scenario::Scenario;
 use crate::truth::{self, Coverage};
 use rand::{Rng, SeedableRng};
@@ -22,6 +22,8 @@ pub struct World {
     pub step: StepParams,
     pub workspace: Workspace,
     pub camera: Camera,
+    /// The seed's lamp: direction, ambient share and brightness (noise seeds are set per frame).
+    pub lighting: RenderOptions,
     pub seed: u64,
     /// Body parts lying on the quilt (raised onto it, pressing it with their weight).
     pub resting: Vec<Part>,
@@ -39,9 +41,22 @@ pub const WORKSPACE: Workspace = Workspace {
     size: 0.9,
 };
 
-/// The default RGB-D camera: 640×480, 1.15 m above the mattress, looking straight down.
+/// The default RGB-D camera as mounted (see [`CameraSettings::default`]), without a seed's jitter.
 pub fn default_camera() -> Camera {
-    render::overhead_camera(640, 480, 520.0, [0.0, 0.0, 1.15])
+    CameraSettings::default().nominal()
+}
+
+/// The seed's lighting: a lamp up to ~30° off vertical in any direction, dimmer or brighter, with more or
+/// less light bounced around the room.
+pub fn lighting(seed: u64) -> RenderOptions {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0x1165_7EED);
+    let mut j = |lo: f32, hi: f32| rng.random_range(lo..hi);
+    RenderOptions {
+        light_dir: normalize_or([j(-0.55, 0.55), j(-0.55, 0.55), 1.0], [0.0, 0.0, 1.0]),
+        ambient: j(0.25, 0.45),
+        exposure: j(0.8, 1.15),
+        ..RenderOptions::default()
+    }
 }
 
 impl World {
@@ -63,7 +78,8 @@ impl World {
             body,
             step: StepParams::default(),
             workspace: WORKSPACE,
-            camera: default_camera(),
+            camera: CameraSettings::default().for_seed(seed),
+            lighting: lighting(seed),
             seed,
             resting,
             colliders,
@@ -393,30 +409,52 @@ impl World {
     }
 
     fn build_static_meshes(&self, with_body: bool) -> Vec<Mesh> {
-        // A cot mattress large enough to fill the camera's view (1.4 × 1.1 m at 1.15 m).
-        let half = 0.75;
+        // A mattress (and the crib's floor beyond it) large enough to fill the camera's view.
         let mut meshes = vec![render::quad_mesh(
             [
-                [-half, -half, 0.0],
-                [half, -half, 0.0],
-                [half, half, 0.0],
-                [-half, half, 0.0],
+                [-0.9, -1.3, 0.0],
+                [0.9, -1.3, 0.0],
+                [0.9, 1.0, 0.0],
+                [-0.9, 1.0, 0.0],
             ],
             INSTANCE_MATTRESS,
             Material::Sheet { seed: self.seed },
         )];
         if with_body {
-            for (part, shape) in &self.body.parts {
-                let material = match part {
-                    Part::Head | Part::LeftHand | Part::RightHand => Material::Skin {
-                        tone: self.body.skin,
+            let colours = &self.body.colours;
+            let (head_c, head_axes) = self.body.head_frame();
+            for (part, shape, look) in self.body.surfaces() {
+                let material = match look {
+                    Look::Skin => Material::Skin { tone: colours.skin },
+                    Look::Suit => Material::Clothing {
+                        base: colours.suit,
+                        print: colours.suit_print,
                     },
-                    _ => Material::Clothing {
-                        base: self.body.suit,
-                        print: self.body.suit_print,
+                    Look::Face => Material::Face {
+                        skin: colours.skin,
+                        hair: colours.hair,
+                        lips: colours.lips,
+                        hair_cover: colours.hair_cover,
                     },
                 };
-                meshes.push(render::tessellate(shape, 16, part.instance(), material));
+                let segments = match (part, look) {
+                    (Part::Head, Look::Face) => 40,
+                    (Part::Head, _) => 20,
+                    _ => 16,
+                };
+                let mut mesh = render::tessellate(shape, segments, part.instance(), material);
+                if look == Look::Face {
+                    // The face is painted in the head's frame: uv are head-frame x and y.
+                    mesh.uvs = mesh
+                        .positions
+                        .iter()
+                        .map(|p| {
+                            let d = sub(*p, head_c);
+                            [dot(d, head_axes[0]), dot(d, head_axes[1])]
+                        })
+                        .collect();
+                }
+                meshes.push(mesh);
             }
         }
         meshes
@@ -438,7 +476,7 @@ impl World {
                 .seed
                 .wrapping_mul(1_000_003)
                 .wrapping_add(self.frames_rendered),
-            ..RenderOptions::default()
+            ..self.lighting.clone()
         };
         render::render(&self.camera, &meshes, &options)
     }

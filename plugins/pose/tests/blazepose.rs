@@ -434,3 +434,53 @@ fn the_node_loads_models_from_given_paths_and_names_a_missing_one() {
         .to_string();
     assert!(msg.contains("/nowhere/landmark.onnx"), "{msg}");
 }
+
+/// Whether keypoints `l` and `r` lie in the other order along x than the truth's.
+fn left_right_swapped(found: &Keypoints, truth: &Keypoints, l: usize, r: usize) -> bool {
+    let x = |k: &Keypoints, i: usize| k.points[i].x;
+    (x(found, l) - x(found, r)) * (x(truth, l) - x(truth, r)) < 0.0
+}
+
+/// The simulator's infant, face up in its first frame, is a person to BlazePose, the right way round, with
+/// its nose found on the drawn nose. Three scenarios (bare, arms on the quilt, all limbs on it) at one seed;
+/// `cargo run --release -p tuck-pose --example blazepose_sweep` measures all nine over many seeds.
+#[test]
+fn blazepose_finds_the_simulated_infant_the_right_way_round() {
+    if !runtime_or_skip("blazepose_finds_the_simulated_infant_the_right_way_round") {
+        return;
+    }
+    let registry = tuck_runtime::Registry::with_builtins();
+    let sim = &registry.backends["sim"].factory;
+    let mut model = BlazePose::load_default().unwrap();
+    for scenario in ["none", "both_arms", "all_limbs"] {
+        let mut backend = sim(&tuck_api::BackendOptions {
+            scenario: Some(scenario.into()),
+            seed: 1,
+            settings: Default::default(),
+        })
+        .unwrap();
+        let obs = backend.observe().unwrap();
+        let Some(Value::Keypoints(truth)) = obs.ground_truth.get("keypoints") else {
+            panic!("{scenario}: the simulator gave no keypoints");
+        };
+        let found = model
+            .detect(&obs.rgb)
+            .unwrap()
+            .unwrap_or_else(|| panic!("{scenario}: no person found"));
+        for (l, r) in [(5, 6), (11, 12)] {
+            assert!(
+                !left_right_swapped(&found, truth, l, r),
+                "{scenario}: {l} and {r} swapped"
+            );
+        }
+        let nose = distance(
+            (found.points[0].x, found.points[0].y),
+            (truth.points[0].x, truth.points[0].y),
+        );
+        // The face is ~45 px across at this camera; the nose within a quarter of it.
+        assert!(
+            nose < 12.0,
+            "{scenario}: nose {nose:.1} px from the drawn one"
+        );
+    }
+}

@@ -113,3 +113,75 @@ pub fn overhead_camera(width: u32, height: u32, focal_px: f64, position: [f64; 3
         ],
     }
 }
+
+/// The overhead colour camera's intrinsics and mounting, and how much its pose varies by seed (a camera is
+/// never mounted exactly where the drawing says).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Full fields of view along the image's width and height, degrees.
+    pub hfov_deg: f64,
+    pub vfov_deg: f64,
+    /// Lens centre, world metres (z above the mattress); the camera looks straight down, image up = +y.
+    pub position: [f64; 3],
+    /// Per seed, the position moves by up to ± this in x, y and z, metres.
+    pub jitter_m: f64,
+    /// Per seed, the camera turns by up to ± this about each axis, degrees.
+    pub jitter_deg: f64,
+}
+
+impl Default for CameraSettings {
+    /// An Intel RealSense D435's colour camera (69° × 42° at 1920 × 1080) at 640 × 360, mounted with its
+    /// long side along the crib (so the image is 360 wide, 640 tall) 1.2 m above the mattress, over the
+    /// middle of where the quilt can lie: at 1 m its 42° would not take in the whole quilt (0.7 m, turned
+    /// and kicked toward the feet) across the crib.
+    fn default() -> Self {
+        CameraSettings {
+            width: 360,
+            height: 640,
+            hfov_deg: 42.0,
+            vfov_deg: 69.0,
+            position: [0.0, -0.17, 1.2],
+            jitter_m: 0.02,
+            jitter_deg: 1.5,
+        }
+    }
+}
+
+impl CameraSettings {
+    /// The camera as mounted, without jitter.
+    pub fn nominal(&self) -> Camera {
+        self.posed(self.position, [0.0; 3])
+    }
+
+    /// The camera for `seed`: the mounting moved and turned by the seed's jitter.
+    pub fn for_seed(&self, seed: u64) -> Camera {
+        let mut h = super::noise::mix64(seed ^ 0xCA3E_7A01);
+        let mut draw = || {
+            h = super::noise::mix64(h);
+            f64::from(super::noise::unit(h)) * 2.0 - 1.0
+        };
+        let position = [0, 1, 2].map(|k| self.position[k] + self.jitter_m * draw());
+        let angles = [0, 1, 2].map(|_| (self.jitter_deg * draw()).to_radians());
+        self.posed(position, angles)
+    }
+
+    /// Looking down, turned by small (roll about x, pitch about y, yaw about z) in radians.
+    fn posed(&self, position: [f64; 3], [rx, ry, rz]: [f64; 3]) -> Camera {
+        let half = |fov: f64| (fov.to_radians() / 2.0).tan();
+        let fx = f64::from(self.width) / 2.0 / half(self.hfov_deg);
+        let fy = f64::from(self.height) / 2.0 / half(self.vfov_deg);
+        let down = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0);
+        let turn = nalgebra::Rotation3::from_euler_angles(rx, ry, rz);
+        let r = turn.matrix() * down;
+        let mut camera = overhead_camera(self.width, self.height, fx, position);
+        camera.fy = fy;
+        for (row, values) in camera.world_from_camera.iter_mut().take(3).enumerate() {
+            for (col, value) in values.iter_mut().take(3).enumerate() {
+                *value = r[(row, col)];
+            }
+        }
+        camera
+    }
+}

@@ -2,6 +2,7 @@
 //! are (quilts, sheets, sleepsuits), so colour and edge segmentation are tested fairly, and near-uniform
 //! where real surfaces are (skin).
 
+use super::face::FaceTexture;
 use super::noise::{floor_fast, fract_fast, hash2, mix64, noise_offset, unit, value_noise};
 
 /// What a mesh is made of; decides its albedo at each uv.
@@ -27,6 +28,23 @@ pub enum Material {
     Hair {
         color: [u8; 3],
     },
+    /// Skin with the infant's face and hair painted on; uv are head-frame metres (see `face.rs`).
+    Face {
+        skin: [u8; 3],
+        hair: [u8; 3],
+        lips: [u8; 3],
+        /// 0 bald .. 1 a full head of hair.
+        hair_cover: f32,
+    },
+}
+
+/// A sleepsuit's print.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Print {
+    Plain,
+    Dots,
+    Stripes,
+    Checks,
 }
 
 type Rgb = [f32; 3];
@@ -42,11 +60,12 @@ pub(crate) enum Texture {
     Clothing {
         base: Rgb,
         print: Rgb,
-        stripes: bool,
+        pattern: Print,
     },
     Hair {
         color: Rgb,
     },
+    Face(FaceTexture),
 }
 
 impl Texture {
@@ -59,12 +78,32 @@ impl Texture {
                 base: rgb(*base),
                 print: rgb(*print),
                 // No seed to draw from: let the colours pick the print so each sleepsuit stays the same.
-                stripes: mix64(u64::from_le_bytes([
+                pattern: match mix64(u64::from_le_bytes([
                     base[0], base[1], base[2], print[0], print[1], print[2], 0, 0,
-                ])) & 1
-                    == 1,
+                ])) % 4
+                {
+                    0 => Print::Plain,
+                    1 => Print::Dots,
+                    2 => Print::Stripes,
+                    _ => Print::Checks,
+                },
             },
             Material::Hair { color } => Texture::Hair { color: rgb(*color) },
+            Material::Face {
+                skin,
+                hair,
+                lips,
+                hair_cover,
+            } => Texture::Face(FaceTexture {
+                skin: rgb(*skin),
+                hair: rgb(*hair),
+                lips: rgb(*lips),
+                hair_cover: if hair_cover.is_finite() {
+                    hair_cover.clamp(0.0, 1.0)
+                } else {
+                    0.0
+                },
+            }),
         }
     }
 
@@ -82,12 +121,15 @@ impl Texture {
             Texture::Clothing {
                 base,
                 print,
-                stripes,
+                pattern,
             } => {
-                let printed = if *stripes {
-                    fract_fast(v / 0.014) < 0.4
-                } else {
-                    staggered_cell(u, v, 0.02).0 < 0.25 * 0.25
+                let printed = match pattern {
+                    Print::Plain => false,
+                    Print::Stripes => fract_fast(v / 0.014) < 0.4,
+                    Print::Dots => staggered_cell(u, v, 0.02).0 < 0.25 * 0.25,
+                    Print::Checks => {
+                        (floor_fast(u / 0.012) as i32 + floor_fast(v / 0.012) as i32) & 1 == 0
+                    }
                 };
                 let knit = 0.95 + 0.08 * value_noise(0x2D5A, u * 250.0, v * 250.0);
                 times(if printed { *print } else { *base }, knit)
@@ -97,6 +139,7 @@ impl Texture {
                 *color,
                 0.8 + 0.35 * value_noise(0x8E33, u * 667.0, v * 40.0),
             ),
+            Texture::Face(face) => face.sample(u, v),
         }
     }
 }

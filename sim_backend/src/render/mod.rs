@@ -3,6 +3,7 @@
 //! instance buffer.
 
 mod camera;
+mod face;
 mod material;
 mod mesh;
 mod noise;
@@ -11,7 +12,8 @@ mod raster;
 #[cfg(test)]
 mod tests;
 
-pub use camera::{overhead_camera, project, unproject};
+pub use camera::{overhead_camera, project, unproject, CameraSettings};
+pub(crate) use material::hsv;
 pub use material::Material;
 pub use mesh::{grid_mesh, quad_mesh, tessellate, Mesh};
 pub use png_out::{write_depth_png, write_grid_png, write_instance_png, write_rgb_png};

@@ -30,6 +30,8 @@ pub struct RenderOptions {
     pub light_dir: [f32; 3],
     /// Fraction of light that arrives regardless of orientation, 0..1.
     pub ambient: f32,
+    /// Overall brightness: irradiance is scaled by this (1 = the nominal lamp).
+    pub exposure: f32,
     /// Standard deviation of per-pixel, per-channel sensor noise, in 0..255 units.
     pub rgb_noise: f32,
     /// Standard deviation of depth noise, metres (applied where a surface was hit).
@@ -44,6 +46,7 @@ impl Default for RenderOptions {
             // Slightly off vertical, like a ceiling light not quite above the crib.
             light_dir: normalize_or([0.25, -0.3, 1.0], [0.0, 0.0, 1.0]),
             ambient: 0.35,
+            exposure: 1.0,
             rgb_noise: 2.0,
             depth_noise_m: 0.0,
             seed: 0,
@@ -502,6 +505,11 @@ fn shade(
     } else {
         0.0
     };
+    let exposure = if options.exposure.is_finite() {
+        options.exposure.clamp(0.0, 4.0)
+    } else {
+        1.0
+    };
     // Triangle setups are built on first use and kept: a triangle's pixels are spread over many rows.
     let first_triangle: Vec<usize> = meshes
         .iter()
@@ -535,7 +543,7 @@ fn shade(
                         triangle.interpolate(col as f64 + 0.5, row as f64 + 0.5);
                     let albedo = textures[mesh_index].sample(uv);
                     let lambert = dot(normal, light).max(0.0);
-                    let irradiance = ambient + (1.0 - ambient) * lambert;
+                    let irradiance = exposure * (ambient + (1.0 - ambient) * lambert);
                     colour = Some(albedo.map(|a| a * irradiance));
                     frame.depth[i] = sensor.depth(depth, i);
                     frame.instance[i] = meshes[mesh_index].instance;
