@@ -194,12 +194,12 @@ fn flat_axes(d: [f32; 2]) -> [V3; 3] {
 }
 
 /// Head radii: across (ear to ear), chin to crown, and front to back (upward, the infant lying on its back).
-/// A 6-month-old's head is about 11.5 × 14 × 12.5 cm, a quarter of its length.
-pub const HEAD_RADII: [f32; 3] = [0.058, 0.073, 0.062];
+/// A 6-month-old's head is about 12 × 14 × 12.5 cm, a quarter of its length.
+pub const HEAD_RADII: [f32; 3] = [0.06, 0.07, 0.062];
 
 /// Face features in the head's frame (metres; x toward the infant's left, y toward the crown).
 pub mod face {
-    pub const EYE: [f32; 2] = [0.021, 0.007];
+    pub const EYE: [f32; 2] = [0.022, 0.007];
     pub const NOSE: [f32; 2] = [0.0, -0.012];
     pub const MOUTH: [f32; 2] = [0.0, -0.035];
     /// The ear's centre: x from the head's centre, and its height above the head's centre.
@@ -284,11 +284,11 @@ impl Colours {
 }
 
 impl Body {
-    /// The body for `seed`, centred on x = 0 with the crown of the head near y = +0.37 m.
+    /// The body for `seed`, centred on x = 0 with the crown of the head near y = +0.36 m.
     pub fn new(seed: u64) -> Body {
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0xB0D1);
         let mut j = |lo: f32, hi: f32| rng.random_range(lo..hi);
-        let head_c = [j(-0.01, 0.01), 0.296, HEAD_RADII[2]];
+        let head_c = [j(-0.01, 0.01), 0.29, HEAD_RADII[2]];
         let head_tilt = j(-12.0, 12.0);
         let torso_c = [0.0, 0.08, 0.056];
         let head_axes = flat_axes(turn([1.0, 0.0], head_tilt));
@@ -350,9 +350,9 @@ impl Body {
         details.push(Detail {
             part: Part::Head,
             shape: Shape::Capsule {
-                a: [head_c[0] * 0.5, 0.205, 0.04],
-                b: [head_c[0], 0.25, 0.045],
-                radius: 0.033,
+                a: [head_c[0] * 0.5, 0.205, 0.038],
+                b: [head_c[0], 0.24, 0.04],
+                radius: 0.032,
             },
             look: Look::Skin,
         });

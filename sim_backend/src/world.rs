@@ -443,6 +443,11 @@ impl World {
                     _ => 16,
                 };
                 let mut mesh = render::tessellate(shape, segments, part.instance(), material);
+                if part == Part::Torso {
+                    // The sleepsuit's print lies flat across the chest (the ellipsoid's own uv would
+                    // draw it as rings around the navel).
+                    mesh.uvs = mesh.positions.iter().map(|p| [p[0], p[1]]).collect();
+                }
                 if look == Look::Face {
                     // The face is painted in the head's frame: uv are head-frame x and y.
                     mesh.uvs = mesh

@@ -40,6 +40,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok_or("no sim backend")?
         .factory;
     let mut bp = BlazePose::load_default()?;
+    // Thresholds to try, from the environment (defaults: BlazePoseThresholds::default()).
+    if let Ok(p) = std::env::var("PRESENCE") {
+        bp.thresholds.pose_presence = p.parse()?;
+    }
+    if let Ok(d) = std::env::var("DETECTION") {
+        bp.thresholds.detection_score = d.parse()?;
+    }
     let (mut frames, mut found, mut swaps, mut quilt_cut) = (0, 0, 0, 0);
     let mut errors: Vec<f32> = Vec::new();
     for scenario in SCENARIOS {
@@ -57,6 +64,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             frames += 1;
             let detected = bp.detect(&obs.rgb)?;
             let mut note = "miss".to_string();
+            if detected.is_none() {
+                // Why: the detector's best score and the landmark model's presence on its region.
+                let thresholds = bp.thresholds;
+                bp.thresholds.detection_score = 0.01;
+                bp.thresholds.pose_presence = 0.0;
+                let best = bp.people(&obs.rgb)?.into_iter().next();
+                let presence = match best.and_then(|b| b.roi()) {
+                    Some(roi) => bp.landmarks(&obs.rgb, &roi)?.map(|l| l.pose_presence),
+                    None => None,
+                };
+                bp.thresholds = thresholds;
+                note = format!(
+                    "miss (best detection {:?}, presence {presence:?})",
+                    best.map(|b| b.person.score)
+                );
+            }
             if let Some(kp) = &detected {
                 found += 1;
                 s_found += 1;
@@ -87,7 +110,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .count();
                 if edge > 0 {
                     quilt_cut += 1;
-                    note += &format!(", quilt on the border ({edge} px)");
+                    let on = |f: &dyn Fn(usize, usize) -> bool| {
+                        (0..w * h).any(|k| q.data[k] != 0 && f(k % w, k / w))
+                    };
+                    let sides: String = [
+                        ("left", on(&|x, _| x == 0)),
+                        ("right", on(&|x, _| x == w - 1)),
+                        ("top", on(&|_, y| y == 0)),
+                        ("bottom", on(&|_, y| y == h - 1)),
+                    ]
+                    .iter()
+                    .filter(|(_, hit)| *hit)
+                    .map(|(side, _)| *side)
+                    .collect::<Vec<_>>()
+                    .join("+");
+                    note += &format!(", quilt on the {sides} border ({edge} px)");
                 }
             }
             println!("{scenario} {seed}: {note}");

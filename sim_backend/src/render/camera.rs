@@ -142,7 +142,7 @@ impl Default for CameraSettings {
             height: 640,
             hfov_deg: 42.0,
             vfov_deg: 69.0,
-            position: [0.0, -0.17, 1.2],
+            position: [0.03, -0.15, 1.3],
             jitter_m: 0.02,
             jitter_deg: 1.5,
         }

@@ -10,7 +10,7 @@ use crate::body::face::{EYE, MOUTH, NOSE};
 type Rgb = [f32; 3];
 
 /// Feature sizes (head-frame metres); features are mirrored for the right side.
-const EYE_HALF_WIDTH: f32 = 0.0105;
+const EYE_HALF_WIDTH: f32 = 0.012;
 const BROW_RISE: f32 = 0.014;
 const NOSTRIL: [f32; 2] = [0.0048, NOSE[1] - 0.0075];
 
@@ -64,12 +64,12 @@ impl FaceTexture {
                 c = times(mix(c, self.lips, 0.15), 0.9);
             }
             let lashes = mix(self.hair, [0.05, 0.04, 0.04], 0.7);
-            let w = band(y - line + 0.0006, 0.0012, 0.0006) * band(d, EYE_HALF_WIDTH, 0.0015);
+            let w = band(y - line + 0.0007, 0.0014, 0.0006) * band(d, EYE_HALF_WIDTH, 0.0015);
             c = mix(c, lashes, 0.92 * w);
             // Brows: faint in an infant, a soft arc of the hair's colour.
             let brow = EYE[1] + BROW_RISE + 0.0028 * (1.0 - (d / 0.0125).powi(2)).max(0.0);
             let bw = band(y - brow, 0.0014, 0.0008) * band(d + 0.001, 0.0115, 0.002);
-            c = mix(c, times(self.hair, 0.75), 0.55 * bw);
+            c = mix(c, times(self.hair, 0.6), 0.7 * bw);
         }
         // Nostrils.
         let (nx, ny) = (ax - NOSTRIL[0], y - NOSTRIL[1]);
@@ -78,7 +78,7 @@ impl FaceTexture {
         }
         // Lips, and the dark line where they meet (a little smile in it).
         let (mx, my) = (x - MOUTH[0], y - MOUTH[1]);
-        let lip = (mx / 0.0125).powi(2) + (my / 0.0055).powi(2);
+        let lip = (mx / 0.013).powi(2) + (my / 0.0062).powi(2);
         if lip < 1.0 {
             c = mix(c, self.lips, 0.9 * (1.0 - lip).sqrt().min(1.0) + 0.1);
             let meet = 0.0012 * (1.0 - (mx / 0.0125).powi(2));

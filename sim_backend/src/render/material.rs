@@ -107,6 +107,15 @@ impl Texture {
         }
     }
 
+    /// Strength of the surface's sheen (a specular highlight, 0: matte): skin shines a little, which
+    /// shows a face's relief (nose, cheeks, brow) as a photograph does; fabric and hair are matte.
+    pub(crate) fn sheen(&self) -> f32 {
+        match self {
+            Texture::Skin { .. } | Texture::Face(_) => 0.22,
+            _ => 0.0,
+        }
+    }
+
     /// Albedo in 0..1 at texture coordinate `uv`.
     pub(crate) fn sample(&self, uv: [f32; 2]) -> Rgb {
         let [u, v] = uv;

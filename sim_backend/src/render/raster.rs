@@ -510,6 +510,9 @@ fn shade(
     } else {
         1.0
     };
+    // Blinn's half vector for a camera looking down from far above (the highlight's place on a body
+    // barely moves over the image, so the view direction is taken as straight up).
+    let half_vector = normalize_or(add(light, [0.0, 0.0, 1.0]), [0.0, 0.0, 1.0]);
     // Triangle setups are built on first use and kept: a triangle's pixels are spread over many rows.
     let first_triangle: Vec<usize> = meshes
         .iter()
@@ -544,7 +547,13 @@ fn shade(
                     let albedo = textures[mesh_index].sample(uv);
                     let lambert = dot(normal, light).max(0.0);
                     let irradiance = exposure * (ambient + (1.0 - ambient) * lambert);
-                    colour = Some(albedo.map(|a| a * irradiance));
+                    let sheen = textures[mesh_index].sheen();
+                    let highlight = if sheen > 0.0 && lambert > 0.0 {
+                        exposure * sheen * dot(normal, half_vector).max(0.0).powi(24)
+                    } else {
+                        0.0
+                    };
+                    colour = Some(albedo.map(|a| a * irradiance + highlight));
                     frame.depth[i] = sensor.depth(depth, i);
                     frame.instance[i] = meshes[mesh_index].instance;
                 }

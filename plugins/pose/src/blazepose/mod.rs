@@ -138,7 +138,13 @@ pub fn default_landmark_path() -> PathBuf {
     default_model_dir().join("pose_landmark_full.onnx")
 }
 
-/// Thresholds; the defaults are MediaPipe's.
+/// The landmark model's pose presence that counts as a person. MediaPipe's is 0.5; an infant seen from
+/// above with the quilt over most of its body scores lower while its landmarks stay good (the simulator's
+/// seeds 0–31, all scenarios: found 87% of first frames at 0.5, 99% at 0.1, body-point median error 11.3
+/// and 12.0 px; docs/experiments/2026-12-22-infant-look.md).
+pub const POSE_PRESENCE: f32 = 0.1;
+
+/// Thresholds; the detector's defaults are MediaPipe's, the pose presence is [`POSE_PRESENCE`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BlazePoseThresholds {
     /// A detection is kept when its score is at least this (`min_score_thresh`).
@@ -155,7 +161,7 @@ impl Default for BlazePoseThresholds {
         BlazePoseThresholds {
             detection_score: detection::MIN_SCORE,
             nms_iou: detection::NMS_IOU,
-            pose_presence: 0.5,
+            pose_presence: POSE_PRESENCE,
         }
     }
 }
