@@ -276,10 +276,17 @@ fn broken_depth_readings_are_skipped() {
 fn the_mattress_is_the_support_plane() {
     let f = &frames()[0];
     let plane = support_plane(&f.depth, 0.003).unwrap();
-    // The sim's camera is 1.15 m above the mattress, looking straight down.
-    for (u, v) in [(5.0, 5.0), (320.0, 240.0), (630.0, 470.0)] {
-        let z = plane.depth_at(u, v).unwrap();
-        assert!((z - 1.15).abs() < 1e-3, "{z} at ({u}, {v})");
+    // The sim's camera is about 1.3 m above the mattress, looking down (tilted by a degree or two, so
+    // the mattress's depth varies across the image): the plane meets the mattress in the corners.
+    let (w, h) = (f.depth.width as usize, f.depth.height as usize);
+    for (u, v) in [(5, 5), (w - 6, 5), (5, h - 6), (w - 6, h - 6)] {
+        let z = plane.depth_at(u as f32 + 0.5, v as f32 + 0.5).unwrap();
+        let seen = f.depth.data[v * w + u];
+        assert!(
+            (z - seen).abs() < 1e-3,
+            "plane {z}, depth {seen} at ({u}, {v})"
+        );
+        assert!((1.25..1.35).contains(&z), "{z} at ({u}, {v})");
     }
     let empty = DepthImage {
         width: 0,
