@@ -608,3 +608,83 @@ impl Body {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cloth::ClothParams;
+    use crate::world::World;
+
+    #[test]
+    fn the_face_points_sit_on_the_drawn_face_and_are_seen() {
+        let scenario = crate::scenario::load("none").unwrap();
+        for seed in [0, 7] {
+            let mut world = World::from_scenario(&scenario, seed, ClothParams::default()).unwrap();
+            let frame = world.render();
+            let kp = crate::truth::keypoints(&world.body, &world.camera, &frame);
+            for k in 0..5 {
+                let p = &kp.points[k];
+                assert_eq!(p.score, 1.0, "seed {seed}: face point {k} hidden");
+                let i = p.y as usize * frame.width as usize + p.x as usize;
+                assert_eq!(
+                    frame.instance[i],
+                    Part::Head.instance(),
+                    "seed {seed}: face point {k} off the head"
+                );
+            }
+            // The infant faces the camera: its left eye and ear are on the image's right.
+            assert!(kp.points[1].x > kp.points[2].x && kp.points[3].x > kp.points[4].x);
+        }
+    }
+
+    #[test]
+    fn the_face_turns_with_the_head() {
+        for seed in 0..20 {
+            let body = Body::new(seed);
+            let (_, axes) = body.head_frame();
+            let point = |k: usize| {
+                body.skeleton
+                    .points
+                    .iter()
+                    .find(|(i, _)| *i == k)
+                    .unwrap()
+                    .1
+            };
+            let eyes = sub(point(1), point(2));
+            // Right eye to left eye runs along the head's x axis, whatever the tilt.
+            assert!(
+                dot(normalize_or(eyes, [0.0; 3]), axes[0]) > 0.999,
+                "seed {seed}"
+            );
+            let ears = sub(point(3), point(4));
+            assert!(
+                dot(normalize_or(ears, [0.0; 3]), axes[0]) > 0.999,
+                "seed {seed}"
+            );
+        }
+    }
+
+    #[test]
+    fn skin_tones_span_light_to_dark_and_vary_continuously() {
+        let luma =
+            |c: [u8; 3]| 0.3 * f32::from(c[0]) + 0.59 * f32::from(c[1]) + 0.11 * f32::from(c[2]);
+        let tones: Vec<[u8; 3]> = (0..300).map(|s| Body::new(s).colours.skin).collect();
+        let lumas: Vec<f32> = tones.iter().map(|&c| luma(c)).collect();
+        let (lo, hi) = lumas
+            .iter()
+            .fold((f32::MAX, f32::MIN), |(lo, hi), &l| (lo.min(l), hi.max(l)));
+        assert!(lo < 80.0 && hi > 200.0, "skin luma {lo}..{hi}");
+        let mut distinct = tones.clone();
+        distinct.sort();
+        distinct.dedup();
+        assert!(distinct.len() > 250, "{} distinct tones", distinct.len());
+        // Every sixth of the range is drawn (types I–VI, not a few fixed tones).
+        for band in 0..6 {
+            let (a, b) = (70.0 + 25.0 * band as f32, 95.0 + 25.0 * band as f32);
+            assert!(
+                lumas.iter().any(|&l| (a..b).contains(&l)),
+                "none in {a}..{b}"
+            );
+        }
+    }
+}

@@ -650,3 +650,37 @@ fn png_writers_produce_decodable_files() {
     assert!(write_grid_png(&dir.join("bad.png"), &levels, 6, 5).is_err());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_camera_settings_give_a_d435_view_and_a_small_per_seed_jitter() {
+    use super::CameraSettings;
+    let settings = CameraSettings::default();
+    let nominal = settings.nominal();
+    assert_eq!((nominal.width, nominal.height), (360, 640));
+    // 42° across 360 px and 69° along 640 px: about the same focal length both ways.
+    assert!((nominal.fx - 468.9).abs() < 0.5 && (nominal.fy - 465.6).abs() < 0.5);
+    let centre = |c: &tuck_api::Camera| [0, 1, 2].map(|k| c.world_from_camera[k][3]);
+    let mut differ = 0;
+    for seed in 0..50 {
+        let camera = settings.for_seed(seed);
+        let (c, n) = (centre(&camera), centre(&nominal));
+        for k in 0..3 {
+            assert!(
+                (c[k] - n[k]).abs() <= settings.jitter_m + 1e-9,
+                "seed {seed}"
+            );
+        }
+        // The optical axis stays within the jitter of straight down.
+        let down = -camera.world_from_camera[2][2];
+        assert!(
+            down > (2.0 * settings.jitter_deg).to_radians().cos(),
+            "seed {seed}"
+        );
+        differ += usize::from(camera != nominal);
+        assert_eq!(camera, settings.for_seed(seed));
+    }
+    assert_eq!(differ, 50);
+    // The mattress straight below the nominal camera is in the middle of its image.
+    let [u, v, z] = project(&nominal, [0.03, -0.15, 0.0]).unwrap();
+    assert!((u - 180.0).abs() < 1e-3 && (v - 320.0).abs() < 1e-3 && (z - 1.3).abs() < 1e-6);
+}
