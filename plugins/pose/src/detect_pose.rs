@@ -77,7 +77,7 @@ impl NodeType for DetectPose {
             "pose.blazepose: landmarks less visible than this are reported missing (score 0)",
         )
         .range(0.0, 1.0)
-        // pose.sim's error model; the defaults are to be calibrated against pose.blazepose (sim::SimErrors).
+        // pose.sim's error model, its defaults calibrated against pose.blazepose (sim::SimErrors).
         .param(
             "noise_px",
             sim::DEFAULT_NOISE_PX,

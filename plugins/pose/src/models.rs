@@ -88,10 +88,16 @@ impl PoseModel for SimPose {
                     .into(),
             ));
         };
+        // The scene's own keypoints join the seed: each episode's first frame gets its own draw (with the
+        // seed alone every episode's first detection would err the same way), still reproducible.
+        let scene = truth.points.iter().fold(0u64, |h, k| {
+            (h ^ u64::from(k.x.to_bits()) ^ (u64::from(k.y.to_bits()) << 32))
+                .wrapping_mul(0x0100_0000_01B3)
+        });
         Ok(Some(sim::perturb_with(
             truth,
             &self.errors,
-            self.seed.wrapping_add(self.detections),
+            self.seed.wrapping_add(self.detections) ^ scene,
         )))
     }
 }

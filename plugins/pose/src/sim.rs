@@ -16,9 +16,8 @@ use tuck_api::{Keypoint, Keypoints, WHOLEBODY_KEYPOINTS};
 /// Truth scores at or above this are joints the camera sees; the simulator gives 1.0 (seen) or 0.2 (hidden).
 pub const VISIBLE_SCORE: f32 = 0.5;
 
-/// pose.sim's error model. The defaults ([`DEFAULT_NOISE_PX`] …) are plausible placeholders, not yet
-/// measured: they are to be calibrated against pose.blazepose's errors on the same renders (`tuck
-/// perceive`'s `pose_error_px` and `lr_swaps`; the measurement goes in docs/experiments/).
+/// pose.sim's error model. The defaults ([`DEFAULT_NOISE_PX`] …) are calibrated against pose.blazepose's
+/// errors on the same renders (`tuck perceive`'s `pose_error_px` and `lr_swaps`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SimErrors {
     /// Standard deviation, pixels per axis, of a visible joint's error.
@@ -41,12 +40,16 @@ impl SimErrors {
     };
 }
 
-/// The defaults, as DetectPose declares them. To be calibrated (issue 26 item 4): placeholders of a
-/// plausible detector until pose.blazepose's errors are measured (docs/experiments/).
-pub const DEFAULT_NOISE_PX: f64 = 3.0;
-pub const DEFAULT_HIDDEN_NOISE_PX: f64 = 25.0;
-pub const DEFAULT_DROPOUT: f64 = 0.05;
-pub const DEFAULT_SWAP_RATE: f64 = 0.0;
+/// The defaults, as DetectPose declares them: pose.blazepose's errors on the simulator's renders, measured
+/// on tuning seeds 0–15 of all nine scenarios (docs/experiments/2026-12-22-pose-sim-calibration.md). A
+/// visible joint's median error is 7.5 px and a hidden one's 37.7 px, so σ = median / 1.177 (the median of
+/// a 2-D Gaussian's distance); BlazePose's tail is heavier than a Gaussian's (p95 46 px and 112 px against
+/// 16 and 78 here). It misses no body point but the two small toes its 33 landmarks lack (dropout 0), and
+/// swapped left and right in 1 of 288 first frames on seeds 0–31.
+pub const DEFAULT_NOISE_PX: f64 = 6.4;
+pub const DEFAULT_HIDDEN_NOISE_PX: f64 = 32.0;
+pub const DEFAULT_DROPOUT: f64 = 0.0;
+pub const DEFAULT_SWAP_RATE: f64 = 0.003;
 
 impl Default for SimErrors {
     fn default() -> Self {
