@@ -59,8 +59,10 @@ fn an_observation_after_a_manipulation_shows_the_settled_world() {
     let t = twin("post", 5.0);
     let mut b = backend(&t, "post", &[]);
     let before = b.observe().unwrap();
-    assert_eq!(before.rgb.data.len(), 640 * 480 * 3);
-    assert_eq!(before.depth.data.len(), 640 * 480);
+    let pixels = (before.rgb.width * before.rgb.height) as usize;
+    assert!(pixels > 0);
+    assert_eq!(before.rgb.data.len(), pixels * 3);
+    assert_eq!(before.depth.data.len(), pixels);
     b.start(&pull()).unwrap();
     assert!(
         b.start(&pull()).is_err(),

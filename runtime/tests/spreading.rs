@@ -51,9 +51,15 @@ fn spreading_stops_once_the_cover_score_seen_reaches_stop_at() {
         "{events}"
     );
     assert!(!events.contains(r#""key":"plan""#), "no plan once done");
+    let seen: f64 = events
+        .split(r#""message":"seen "#)
+        .nth(1)
+        .and_then(|rest| rest.split('"').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no score seen logged: {events}"));
     assert!(
-        events.contains(r#""key":"seen","t""#) && events.contains(r#""message":"seen 4"#),
-        "the score seen (about 48) is written: {events}"
+        events.contains(r#""key":"seen","t""#) && (35.0..65.0).contains(&seen),
+        "the score seen (about 50) is written: {seen} in {events}"
     );
 
     let (r, events) = plan_once("not_reached", 100.0);

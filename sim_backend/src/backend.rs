@@ -113,13 +113,53 @@ fn pull_over_face(world: &mut World, past_head_m: f32) -> Result<(), BackendErro
     Ok(())
 }
 
+const CAMERA_SETTINGS: &str = "camera_width_px=N, camera_height_px=N, camera_hfov_deg=D, camera_vfov_deg=D, camera_x_m=X, camera_y_m=Y, camera_z_m=Z, camera_jitter_m=M, camera_jitter_deg=D";
+
+/// Applies one `camera_*` setting; `None` when `key` is not one.
+fn camera_setting(
+    c: &mut crate::render::CameraSettings,
+    key: &str,
+    value: &str,
+) -> Result<Option<()>, BackendError> {
+    let number = |lo: f64, hi: f64| {
+        value
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite() && (lo..=hi).contains(v))
+            .ok_or_else(|| {
+                BackendError::Rejected(format!("sim setting {key}={value}: a number in {lo}..={hi}"))
+            })
+    };
+    match key {
+        "camera_width_px" => c.width = number(16.0, 4096.0)? as u32,
+        "camera_height_px" => c.height = number(16.0, 4096.0)? as u32,
+        "camera_hfov_deg" => c.hfov_deg = number(10.0, 150.0)?,
+        "camera_vfov_deg" => c.vfov_deg = number(10.0, 150.0)?,
+        "camera_x_m" => c.position[0] = number(-1.0, 1.0)?,
+        "camera_y_m" => c.position[1] = number(-1.0, 1.0)?,
+        "camera_z_m" => c.position[2] = number(0.3, 3.0)?,
+        "camera_jitter_m" => c.jitter_m = number(0.0, 0.2)?,
+        "camera_jitter_deg" => c.jitter_deg = number(0.0, 10.0)?,
+        _ => return Ok(None),
+    }
+    Ok(Some(()))
+}
+
 impl SimBackend {
     pub fn new(options: &BackendOptions) -> Result<SimBackend, BackendError> {
         let name = options.scenario.as_deref().unwrap_or("none");
         let s = scenario::load(name).map_err(BackendError::Rejected)?;
         let mut world = World::from_scenario(&s, options.seed, ClothParams::default())
             .map_err(BackendError::Rejected)?;
+        // The camera as mounted on this robot: intrinsics and pose are settings (default: a D435 colour
+        // camera, see `CameraSettings`).
+        let mut camera = crate::render::CameraSettings::default();
+        let mut camera_set = false;
         for (key, value) in &options.settings {
+            if let Some(()) = camera_setting(&mut camera, key, value)? {
+                camera_set = true;
+                continue;
+            }
             match (key.as_str(), value.as_str()) {
                 // The spreading experiments start with every interference already resolved: the limbs
                 // stop holding the quilt, which then settles as it lies.
@@ -134,10 +174,13 @@ impl SimBackend {
                 }
                 _ => {
                     return Err(BackendError::Rejected(format!(
-                        "unknown sim setting {key}={value}; known: interferences=resolved|as_set_up, quilt=over_face[:METRES]"
+                        "unknown sim setting {key}={value}; known: interferences=resolved|as_set_up, quilt=over_face[:METRES], {CAMERA_SETTINGS}"
                     )))
                 }
             }
+        }
+        if camera_set {
+            world.camera = camera.for_seed(options.seed);
         }
         Ok(SimBackend {
             score_history: vec![f64::from(world.coverage().score)],

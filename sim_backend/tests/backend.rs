@@ -26,15 +26,19 @@ fn finish(b: &mut SimBackend) -> Motion {
 fn observations_carry_images_camera_workspace_and_ground_truth() {
     let mut b = backend("right_foot_left_arm", 3);
     let obs = b.observe().unwrap();
-    assert_eq!((obs.rgb.width, obs.rgb.height), (640, 480));
-    assert_eq!(obs.depth.data.len(), 640 * 480);
+    let camera = tuck_sim::render::CameraSettings::default();
+    assert_eq!((obs.rgb.width, obs.rgb.height), (camera.width, camera.height));
+    assert_eq!(
+        obs.depth.data.len(),
+        (camera.width * camera.height) as usize
+    );
     let (lo, hi) = obs
         .depth
         .data
         .iter()
         .fold((f32::MAX, f32::MIN), |(lo, hi), d| (lo.min(*d), hi.max(*d)));
     assert!(
-        lo > 0.9 && hi <= 1.15 + 1e-4,
+        lo > 0.9 && hi <= camera.position[2] as f32 + 0.05,
         "the camera sees the bed everywhere: depth {lo}..{hi}"
     );
     for key in [
@@ -251,4 +255,40 @@ fn non_finite_far_off_and_crawling_manipulations_are_refused_naming_the_field() 
     })
     .unwrap();
     assert_eq!(finish(&mut b), Motion::Done);
+}
+
+/// The camera's intrinsics and pose are backend settings: a lower, smaller camera gives frames of its size
+/// with the mattress nearer; a bad value names the setting.
+#[test]
+fn the_camera_is_a_setting() {
+    let settings = [
+        ("camera_width_px", "320"),
+        ("camera_height_px", "240"),
+        ("camera_hfov_deg", "87"),
+        ("camera_vfov_deg", "58"),
+        ("camera_z_m", "1.0"),
+        ("camera_jitter_m", "0"),
+        ("camera_jitter_deg", "0"),
+    ];
+    let mut b = SimBackend::new(&BackendOptions {
+        scenario: Some("none".into()),
+        seed: 1,
+        settings: settings
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect(),
+    })
+    .unwrap();
+    let obs = b.observe().unwrap();
+    assert_eq!((obs.rgb.width, obs.rgb.height), (320, 240));
+    let far = obs.depth.data.iter().fold(0.0f32, |m, d| m.max(*d));
+    assert!((0.99..1.01).contains(&far), "mattress at {far} m");
+    let err = SimBackend::new(&BackendOptions {
+        scenario: Some("none".into()),
+        seed: 1,
+        settings: [("camera_z_m".to_string(), "9".to_string())].into(),
+    })
+    .err()
+    .unwrap();
+    assert!(err.to_string().contains("camera_z_m=9"), "{err}");
 }

@@ -133,7 +133,7 @@ pub struct CameraSettings {
 
 impl Default for CameraSettings {
     /// An Intel RealSense D435's colour camera (69° × 42° at 1920 × 1080) at 640 × 360, mounted with its
-    /// long side along the crib (so the image is 360 wide, 640 tall) 1.2 m above the mattress, over the
+    /// long side along the crib (so the image is 360 wide, 640 tall) 1.3 m above the mattress, over the
     /// middle of where the quilt can lie: at 1 m its 42° would not take in the whole quilt (0.7 m, turned
     /// and kicked toward the feet) across the crib.
     fn default() -> Self {
