@@ -127,7 +127,9 @@ fn camera_setting(
             .ok()
             .filter(|v| v.is_finite() && (lo..=hi).contains(v))
             .ok_or_else(|| {
-                BackendError::Rejected(format!("sim setting {key}={value}: a number in {lo}..={hi}"))
+                BackendError::Rejected(format!(
+                    "sim setting {key}={value}: a number in {lo}..={hi}"
+                ))
             })
     };
     match key {

@@ -27,7 +27,10 @@ fn observations_carry_images_camera_workspace_and_ground_truth() {
     let mut b = backend("right_foot_left_arm", 3);
     let obs = b.observe().unwrap();
     let camera = tuck_sim::render::CameraSettings::default();
-    assert_eq!((obs.rgb.width, obs.rgb.height), (camera.width, camera.height));
+    assert_eq!(
+        (obs.rgb.width, obs.rgb.height),
+        (camera.width, camera.height)
+    );
     assert_eq!(
         obs.depth.data.len(),
         (camera.width * camera.height) as usize

@@ -57,6 +57,47 @@ pub fn recover_with_planner(
     run(&tree, scenario, seed, &[], &logs.join(planner))
 }
 
+/// [`recover_from`] with the committed perception's pose model swapped for pose.sim at its calibrated
+/// defaults (the simulator's skeleton with BlazePose-like errors; a face under the quilt still gets guessed
+/// keypoints, as from a detector that finds a person by its body): `trees/resolve.ron`'s perceive subtree
+/// edited to wire the ground truth to DetectPose, written under `logs` with `recover.ron` including it.
+pub fn recover_from_with_pose_sim(
+    scenario: &str,
+    seed: u64,
+    setting: (&str, &str),
+    logs: &std::path::Path,
+) -> Option<serde_json::Value> {
+    let trees = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../trees");
+    let resolve = std::fs::read_to_string(trees.join("resolve.ron")).ok()?;
+    let edits = [
+        (
+            r#"Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{workspace}")"#,
+            r#"Observe(rgb: "{rgb}", depth: "{depth}", camera: "{camera}", workspace: "{workspace}", truth: "{truth}")"#,
+        ),
+        (
+            r#"DetectPose(model: "pose.blazepose", rgb: "{rgb}", keypoints: "{kp}")"#,
+            r#"DetectPose(model: "pose.sim", rgb: "{rgb}", truth: "{truth}", keypoints: "{kp}")"#,
+        ),
+    ];
+    let mut edited = resolve;
+    for (from, to) in edits {
+        assert!(edited.contains(from), "resolve.ron has no {from}");
+        edited = edited.replace(from, to);
+    }
+    std::fs::create_dir_all(logs).ok()?;
+    let resolve_path = logs.join("resolve-pose-sim.ron");
+    std::fs::write(&resolve_path, edited).ok()?;
+    let recover = std::fs::read_to_string(trees.join("recover.ron"))
+        .ok()?
+        .replace(
+            r#"include: ["resolve.ron"]"#,
+            &format!(r#"include: [{:?}]"#, resolve_path),
+        );
+    let tree = logs.join("recover-pose-sim.ron");
+    std::fs::write(&tree, recover).ok()?;
+    run(&tree, scenario, seed, &[setting], logs)
+}
+
 fn run(
     tree: &std::path::Path,
     scenario: &str,

@@ -3,6 +3,7 @@
 //! quilt just outside the grasp keep-out below the face and pulls it toward the feet). No model can promise
 //! a quilt never slides up; the tree looks after every action and undoes it.
 
+use crate::face_skin;
 use crate::geometry::pixel_to_world;
 use crate::primitives::feet_direction;
 use crate::primitives::{world_move, Scene};
@@ -10,7 +11,7 @@ use crate::safety::{depth_at, FaceRegion, FACE_KEYPOINTS};
 use nalgebra::Vector2;
 use tuck_api::{
     Camera, Context, DepthImage, Keypoints, Manifest, Mask, Node, NodeError, NodeResult, NodeType,
-    Params, Plan, Status, Ty, Value,
+    Params, Plan, RgbImage, Status, Ty, Value,
 };
 
 /// Success when the face is covered or about to be.
@@ -18,6 +19,7 @@ pub struct FaceCovered {
     min_score: f32,
     head_scale: f64,
     chin_scale: f64,
+    not_skin_max: f64,
 }
 
 impl NodeType for FaceCovered {
@@ -50,12 +52,24 @@ impl NodeType for FaceCovered {
         .range(0.5, 3.0)
         .param("min_score", 0.3, "a face keypoint scored lower is hidden")
         .range(0.0, 1.0)
+        .optional_input(
+            "rgb",
+            Ty::Rgb,
+            "the camera image (this observation): with it, the chin's side of the face showing too little skin counts as covered, whatever the quilt mask says",
+        )
+        .param(
+            "not_skin_max",
+            0.3,
+            "with `rgb`: the face is covered when more than this share of the chin's side of the zone is not the cheeks' skin colour",
+        )
+        .range(0.05, 1.0)
     }
     fn create(p: &Params) -> Result<Self, NodeError> {
         Ok(FaceCovered {
             min_score: p.get::<f64>("min_score")? as f32,
             head_scale: p.get("head_scale")?,
             chin_scale: p.get("chin_scale")?,
+            not_skin_max: p.get("not_skin_max")?,
         })
     }
 }
@@ -103,6 +117,43 @@ impl Node for FaceCovered {
                 "face covered: the quilt is on the head"
             });
             return Ok(Status::Success);
+        }
+        if let (Some(rgb), Some(nose)) = (
+            ctx.optional_input::<RgbImage>("rgb")?,
+            kp.seen(0, self.min_score),
+        ) {
+            let ears: Vec<[f64; 2]> = [3, 4]
+                .iter()
+                .filter_map(|&k| kp.seen(k, self.min_score))
+                .collect();
+            let reach = seen
+                .iter()
+                .map(|q| (q[0] - nose[0]).hypot(q[1] - nose[1]))
+                .fold(0.0, f64::max)
+                .max(6.0);
+            let feet = chin_direction(&kp, nose).unwrap_or([0.0, 1.0]);
+            let across = [-feet[1], feet[0]];
+            let share =
+                face_skin::cheek_colour(&rgb, nose, &ears, across, reach).and_then(|skin| {
+                    face_skin::not_skin_share(&rgb, nose, feet, reach * self.chin_scale, skin)
+                });
+            match share {
+                None => {
+                    ctx.log("face covered: no skin seen on the cheeks");
+                    return Ok(Status::Success);
+                }
+                Some(s) if s > self.not_skin_max => {
+                    ctx.log(&format!(
+                        "face covered: {:.0}% of the chin's side is not skin",
+                        100.0 * s
+                    ));
+                    return Ok(Status::Success);
+                }
+                Some(s) => ctx.log(&format!(
+                    "face clear: {:.0}% of the chin's side is not skin",
+                    100.0 * s
+                )),
+            }
         }
         Ok(Status::Failure)
     }
@@ -364,6 +415,7 @@ mod tests {
             min_score: 0.3,
             head_scale: 1.3,
             chin_scale: 1.3,
+            not_skin_max: 0.5,
         };
         let mut values = BTreeMap::from([("keypoints".to_string(), Value::Keypoints(kp))]);
         if let Some(quilt) = quilt {
@@ -382,6 +434,7 @@ mod tests {
             min_score: 0.3,
             head_scale: 1.3,
             chin_scale: 1.3,
+            not_skin_max: 0.5,
         };
         let mut ctx = Ctx {
             values: BTreeMap::from([("quilt_mask".to_string(), Value::Mask(quilt_below(0)))]),
@@ -404,6 +457,7 @@ mod tests {
                 min_score: 0.3,
                 head_scale: 1.3,
                 chin_scale,
+                not_skin_max: 0.5,
             };
             let mut ctx = Ctx {
                 values: BTreeMap::from([

@@ -3,6 +3,7 @@
 
 mod execute;
 mod face;
+mod face_skin;
 pub mod geometry;
 mod observe;
 mod plan_resolution;
