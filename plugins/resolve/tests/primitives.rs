@@ -233,8 +233,9 @@ fn a_foot_on_the_quilt_is_freed_by_the_pull_with_the_least_quilt_behind_it() {
 
 #[test]
 fn a_limb_first_seen_after_a_resolution_gets_max_tries_new() {
-    // resolve.ron with `max_tries_new: 1`: the right leg, flagged only once the quilt was pulled next to
-    // it, gets one resolution instead of two.
+    // resolve.ron with `max_tries_new: 1`: left_foot seed 15, the right leg, flagged only once the left
+    // leg's pull moved the quilt next to it, gets one resolution instead of two (6 manipulations without
+    // the setting).
     let edit = (
         "head_penalty_m: 0.5,",
         "head_penalty_m: 0.5, max_tries_new: 1,",
@@ -243,12 +244,12 @@ fn a_limb_first_seen_after_a_resolution_gets_max_tries_new() {
         "ablations/resolve_pose_oracle.ron",
         edit,
         "left_foot",
-        3,
-        "resolve-new1-left_foot-3",
+        15,
+        "resolve-new1-left_foot-15",
     );
     assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
-    let events = last_run_events("resolve-new1-left_foot-3");
+    let events = last_run_events("resolve-new1-left_foot-15");
     assert_eq!(
         events.matches(r#""message":"resolving RightLeg""#).count(),
         1,
@@ -278,12 +279,11 @@ fn both_feet_on_the_quilt_get_one_pull_that_clears_both() {
 fn the_leg_is_freed_before_the_arm_so_the_arms_drag_cannot_hide_it() {
     // right_foot_left_arm × 16 seeds, measured before freed limbs came down onto the mattress: legs
     // first frees 13, arms first 7 (the arm's drag toward the feet folds the quilt over the right leg,
-    // which then goes unseen). This seed: the leg's pull, then the arm's drag, free both. (Seed 1 until
-    // the cloth's self-contact friction held a layer over a pinned vertex: there the right leg's pull is
-    // followed, legs first, by one for a false alarm on the left leg, after which the left arm, still on
-    // the quilt, goes unseen and the loop ends.)
-    let r = assert_freed("right_foot_left_arm", 3, &["left_arm", "right_leg"], 4);
-    let events = last_run_events("resolve-right_foot_left_arm-3");
+    // which then goes unseen). This seed: the leg's pull, then the arm's drag, free both. (Seed 3 until
+    // the infant's new look and camera: there the left arm goes unseen after the leg's pull and the loop
+    // ends with it on the quilt.)
+    let r = assert_freed("right_foot_left_arm", 13, &["left_arm", "right_leg"], 4);
+    let events = last_run_events("resolve-right_foot_left_arm-13");
     let leg = events
         .find("resolving RightLeg")
         .expect("the leg is resolved");
@@ -293,12 +293,13 @@ fn the_leg_is_freed_before_the_arm_so_the_arms_drag_cannot_hide_it() {
 
 #[test]
 fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
-    // both_feet seed 2: one pull for both legs, one more for the left leg, which is still seen (held by a
-    // fold); with max_tries 2 the loop stops there instead of spending its budget of 6 on it.
-    let r = resolve("both_feet", 2);
+    // both_feet seed 12: one pull for both legs, one more for the left leg, which is still seen on the
+    // quilt (and lies on it); with max_tries 2 the loop stops there instead of spending its budget of 6
+    // on it.
+    let r = resolve("both_feet", 12);
     assert_eq!(r["status"], serde_json::json!("success"), "{r}");
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
-    let events = last_run_events("resolve-both_feet-2");
+    let events = last_run_events("resolve-both_feet-12");
     let given_up = events
         .lines()
         .rfind(|l| l.contains(r#""key":"given_up""#))
