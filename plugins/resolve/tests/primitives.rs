@@ -309,13 +309,14 @@ fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
 
 #[test]
 fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation() {
-    // both_feet seed 0: resolve.ron's 15 cm, two-grasp pull leaves the left leg on the quilt; lifted 40 cm
-    // with one grasp, the quilt comes out from under both legs (8 interference scenarios × 16 seeds:
-    // 105 of 128 freed at 0.91 manipulations per limb, against 88 at 1.90). Without `keep_seen`: the first
-    // recognition also takes the left arm for an interference, and `keep_seen` would drag it too.
-    let r = high_lift_without_keep_seen("both_feet", 0);
+    // both_feet seed 5: resolve.ron's 15 cm, two-grasp pull takes 6 manipulations here; lifted 40 cm with
+    // one grasp, the quilt comes out from under both legs (8 interference scenarios × 16 seeds: 105 of
+    // 128 freed at 0.91 manipulations per limb, against 88 at 1.90). Without `keep_seen`: the first
+    // recognition also takes the left arm (on no quilt) for an interference, and with `keep_seen` the
+    // right leg, hidden after the lift, gets one more pull.
+    let r = high_lift_without_keep_seen("both_feet", 5);
     assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("high-lift-unseen-both_feet-0");
+    let events = last_run_events("high-lift-unseen-both_feet-5");
     assert!(events.contains(r#""lift_m":0.4"#), "the legs' lift");
 }
 
@@ -360,9 +361,9 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
 
 #[test]
 fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
-    // both_feet seed 8 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
+    // both_feet seed 9 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
     // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both (the heap it
-    // leaves hides the left leg, which `retry_hidden` would pull again: off here, as when the lift was
+    // leaves hides both legs, which `retry_hidden` would pull again: off here, as when the lift was
     // measured). Without it, the legs' pull leaves the left leg on the quilt, and two more pulls free it.
     let edit = (
         "retry_hidden: true,",
@@ -372,11 +373,11 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
         "ablations/resolve_high_lift_pose_oracle.ron",
         edit,
         "both_feet",
-        8,
-        "high-lift-between-both_feet-8",
+        9,
+        "high-lift-between-both_feet-9",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("high-lift-between-both_feet-8");
+    let events = last_run_events("high-lift-between-both_feet-9");
     assert!(
         events.contains(r#""lift_m":0.25"#),
         "the lift between the thighs"
@@ -528,11 +529,11 @@ fn a_forearm_coming_out_from_under_the_quilts_edge_onto_it_is_dragged() {
 
 #[test]
 fn an_arm_along_the_quilts_top_edge_with_its_wrist_at_the_cloth_is_dragged() {
-    // right_arm seed 22: the arm lies along the quilt's top edge, outside the quilt's hull (0.10, under
-    // the 0.15 gate) though it stands 4.6 cm above the cloth beside it; its wrist is 9.4 px from the
-    // quilt. `hand_at_edge_px: 10` lets it past the hull gate.
+    // right_arm seed 56: the arm lies at the quilt's top edge, outside the quilt's hull (0.06, under the
+    // 0.15 gate) though it stands 3.7 cm above the cloth beside it; its wrist is 8.7 px from the quilt.
+    // `hand_at_edge_px: 10` lets it past the hull gate.
     let off = ("hand_at_edge_px: 10.0,", "hand_at_edge_px: 0.0,");
-    one_drag_frees_only_with_the_cue("right_arm", 22, "right_arm", off);
+    one_drag_frees_only_with_the_cue("right_arm", 56, "right_arm", off);
 }
 
 #[test]
