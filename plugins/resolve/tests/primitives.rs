@@ -322,23 +322,22 @@ fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation()
 
 #[test]
 fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
-    // both_feet seed 23: the legs' pull folds the quilt back over the left leg, still on it; no keypoint
-    // of that leg is seen, so the recognition lists nothing. With `retry_hidden` the leg is pulled again
-    // from its last sighting and freed; without, the loop ends with it on the quilt (8 interference
-    // scenarios × 32 seeds: 220 of 255 freed against 215). (Seed 17 until the cloth's self-contact
-    // friction held a layer over a pinned vertex: its pull no longer hides the leg.)
+    // both_feet seed 6: the legs' pull leaves the left leg hidden under the quilt, still on it, so the
+    // recognition lists nothing. With `retry_hidden` the leg is pulled again from its last sighting and
+    // freed; without, the loop ends with it on the quilt (8 interference scenarios × 32 seeds: 220 of 255
+    // freed against 215). (Seed 23 until the infant's new look and camera.)
     // The edge retry off, as when the retry was measured (on this seed it only adds a third pull, for the
-    // quilt's edge at a foot). Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
+    // quilt's edge at the left leg). Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
     let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
     let r = run_edits(
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[edge_off]),
         "both_feet",
-        23,
-        "high-lift-no-edge-both_feet-23",
+        6,
+        "high-lift-no-edge-both_feet-6",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("high-lift-no-edge-both_feet-23");
+    let events = last_run_events("high-lift-no-edge-both_feet-6");
     assert!(
         events.contains("hidden after its resolution: LeftLeg"),
         "the hidden leg was resolved again"
@@ -348,8 +347,8 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[edit]),
         "both_feet",
-        23,
-        "high-lift-no-recheck-both_feet-23",
+        6,
+        "high-lift-no-recheck-both_feet-6",
     );
     assert_eq!(
         r["interferences_final"],
@@ -443,19 +442,20 @@ fn both_arms_seen_get_one_drag_each_in_one_plan() {
 
 #[test]
 fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
-    // all_limbs seed 3: all four limbs are seen; the legs' one long pull frees the right arm too but
+    // all_limbs seed 12: all four limbs are seen; the legs' one long pull frees the right arm too but
     // moves the quilt so that the left hand, still on it, is no longer seen. Without `keep_seen` the loop
     // ends there with the arm on the quilt (1 manipulation); with it the arm gets its drag from its last
-    // sighting (then the edge retry pulls the left leg once more: 3 in all). (Seed 12 until the cloth's self-contact
-    // friction held a layer over a pinned vertex: no drag there comes from a kept sighting.)
-    let r = high_lift_before_ahead("all_limbs", 3);
+    // sighting (then the edge retry pulls the left leg once more: 3 in all). (Seed 3 until the infant's
+    // new look and camera: there the hidden left leg is pulled again instead, and no drag comes from a
+    // kept sighting.)
+    let r = high_lift_before_ahead("all_limbs", 12);
     assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 3);
-    let events = last_run_events("high-lift-before-ahead-all_limbs-3");
+    let events = last_run_events("high-lift-before-ahead-all_limbs-12");
     assert!(
         events.contains("out of view, not yet resolved: LeftArm"),
         "the arm was resolved from its last sighting"
     );
-    let r = high_lift_without_keep_seen("all_limbs", 3);
+    let r = high_lift_without_keep_seen("all_limbs", 12);
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_arm"]),
@@ -695,15 +695,14 @@ fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_put
 
 #[test]
 fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under_it() {
-    // both_feet seed 128: after the legs' pull the right leg is still seen on the quilt and is pulled
-    // again. With `legs_union` the left leg's pixels join that pull's (it was seen on the quilt), and the
-    // way chosen drags no quilt toward either leg: freed in 2. Planned for the right leg alone, the pull
+    // both_feet seed 5: after the legs' pull the right leg is hidden and is pulled again (`retry_hidden`).
+    // With `legs_union` the left leg's pixels join that pull's (it was seen on the quilt), and the way
+    // chosen drags no quilt toward either leg: freed in 2. Planned for the right leg alone, the pull
     // leaves the quilt under the right leg, unseen there, and the loop ends with it on the quilt. (Seed
-    // 508 until the cloth's self-contact friction held a layer over a pinned vertex: its retry no longer
-    // takes the union there.)
-    let r = high_lift_before_ahead("both_feet", 128);
+    // 128 until the infant's new look and camera: there it is the left leg that is pulled again.)
+    let r = high_lift_before_ahead("both_feet", 5);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("high-lift-before-ahead-both_feet-128");
+    let events = last_run_events("high-lift-before-ahead-both_feet-5");
     assert!(
         events.contains("the pull also clears LeftLeg, seen on the quilt before"),
         "the union"
@@ -712,8 +711,8 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "both_feet",
-        128,
-        "high-lift-no-union-both_feet-128",
+        5,
+        "high-lift-no-union-both_feet-5",
     );
     assert_eq!(
         r["interferences_final"],
