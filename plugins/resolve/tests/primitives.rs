@@ -575,18 +575,18 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
 
 #[test]
 fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_retry() {
-    // both_feet seed 9: the legs' pull frees the right leg; after two more pulls the left leg, no longer
-    // seen on the quilt, has the quilt's edge under its shin, away from its foot, and the loop ends after
-    // those three pulls. The shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line; off in
-    // the committed tree, which it did not improve on fresh seeds) pulls it again: freed in 6 (two pulls
-    // for the left leg, then one for the right leg, which the last hid). (Seed 13 until the cloth's
-    // self-contact friction held a layer over a pinned vertex: its pulls now free both without the retry.)
+    // both_feet seed 100: the legs' pull hides the left leg, which is pulled again (`retry_hidden`) and
+    // once more for the quilt's edge at it; then, no longer seen on the quilt, it has
+    // the quilt's edge under its shin, away from its foot, and the loop ends after those three pulls. The
+    // shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line; off in the committed tree,
+    // which it did not improve on fresh seeds) pulls it again: seen on the quilt after that pull, it is
+    // pulled once more and freed in 5. (Seed 9 until the infant's new look and camera.)
     let r = run_edits(
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
-        9,
-        "high-lift-before-union-both_feet-9",
+        100,
+        "high-lift-before-union-both_feet-100",
     );
     assert_eq!(
         r["interferences_final"],
@@ -607,11 +607,11 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
             ),
         ]),
         "both_feet",
-        9,
-        "high-lift-shin-retry-both_feet-9",
+        100,
+        "high-lift-shin-retry-both_feet-100",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 6);
-    let events = last_run_events("high-lift-shin-retry-both_feet-9");
+    let events = last_run_events("high-lift-shin-retry-both_feet-100");
     assert!(
         events.contains(
             "the quilt's edge still at its hand, foot or shin after its resolution: LeftLeg"
