@@ -723,14 +723,14 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
 
 #[test]
 fn the_legs_quilt_grasped_farther_in_front_of_them_comes_out_from_under_both() {
-    // both_feet seed 14: the legs' pull grasped 15 cm in front of them (`leg_ahead_m`) leaves the left
-    // leg hidden under the quilt, and its second pull leaves both free. Grasped 5 cm in front, as before,
-    // the left leg is still seen on the quilt after that pull, and three more leave it there (README,
-    // "The legs' grasp farther ahead"). (Seed 727 until the cloth's self-contact friction held a layer
-    // over a pinned vertex: the grasp 5 cm in front now frees both there too.)
-    let r = high_lift("both_feet", 14);
+    // both_feet seed 39: the legs' pull grasped 15 cm in front of them (`leg_ahead_m`) leaves the left
+    // leg hidden under the quilt, and the second pull, for both legs, leaves both free. Grasped 5 cm in
+    // front, as before, the legs' pull also hides the left leg, but its second pull leaves it on the
+    // quilt, unseen, and the loop ends (README, "The legs' grasp farther ahead"). (Seed 14 until the
+    // infant's new look and camera: the grasp 5 cm in front now frees both there too.)
+    let r = high_lift("both_feet", 39);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let r = high_lift_before_ahead("both_feet", 14);
+    let r = high_lift_before_ahead("both_feet", 39);
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_leg"]),
