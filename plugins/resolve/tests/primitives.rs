@@ -385,17 +385,17 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
 
 #[test]
 fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
-    // both_feet seed 3: the legs' pull frees the right leg and hides the left one, which is pulled again
-    // (`retry_hidden`) and still seen on the quilt after that pull and the next; the fourth pull frees it.
-    // With the three tries the tree had before, the loop gives it up (8 interference scenarios × seeds
-    // 0–47: 352 of 383 freed with five, against 340 with three). (Seed 8 until the cloth's self-contact
-    // friction held a layer over a pinned vertex: it now frees both legs in 3.)
+    // both_feet seed 62: the legs' pull leaves the left leg seen on the quilt; it is pulled again, then
+    // twice more for the quilt's edge still at it (the edge retry), and the fourth pull frees it. With
+    // the three tries the tree had before, the loop gives it up, still on the quilt (8 interference
+    // scenarios × seeds 0–47: 352 of 383 freed with five, against 340 with three). (Seed 3 until the
+    // infant's new look and camera.)
     let r = run_edits(
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
-        3,
-        "high-lift-before-union-both_feet-3",
+        62,
+        "high-lift-before-union-both_feet-62",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 4);
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
@@ -404,8 +404,8 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[three]),
         "both_feet",
-        3,
-        "high-lift-three-tries-both_feet-3",
+        62,
+        "high-lift-three-tries-both_feet-62",
     );
     assert_eq!(
         r["interferences_final"],
@@ -413,7 +413,7 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
         "{r}"
     );
     assert_eq!(r["actions"], serde_json::json!(3), "{r}");
-    let events = last_run_events("high-lift-three-tries-both_feet-3");
+    let events = last_run_events("high-lift-three-tries-both_feet-62");
     assert!(
         events
             .lines()
