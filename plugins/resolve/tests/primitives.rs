@@ -537,6 +537,7 @@ fn an_arm_along_the_quilts_top_edge_with_its_wrist_at_the_cloth_is_dragged() {
 }
 
 #[test]
+#[ignore = "no episode since the infant's new look and camera: both_arms seeds 0-299 searched without the face guard; on the one seed whose right arm is dragged twice (268) its first drag already frees both arms, so without the edge retries it is freed too"]
 fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
     // both_arms seed 6: only the right arm is seen; its drag frees the left arm too but leaves the right
     // hand (no hand keypoint seen: the retry looks at its guessed centre, half a forearm past the wrist)
@@ -544,7 +545,7 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
     // retries the loop ends after the first drag with the right arm on the quilt. Without the face guard,
     // as on seed 21, where this was first pinned (the guard pulls the quilt from the head first there;
     // since the cloth's self-contact friction held a layer over a pinned vertex, the left arm's first
-    // drag frees it).
+    // drag frees it). Seed 6 no longer shows it since the infant's new look and camera (see the ignore).
     let r = high_lift_without_face_guard("both_arms", 6);
     assert_result_freed(&r, &["left_arm", "right_arm"], 2);
     let events = last_run_events("high-lift-no-face-guard-both_arms-6");
@@ -621,6 +622,7 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
 }
 
 #[test]
+#[ignore = "no episode since the infant's new look and camera: both_feet seeds 0-189 searched (those whose first recognition lists the left arm, freed in 3 before the legs' grasp moved ahead: with every sighting kept, none ends with the right leg alone on the quilt); the search did not reach 300 in the time given"]
 fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
     // both_feet seed 61: the first frame also lists the left arm (a false alarm: no arm lies on the
     // quilt). The legs' pull and two more for the right leg free both legs, the arm's sighting dropped
@@ -629,6 +631,7 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
     // more pulls leave on it. (Seed 408 until the cloth's self-contact friction held a layer over a
     // pinned vertex: the kept sighting's drag now leaves both legs free there. On 408 `keep_seen_min:
     // 0.55`, off in the tree, also dropped the sighting; on this seed it does not, so it is not tested.)
+    // Seed 61 no longer shows it since the infant's new look and camera (see the ignore).
     let r = high_lift_before_ahead("both_feet", 61);
     assert_result_freed(&r, &["left_leg", "right_leg"], 3);
     let events = last_run_events("high-lift-before-ahead-both_feet-61");
@@ -656,13 +659,15 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
 }
 
 #[test]
+#[ignore = "no episode since the infant's new look and camera: all_limbs seeds 0-157 searched without legs_union; only seeds 49 and 67 have the legs' second pull (RightLeg+LeftLeg) for their second resolution, and neither drags the left arm; the search did not reach 300 in the time given"]
 fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_puts_its_hand_back() {
     // all_limbs seed 23: the legs' pull frees all four limbs (ground truth), but hides the left leg; its
     // second pull moves the quilt back under the left arm. The arm's sighting, kept, is judged again on
     // that frame and by the loop's condition too, and, after one more pull for the edge at the left foot,
     // the arm's drag frees it. That drag moves the quilt under the left leg, which one more pull frees.
     // (Seed 217 until the cloth's self-contact friction held a layer over a pinned vertex: no pull there
-    // puts the left hand back on the quilt now.)
+    // puts the left hand back on the quilt now.) Seed 23 no longer shows it since the infant's new look
+    // and camera (see the ignore).
     // Without `legs_union`, on which this episode was found (with it the legs' pulls take other ways).
     let r = run_edits(
         "ablations/resolve_high_lift_pose_oracle.ron",
@@ -739,10 +744,12 @@ fn the_legs_quilt_grasped_farther_in_front_of_them_comes_out_from_under_both() {
 }
 
 #[test]
+#[ignore = "no episode since the infant's new proportions and camera: no left_arm seed in 0-999 starts with the face covered by ground truth (FaceCovered fires on 9 of them, 615 included, on quilt at the head that the truth does not count as covering the face), nor any seed 0-100 of the eight other scenarios"]
 fn a_face_the_quilt_covers_from_the_start_is_uncovered_first() {
     // left_arm seed 615 starts with the quilt's top edge over the face. The recognition lists nothing
     // (the forearm on the quilt goes unseen), so the loop alone never acts and the face stays covered;
-    // the face guard pulls the quilt back toward the feet before anything else.
+    // the face guard pulls the quilt back toward the feet before anything else. Seed 615 no longer
+    // starts so since the infant's new proportions and camera (see the ignore).
     let r = high_lift("left_arm", 615);
     assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
     let events = last_run_events("resolve_high_lift-left_arm-615");
