@@ -622,7 +622,7 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
 }
 
 #[test]
-#[ignore = "no episode since the infant's new look and camera: both_feet seeds 0-189 searched (those whose first recognition lists the left arm, freed in 3 before the legs' grasp moved ahead: with every sighting kept, none ends with the right leg alone on the quilt); the search did not reach 300 in the time given"]
+#[ignore = "no episode since the infant's new look and camera: both_feet seeds 0-299 searched (those whose first recognition lists the left arm, freed in 3 before the legs' grasp moved ahead: with every sighting kept, none ends with the right leg alone on the quilt)"]
 fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
     // both_feet seed 61: the first frame also lists the left arm (a false alarm: no arm lies on the
     // quilt). The legs' pull and two more for the right leg free both legs, the arm's sighting dropped
@@ -659,7 +659,7 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
 }
 
 #[test]
-#[ignore = "no episode since the infant's new look and camera: all_limbs seeds 0-157 searched without legs_union; only seeds 49 and 67 have the legs' second pull (RightLeg+LeftLeg) for their second resolution, and neither drags the left arm; the search did not reach 300 in the time given"]
+#[ignore = "no episode since the infant's new look and camera: all_limbs seeds 0-289 searched without legs_union; of the five whose second resolution is the legs' second pull (RightLeg+LeftLeg: 49, 67, 173, 197, 275) only 173 drags the left arm, and there its sighting is kept before that pull, not after"]
 fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_puts_its_hand_back() {
     // all_limbs seed 23: the legs' pull frees all four limbs (ground truth), but hides the left leg; its
     // second pull moves the quilt back under the left arm. The arm's sighting, kept, is judged again on
