@@ -233,8 +233,9 @@ fn a_foot_on_the_quilt_is_freed_by_the_pull_with_the_least_quilt_behind_it() {
 
 #[test]
 fn a_limb_first_seen_after_a_resolution_gets_max_tries_new() {
-    // resolve.ron with `max_tries_new: 1`: the right leg, flagged only once the quilt was pulled next to
-    // it, gets one resolution instead of two.
+    // resolve.ron with `max_tries_new: 1`: left_foot seed 15, the right leg, flagged only once the left
+    // leg's pull moved the quilt next to it, gets one resolution instead of two (6 manipulations without
+    // the setting).
     let edit = (
         "head_penalty_m: 0.5,",
         "head_penalty_m: 0.5, max_tries_new: 1,",
@@ -243,12 +244,12 @@ fn a_limb_first_seen_after_a_resolution_gets_max_tries_new() {
         "ablations/resolve_pose_oracle.ron",
         edit,
         "left_foot",
-        3,
-        "resolve-new1-left_foot-3",
+        15,
+        "resolve-new1-left_foot-15",
     );
     assert_eq!(r["interferences_final"], serde_json::json!([]), "{r}");
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
-    let events = last_run_events("resolve-new1-left_foot-3");
+    let events = last_run_events("resolve-new1-left_foot-15");
     assert_eq!(
         events.matches(r#""message":"resolving RightLeg""#).count(),
         1,
@@ -278,12 +279,11 @@ fn both_feet_on_the_quilt_get_one_pull_that_clears_both() {
 fn the_leg_is_freed_before_the_arm_so_the_arms_drag_cannot_hide_it() {
     // right_foot_left_arm × 16 seeds, measured before freed limbs came down onto the mattress: legs
     // first frees 13, arms first 7 (the arm's drag toward the feet folds the quilt over the right leg,
-    // which then goes unseen). This seed: the leg's pull, then the arm's drag, free both. (Seed 1 until
-    // the cloth's self-contact friction held a layer over a pinned vertex: there the right leg's pull is
-    // followed, legs first, by one for a false alarm on the left leg, after which the left arm, still on
-    // the quilt, goes unseen and the loop ends.)
-    let r = assert_freed("right_foot_left_arm", 3, &["left_arm", "right_leg"], 4);
-    let events = last_run_events("resolve-right_foot_left_arm-3");
+    // which then goes unseen). This seed: the leg's pull, then the arm's drag, free both. (Seed 3 until
+    // the infant's new look and camera: there the left arm goes unseen after the leg's pull and the loop
+    // ends with it on the quilt.)
+    let r = assert_freed("right_foot_left_arm", 13, &["left_arm", "right_leg"], 4);
+    let events = last_run_events("resolve-right_foot_left_arm-13");
     let leg = events
         .find("resolving RightLeg")
         .expect("the leg is resolved");
@@ -293,12 +293,13 @@ fn the_leg_is_freed_before_the_arm_so_the_arms_drag_cannot_hide_it() {
 
 #[test]
 fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
-    // both_feet seed 2: one pull for both legs, one more for the left leg, which is still seen (held by a
-    // fold); with max_tries 2 the loop stops there instead of spending its budget of 6 on it.
-    let r = resolve("both_feet", 2);
+    // both_feet seed 12: one pull for both legs, one more for the left leg, which is still seen on the
+    // quilt (and lies on it); with max_tries 2 the loop stops there instead of spending its budget of 6
+    // on it.
+    let r = resolve("both_feet", 12);
     assert_eq!(r["status"], serde_json::json!("success"), "{r}");
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
-    let events = last_run_events("resolve-both_feet-2");
+    let events = last_run_events("resolve-both_feet-12");
     let given_up = events
         .lines()
         .rfind(|l| l.contains(r#""key":"given_up""#))
@@ -308,35 +309,35 @@ fn a_limb_still_seen_after_max_tries_is_given_up_and_the_loop_ends() {
 
 #[test]
 fn the_high_lift_tree_peels_the_quilt_from_under_both_feet_in_one_manipulation() {
-    // both_feet seed 0: resolve.ron's 15 cm, two-grasp pull leaves the left leg on the quilt; lifted 40 cm
-    // with one grasp, the quilt comes out from under both legs (8 interference scenarios × 16 seeds:
-    // 105 of 128 freed at 0.91 manipulations per limb, against 88 at 1.90). Without `keep_seen`: the first
-    // recognition also takes the left arm for an interference, and `keep_seen` would drag it too.
-    let r = high_lift_without_keep_seen("both_feet", 0);
+    // both_feet seed 5: resolve.ron's 15 cm, two-grasp pull takes 6 manipulations here; lifted 40 cm with
+    // one grasp, the quilt comes out from under both legs (8 interference scenarios × 16 seeds: 105 of
+    // 128 freed at 0.91 manipulations per limb, against 88 at 1.90). Without `keep_seen`: the first
+    // recognition also takes the left arm (on no quilt) for an interference, and with `keep_seen` the
+    // right leg, hidden after the lift, gets one more pull.
+    let r = high_lift_without_keep_seen("both_feet", 5);
     assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("high-lift-unseen-both_feet-0");
+    let events = last_run_events("high-lift-unseen-both_feet-5");
     assert!(events.contains(r#""lift_m":0.4"#), "the legs' lift");
 }
 
 #[test]
 fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
-    // both_feet seed 23: the legs' pull folds the quilt back over the left leg, still on it; no keypoint
-    // of that leg is seen, so the recognition lists nothing. With `retry_hidden` the leg is pulled again
-    // from its last sighting and freed; without, the loop ends with it on the quilt (8 interference
-    // scenarios × 32 seeds: 220 of 255 freed against 215). (Seed 17 until the cloth's self-contact
-    // friction held a layer over a pinned vertex: its pull no longer hides the leg.)
+    // both_feet seed 6: the legs' pull leaves the left leg hidden under the quilt, still on it, so the
+    // recognition lists nothing. With `retry_hidden` the leg is pulled again from its last sighting and
+    // freed; without, the loop ends with it on the quilt (8 interference scenarios × 32 seeds: 220 of 255
+    // freed against 215). (Seed 23 until the infant's new look and camera.)
     // The edge retry off, as when the retry was measured (on this seed it only adds a third pull, for the
-    // quilt's edge at a foot). Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
+    // quilt's edge at the left leg). Both the loop's `edge_px` and PlanResolution's `retry_edge_px`.
     let edge_off = ("edge_px: 10.0,", "edge_px: 0.0,");
     let r = run_edits(
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[edge_off]),
         "both_feet",
-        23,
-        "high-lift-no-edge-both_feet-23",
+        6,
+        "high-lift-no-edge-both_feet-6",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("high-lift-no-edge-both_feet-23");
+    let events = last_run_events("high-lift-no-edge-both_feet-6");
     assert!(
         events.contains("hidden after its resolution: LeftLeg"),
         "the hidden leg was resolved again"
@@ -346,8 +347,8 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[edit]),
         "both_feet",
-        23,
-        "high-lift-no-recheck-both_feet-23",
+        6,
+        "high-lift-no-recheck-both_feet-6",
     );
     assert_eq!(
         r["interferences_final"],
@@ -359,9 +360,9 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
 
 #[test]
 fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
-    // both_feet seed 8 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
+    // both_feet seed 9 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
     // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both (the heap it
-    // leaves hides the left leg, which `retry_hidden` would pull again: off here, as when the lift was
+    // leaves hides both legs, which `retry_hidden` would pull again: off here, as when the lift was
     // measured). Without it, the legs' pull leaves the left leg on the quilt, and two more pulls free it.
     let edit = (
         "retry_hidden: true,",
@@ -371,11 +372,11 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
         "ablations/resolve_high_lift_pose_oracle.ron",
         edit,
         "both_feet",
-        8,
-        "high-lift-between-both_feet-8",
+        9,
+        "high-lift-between-both_feet-9",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("high-lift-between-both_feet-8");
+    let events = last_run_events("high-lift-between-both_feet-9");
     assert!(
         events.contains(r#""lift_m":0.25"#),
         "the lift between the thighs"
@@ -384,17 +385,17 @@ fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
 
 #[test]
 fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
-    // both_feet seed 3: the legs' pull frees the right leg and hides the left one, which is pulled again
-    // (`retry_hidden`) and still seen on the quilt after that pull and the next; the fourth pull frees it.
-    // With the three tries the tree had before, the loop gives it up (8 interference scenarios × seeds
-    // 0–47: 352 of 383 freed with five, against 340 with three). (Seed 8 until the cloth's self-contact
-    // friction held a layer over a pinned vertex: it now frees both legs in 3.)
+    // both_feet seed 62: the legs' pull leaves the left leg seen on the quilt; it is pulled again, then
+    // twice more for the quilt's edge still at it (the edge retry), and the fourth pull frees it. With
+    // the three tries the tree had before, the loop gives it up, still on the quilt (8 interference
+    // scenarios × seeds 0–47: 352 of 383 freed with five, against 340 with three). (Seed 3 until the
+    // infant's new look and camera.)
     let r = run_edits(
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
-        3,
-        "high-lift-before-union-both_feet-3",
+        62,
+        "high-lift-before-union-both_feet-62",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 4);
     assert_eq!(r["actions"], serde_json::json!(4), "{r}");
@@ -403,8 +404,8 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[three]),
         "both_feet",
-        3,
-        "high-lift-three-tries-both_feet-3",
+        62,
+        "high-lift-three-tries-both_feet-62",
     );
     assert_eq!(
         r["interferences_final"],
@@ -412,7 +413,7 @@ fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
         "{r}"
     );
     assert_eq!(r["actions"], serde_json::json!(3), "{r}");
-    let events = last_run_events("high-lift-three-tries-both_feet-3");
+    let events = last_run_events("high-lift-three-tries-both_feet-62");
     assert!(
         events
             .lines()
@@ -441,19 +442,20 @@ fn both_arms_seen_get_one_drag_each_in_one_plan() {
 
 #[test]
 fn a_limb_seen_on_the_quilt_is_resolved_even_after_it_drops_out_of_view() {
-    // all_limbs seed 3: all four limbs are seen; the legs' one long pull frees the right arm too but
+    // all_limbs seed 12: all four limbs are seen; the legs' one long pull frees the right arm too but
     // moves the quilt so that the left hand, still on it, is no longer seen. Without `keep_seen` the loop
     // ends there with the arm on the quilt (1 manipulation); with it the arm gets its drag from its last
-    // sighting (then the edge retry pulls the left leg once more: 3 in all). (Seed 12 until the cloth's self-contact
-    // friction held a layer over a pinned vertex: no drag there comes from a kept sighting.)
-    let r = high_lift_before_ahead("all_limbs", 3);
+    // sighting (then the edge retry pulls the left leg once more: 3 in all). (Seed 3 until the infant's
+    // new look and camera: there the hidden left leg is pulled again instead, and no drag comes from a
+    // kept sighting.)
+    let r = high_lift_before_ahead("all_limbs", 12);
     assert_result_freed(&r, &["left_arm", "right_arm", "left_leg", "right_leg"], 3);
-    let events = last_run_events("high-lift-before-ahead-all_limbs-3");
+    let events = last_run_events("high-lift-before-ahead-all_limbs-12");
     assert!(
         events.contains("out of view, not yet resolved: LeftArm"),
         "the arm was resolved from its last sighting"
     );
-    let r = high_lift_without_keep_seen("all_limbs", 3);
+    let r = high_lift_without_keep_seen("all_limbs", 12);
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_arm"]),
@@ -527,14 +529,15 @@ fn a_forearm_coming_out_from_under_the_quilts_edge_onto_it_is_dragged() {
 
 #[test]
 fn an_arm_along_the_quilts_top_edge_with_its_wrist_at_the_cloth_is_dragged() {
-    // right_arm seed 22: the arm lies along the quilt's top edge, outside the quilt's hull (0.10, under
-    // the 0.15 gate) though it stands 4.6 cm above the cloth beside it; its wrist is 9.4 px from the
-    // quilt. `hand_at_edge_px: 10` lets it past the hull gate.
+    // right_arm seed 56: the arm lies at the quilt's top edge, outside the quilt's hull (0.06, under the
+    // 0.15 gate) though it stands 3.7 cm above the cloth beside it; its wrist is 8.7 px from the quilt.
+    // `hand_at_edge_px: 10` lets it past the hull gate.
     let off = ("hand_at_edge_px: 10.0,", "hand_at_edge_px: 0.0,");
-    one_drag_frees_only_with_the_cue("right_arm", 22, "right_arm", off);
+    one_drag_frees_only_with_the_cue("right_arm", 56, "right_arm", off);
 }
 
 #[test]
+#[ignore = "no episode since the infant's new look and camera: both_arms seeds 0-299 searched without the face guard; on the one seed whose right arm is dragged twice (268) its first drag already frees both arms, so without the edge retries it is freed too"]
 fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
     // both_arms seed 6: only the right arm is seen; its drag frees the left arm too but leaves the right
     // hand (no hand keypoint seen: the retry looks at its guessed centre, half a forearm past the wrist)
@@ -542,7 +545,7 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
     // retries the loop ends after the first drag with the right arm on the quilt. Without the face guard,
     // as on seed 21, where this was first pinned (the guard pulls the quilt from the head first there;
     // since the cloth's self-contact friction held a layer over a pinned vertex, the left arm's first
-    // drag frees it).
+    // drag frees it). Seed 6 no longer shows it since the infant's new look and camera (see the ignore).
     let r = high_lift_without_face_guard("both_arms", 6);
     assert_result_freed(&r, &["left_arm", "right_arm"], 2);
     let events = last_run_events("high-lift-no-face-guard-both_arms-6");
@@ -573,18 +576,18 @@ fn a_hand_left_on_the_quilts_edge_past_the_wrist_is_dragged_again() {
 
 #[test]
 fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_retry() {
-    // both_feet seed 9: the legs' pull frees the right leg; after two more pulls the left leg, no longer
-    // seen on the quilt, has the quilt's edge under its shin, away from its foot, and the loop ends after
-    // those three pulls. The shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line; off in
-    // the committed tree, which it did not improve on fresh seeds) pulls it again: freed in 6 (two pulls
-    // for the left leg, then one for the right leg, which the last hid). (Seed 13 until the cloth's
-    // self-contact friction held a layer over a pinned vertex: its pulls now free both without the retry.)
+    // both_feet seed 100: the legs' pull hides the left leg, which is pulled again (`retry_hidden`) and
+    // once more for the quilt's edge at it; then, no longer seen on the quilt, it has
+    // the quilt's edge under its shin, away from its foot, and the loop ends after those three pulls. The
+    // shin retry (`retry_shin_px`, `shin_px`: 14 px from the knee-ankle line; off in the committed tree,
+    // which it did not improve on fresh seeds) pulls it again: seen on the quilt after that pull, it is
+    // pulled once more and freed in 5. (Seed 9 until the infant's new look and camera.)
     let r = run_edits(
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_union(&[]),
         "both_feet",
-        9,
-        "high-lift-before-union-both_feet-9",
+        100,
+        "high-lift-before-union-both_feet-100",
     );
     assert_eq!(
         r["interferences_final"],
@@ -605,11 +608,11 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
             ),
         ]),
         "both_feet",
-        9,
-        "high-lift-shin-retry-both_feet-9",
+        100,
+        "high-lift-shin-retry-both_feet-100",
     );
     assert_result_freed(&r, &["left_leg", "right_leg"], 6);
-    let events = last_run_events("high-lift-shin-retry-both_feet-9");
+    let events = last_run_events("high-lift-shin-retry-both_feet-100");
     assert!(
         events.contains(
             "the quilt's edge still at its hand, foot or shin after its resolution: LeftLeg"
@@ -619,6 +622,7 @@ fn a_leg_left_with_the_quilts_edge_under_its_shin_is_pulled_again_with_the_shin_
 }
 
 #[test]
+#[ignore = "no episode since the infant's new look and camera: both_feet seeds 0-299 searched (those whose first recognition lists the left arm, freed in 3 before the legs' grasp moved ahead: with every sighting kept, none ends with the right leg alone on the quilt)"]
 fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
     // both_feet seed 61: the first frame also lists the left arm (a false alarm: no arm lies on the
     // quilt). The legs' pull and two more for the right leg free both legs, the arm's sighting dropped
@@ -627,6 +631,7 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
     // more pulls leave on it. (Seed 408 until the cloth's self-contact friction held a layer over a
     // pinned vertex: the kept sighting's drag now leaves both legs free there. On 408 `keep_seen_min:
     // 0.55`, off in the tree, also dropped the sighting; on this seed it does not, so it is not tested.)
+    // Seed 61 no longer shows it since the infant's new look and camera (see the ignore).
     let r = high_lift_before_ahead("both_feet", 61);
     assert_result_freed(&r, &["left_leg", "right_leg"], 3);
     let events = last_run_events("high-lift-before-ahead-both_feet-61");
@@ -654,13 +659,15 @@ fn an_arm_seen_away_from_the_quilt_after_the_legs_pull_is_not_dragged_for() {
 }
 
 #[test]
+#[ignore = "no episode since the infant's new look and camera: all_limbs seeds 0-289 searched without legs_union; of the five whose second resolution is the legs' second pull (RightLeg+LeftLeg: 49, 67, 173, 197, 275) only 173 drags the left arm, and there its sighting is kept before that pull, not after"]
 fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_puts_its_hand_back() {
     // all_limbs seed 23: the legs' pull frees all four limbs (ground truth), but hides the left leg; its
     // second pull moves the quilt back under the left arm. The arm's sighting, kept, is judged again on
     // that frame and by the loop's condition too, and, after one more pull for the edge at the left foot,
     // the arm's drag frees it. That drag moves the quilt under the left leg, which one more pull frees.
     // (Seed 217 until the cloth's self-contact friction held a layer over a pinned vertex: no pull there
-    // puts the left hand back on the quilt now.)
+    // puts the left hand back on the quilt now.) Seed 23 no longer shows it since the infant's new look
+    // and camera (see the ignore).
     // Without `legs_union`, on which this episode was found (with it the legs' pulls take other ways).
     let r = run_edits(
         "ablations/resolve_high_lift_pose_oracle.ron",
@@ -693,15 +700,14 @@ fn a_kept_sighting_dropped_while_the_arm_lay_free_is_dragged_for_once_a_pull_put
 
 #[test]
 fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under_it() {
-    // both_feet seed 128: after the legs' pull the right leg is still seen on the quilt and is pulled
-    // again. With `legs_union` the left leg's pixels join that pull's (it was seen on the quilt), and the
-    // way chosen drags no quilt toward either leg: freed in 2. Planned for the right leg alone, the pull
+    // both_feet seed 5: after the legs' pull the right leg is hidden and is pulled again (`retry_hidden`).
+    // With `legs_union` the left leg's pixels join that pull's (it was seen on the quilt), and the way
+    // chosen drags no quilt toward either leg: freed in 2. Planned for the right leg alone, the pull
     // leaves the quilt under the right leg, unseen there, and the loop ends with it on the quilt. (Seed
-    // 508 until the cloth's self-contact friction held a layer over a pinned vertex: its retry no longer
-    // takes the union there.)
-    let r = high_lift_before_ahead("both_feet", 128);
+    // 128 until the infant's new look and camera: there it is the left leg that is pulled again.)
+    let r = high_lift_before_ahead("both_feet", 5);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let events = last_run_events("high-lift-before-ahead-both_feet-128");
+    let events = last_run_events("high-lift-before-ahead-both_feet-5");
     assert!(
         events.contains("the pull also clears LeftLeg, seen on the quilt before"),
         "the union"
@@ -710,8 +716,8 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
         "ablations/resolve_high_lift_pose_oracle.ron",
         &on_the_tree_before_ahead(&[("legs_union: true,", "legs_union: false,")]),
         "both_feet",
-        128,
-        "high-lift-no-union-both_feet-128",
+        5,
+        "high-lift-no-union-both_feet-5",
     );
     assert_eq!(
         r["interferences_final"],
@@ -722,14 +728,14 @@ fn a_legs_retry_that_also_clears_the_other_leg_does_not_put_the_quilt_back_under
 
 #[test]
 fn the_legs_quilt_grasped_farther_in_front_of_them_comes_out_from_under_both() {
-    // both_feet seed 14: the legs' pull grasped 15 cm in front of them (`leg_ahead_m`) leaves the left
-    // leg hidden under the quilt, and its second pull leaves both free. Grasped 5 cm in front, as before,
-    // the left leg is still seen on the quilt after that pull, and three more leave it there (README,
-    // "The legs' grasp farther ahead"). (Seed 727 until the cloth's self-contact friction held a layer
-    // over a pinned vertex: the grasp 5 cm in front now frees both there too.)
-    let r = high_lift("both_feet", 14);
+    // both_feet seed 39: the legs' pull grasped 15 cm in front of them (`leg_ahead_m`) leaves the left
+    // leg hidden under the quilt, and the second pull, for both legs, leaves both free. Grasped 5 cm in
+    // front, as before, the legs' pull also hides the left leg, but its second pull leaves it on the
+    // quilt, unseen, and the loop ends (README, "The legs' grasp farther ahead"). (Seed 14 until the
+    // infant's new look and camera: the grasp 5 cm in front now frees both there too.)
+    let r = high_lift("both_feet", 39);
     assert_result_freed(&r, &["left_leg", "right_leg"], 2);
-    let r = high_lift_before_ahead("both_feet", 14);
+    let r = high_lift_before_ahead("both_feet", 39);
     assert_eq!(
         r["interferences_final"],
         serde_json::json!(["left_leg"]),
@@ -738,10 +744,12 @@ fn the_legs_quilt_grasped_farther_in_front_of_them_comes_out_from_under_both() {
 }
 
 #[test]
+#[ignore = "no episode since the infant's new proportions and camera: no left_arm seed in 0-999 starts with the face covered by ground truth (FaceCovered fires on 9 of them, 615 included, on quilt at the head that the truth does not count as covering the face), nor any seed 0-100 of the eight other scenarios"]
 fn a_face_the_quilt_covers_from_the_start_is_uncovered_first() {
     // left_arm seed 615 starts with the quilt's top edge over the face. The recognition lists nothing
     // (the forearm on the quilt goes unseen), so the loop alone never acts and the face stays covered;
-    // the face guard pulls the quilt back toward the feet before anything else.
+    // the face guard pulls the quilt back toward the feet before anything else. Seed 615 no longer
+    // starts so since the infant's new proportions and camera (see the ignore).
     let r = high_lift("left_arm", 615);
     assert_eq!(r["face_covered"], serde_json::json!(false), "{r}");
     let events = last_run_events("resolve_high_lift-left_arm-615");
