@@ -236,6 +236,27 @@ fn registry_with(plugins: &[PathBuf]) -> Result<Registry, String> {
     Ok(registry)
 }
 
+/// `tuck nodes`' list of registered pose models or segmenters under `title`, each marked when it reads ground
+/// truth; nothing when none is registered.
+fn perception_list<F>(
+    out: &mut String,
+    title: &str,
+    entries: &std::collections::BTreeMap<String, tuck_runtime::registry::RegisteredPerception<F>>,
+) {
+    if entries.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "{title}");
+    for (name, e) in entries {
+        let truth = if e.reads_ground_truth {
+            " (reads ground truth)"
+        } else {
+            ""
+        };
+        let _ = writeln!(out, "  {name:<18} {}{truth}  [{}]", e.doc, e.origin);
+    }
+}
+
 fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
     let registry = match registry_with(plugins) {
         Ok(r) => r,
@@ -324,31 +345,12 @@ fn nodes(plugins: &[PathBuf], as_json: bool) -> u8 {
             let _ = writeln!(out, "  {name:<12} {}  [{}]", p.doc, p.origin);
         }
     }
-    let truth = |reads: bool| if reads { " (reads ground truth)" } else { "" };
-    if !registry.pose_models.is_empty() {
-        let _ = writeln!(out, "Pose models (DetectPose's `model`):");
-        for (name, e) in &registry.pose_models {
-            let _ = writeln!(
-                out,
-                "  {name:<18} {}{}  [{}]",
-                e.doc,
-                truth(e.reads_ground_truth),
-                e.origin
-            );
-        }
-    }
-    if !registry.segmenters.is_empty() {
-        let _ = writeln!(out, "Segmenters (`segment`):");
-        for (name, e) in &registry.segmenters {
-            let _ = writeln!(
-                out,
-                "  {name:<18} {}{}  [{}]",
-                e.doc,
-                truth(e.reads_ground_truth),
-                e.origin
-            );
-        }
-    }
+    perception_list(
+        &mut out,
+        "Pose models (DetectPose's `model`):",
+        &registry.pose_models,
+    );
+    perception_list(&mut out, "Segmenters (`segment`):", &registry.segmenters);
     emit(&out);
     0
 }

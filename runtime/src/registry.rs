@@ -235,19 +235,31 @@ impl Registry {
     }
 }
 
+/// The registered pose model or segmenter called `name` in `map`, or the loader's "unknown …, did you mean"
+/// message for it.
+fn perception_entry<'a, F>(
+    registry: &Registry,
+    map: &'a BTreeMap<String, RegisteredPerception<F>>,
+    kind: Refers,
+    name: &str,
+) -> Result<&'a RegisteredPerception<F>, NodeError> {
+    map.get(name).ok_or_else(|| {
+        NodeError::Data(
+            registry
+                .check_reference(kind, name)
+                .err()
+                .unwrap_or_default(),
+        )
+    })
+}
+
 impl Models for Registry {
     fn build_pose_model(
         &self,
         name: &str,
         params: &Params,
     ) -> Result<Box<dyn PoseModel>, NodeError> {
-        let entry = self.pose_models.get(name).ok_or_else(|| {
-            NodeError::Data(
-                self.check_reference(Refers::PoseModel, name)
-                    .err()
-                    .unwrap_or_default(),
-            )
-        })?;
+        let entry = perception_entry(self, &self.pose_models, Refers::PoseModel, name)?;
         (entry.factory)(params)
             .map_err(|e| tuck_api::perception::build_error("pose model", name, e))
     }
@@ -257,13 +269,7 @@ impl Models for Registry {
         name: &str,
         params: &Params,
     ) -> Result<Box<dyn SegmentModel>, NodeError> {
-        let entry = self.segmenters.get(name).ok_or_else(|| {
-            NodeError::Data(
-                self.check_reference(Refers::Segmenter, name)
-                    .err()
-                    .unwrap_or_default(),
-            )
-        })?;
+        let entry = perception_entry(self, &self.segmenters, Refers::Segmenter, name)?;
         (entry.factory)(params).map_err(|e| tuck_api::perception::build_error("segmenter", name, e))
     }
 
