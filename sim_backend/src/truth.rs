@@ -6,9 +6,7 @@ use crate::cloth::Cloth;
 use crate::math::*;
 use crate::render::{self, Frame};
 use std::collections::BTreeMap;
-use tuck_api::{
-    Camera, Grid, Keypoint, Keypoints, Workspace, GRID_LEVELS, GRID_SIZE, WHOLEBODY_KEYPOINTS,
-};
+use tuck_api::{Camera, Grid, Keypoint, Keypoints, Workspace, GRID_LEVELS, GRID_SIZE};
 
 /// Height of one grid level, metres (tuck-api's [`tuck_api::GRID_LEVEL_M`]).
 pub const LEVEL_HEIGHT_M: f32 = tuck_api::GRID_LEVEL_M as f32;
@@ -139,14 +137,7 @@ pub fn coverage(cloth: &Cloth, body: &Body, ws: &Workspace) -> Coverage {
 /// position with score 0.2, as a detector's low-confidence guess would. Indices the body does not define have
 /// score 0.
 pub fn keypoints(body: &Body, camera: &Camera, frame: &Frame) -> Keypoints {
-    let mut points = vec![
-        Keypoint {
-            x: 0.0,
-            y: 0.0,
-            score: 0.0
-        };
-        WHOLEBODY_KEYPOINTS
-    ];
+    let mut points = Keypoints::unseen().points;
     for &(index, p) in &body.skeleton.points {
         let Some([u, v, depth]) = render::project(camera, p) else {
             continue;

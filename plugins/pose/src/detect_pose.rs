@@ -149,7 +149,7 @@ impl Node for DetectPose {
                 });
                 // Nobody seen is this observation's keypoints too: a face guard downstream must judge a
                 // face it cannot see (hidden: covered), never by the last frame's.
-                ctx.output(Self::KEYPOINTS, Value::Keypoints(nobody_seen()))?;
+                ctx.output(Self::KEYPOINTS, Value::Keypoints(Keypoints::unseen()))?;
                 return Ok(Status::Failure);
             }
         };
@@ -160,19 +160,5 @@ impl Node for DetectPose {
             }),
         )?;
         Ok(Status::Success)
-    }
-}
-
-/// Every COCO-WholeBody keypoint unseen (score 0).
-fn nobody_seen() -> Keypoints {
-    Keypoints {
-        points: vec![
-            tuck_api::Keypoint {
-                x: 0.0,
-                y: 0.0,
-                score: 0.0,
-            };
-            tuck_api::WHOLEBODY_KEYPOINTS
-        ],
     }
 }

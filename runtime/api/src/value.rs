@@ -90,6 +90,20 @@ pub struct Keypoints {
 }
 
 impl Keypoints {
+    /// All `WHOLEBODY_KEYPOINTS` at the origin with score 0: nobody seen, or the start a model fills in.
+    pub fn unseen() -> Keypoints {
+        Keypoints {
+            points: vec![
+                Keypoint {
+                    x: 0.0,
+                    y: 0.0,
+                    score: 0.0
+                };
+                WHOLEBODY_KEYPOINTS
+            ],
+        }
+    }
+
     /// Keypoint `k` in image pixels when it is scored at least `min_score` and its position is finite.
     pub fn seen(&self, k: usize, min_score: f32) -> Option<[f64; 2]> {
         self.points

@@ -2,9 +2,7 @@
 //! detector: it puts the nose (COCO-WholeBody keypoint 0) at the centroid of the skin-coloured pixels and
 //! leaves the other 132 keypoints missing. Nothing downstream should be run on it but a demonstration.
 
-use tuck_api::{
-    Frame, Keypoint, Keypoints, ModelError, Params, PoseModel, Value, WHOLEBODY_KEYPOINTS,
-};
+use tuck_api::{Frame, Keypoint, Keypoints, ModelError, Params, PoseModel, Value};
 
 pub struct Skin {
     /// Fewer skin pixels than this is nobody in view.
@@ -69,14 +67,7 @@ impl PoseModel for Skin {
         if n < self.min_pixels {
             return Ok(None);
         }
-        let mut points = vec![
-            Keypoint {
-                x: 0.0,
-                y: 0.0,
-                score: 0.0
-            };
-            WHOLEBODY_KEYPOINTS
-        ];
+        let mut points = Keypoints::unseen().points;
         points[0] = Keypoint {
             x: (sx / n as f64) as f32,
             y: (sy / n as f64) as f32,

@@ -18,7 +18,7 @@
 //! the eye corners and mouth corners are not put on the 68 face keypoints either. Every
 //! keypoint not listed has score 0.
 
-use tuck_api::{Keypoint, Keypoints, WHOLEBODY_KEYPOINTS};
+use tuck_api::{Keypoint, Keypoints};
 
 use super::landmarks::{Landmark, POSE_LANDMARKS};
 
@@ -53,14 +53,7 @@ pub const BLAZEPOSE_TO_WHOLEBODY: [(usize, usize); 23] = [
 /// the landmark, score its visibility (clamped to 0..1, NaN → 0); every other keypoint at the
 /// origin with score 0. Fewer than 33 landmarks leave the missing ones at score 0.
 pub fn to_wholebody(landmarks: &[Landmark]) -> Keypoints {
-    let mut points = vec![
-        Keypoint {
-            x: 0.0,
-            y: 0.0,
-            score: 0.0
-        };
-        WHOLEBODY_KEYPOINTS
-    ];
+    let mut points = Keypoints::unseen().points;
     for &(from, to) in &BLAZEPOSE_TO_WHOLEBODY {
         let (Some(lm), Some(point)) = (
             landmarks[..landmarks.len().min(POSE_LANDMARKS)].get(from),
