@@ -90,12 +90,14 @@ impl Node for FaceCovered {
             .iter()
             .filter_map(|&k| kp.seen(k, self.min_score))
             .collect();
-        let touching = match (kp.seen(0, self.min_score), &quilt) {
-            (Some(nose), Some(quilt)) => {
-                let reach = seen
-                    .iter()
-                    .map(|q| ((q[0] - nose[0]).powi(2) + (q[1] - nose[1]).powi(2)).sqrt())
-                    .fold(0.0, f64::max);
+        let nose = kp.seen(0, self.min_score);
+        let reach = nose.map(|nose| {
+            seen.iter()
+                .map(|q| ((q[0] - nose[0]).powi(2) + (q[1] - nose[1]).powi(2)).sqrt())
+                .fold(0.0, f64::max)
+        });
+        let touching = match (nose, reach, &quilt) {
+            (Some(nose), Some(reach), Some(quilt)) => {
                 let radius = |scale: f64| (reach * scale).max(6.0);
                 match chin_direction(&kp, nose) {
                     Some(feet) if self.chin_scale != self.head_scale => quilt_in_zone(
@@ -118,19 +120,14 @@ impl Node for FaceCovered {
             });
             return Ok(Status::Success);
         }
-        if let (Some(rgb), Some(nose)) = (
-            ctx.optional_input::<RgbImage>("rgb")?,
-            kp.seen(0, self.min_score),
-        ) {
+        if let (Some(rgb), Some(nose), Some(reach)) =
+            (ctx.optional_input::<RgbImage>("rgb")?, nose, reach)
+        {
             let ears: Vec<[f64; 2]> = [3, 4]
                 .iter()
                 .filter_map(|&k| kp.seen(k, self.min_score))
                 .collect();
-            let reach = seen
-                .iter()
-                .map(|q| (q[0] - nose[0]).hypot(q[1] - nose[1]))
-                .fold(0.0, f64::max)
-                .max(6.0);
+            let reach = reach.max(6.0);
             let feet = chin_direction(&kp, nose).unwrap_or([0.0, 1.0]);
             let across = [-feet[1], feet[0]];
             let share =
