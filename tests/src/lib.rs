@@ -43,9 +43,9 @@ pub fn recover_with_planner(
 ) -> Option<serde_json::Value> {
     let trees = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../trees");
     let text = std::fs::read_to_string(trees.join("recover.ron")).ok()?;
-    let edited = tuck_runtime::tree::with_planner(&text, planner).replace(
-        r#"include: ["resolve.ron"]"#,
-        &format!(r#"include: [{:?}]"#, trees.join("resolve.ron")),
+    let edited = including(
+        &tuck_runtime::tree::with_planner(&text, planner),
+        &trees.join("resolve.ron"),
     );
     assert!(
         edited.contains(&format!("planner: {planner:?}")),
@@ -87,15 +87,22 @@ pub fn recover_from_with_pose_sim(
     std::fs::create_dir_all(logs).ok()?;
     let resolve_path = logs.join("resolve-pose-sim.ron");
     std::fs::write(&resolve_path, edited).ok()?;
-    let recover = std::fs::read_to_string(trees.join("recover.ron"))
-        .ok()?
-        .replace(
-            r#"include: ["resolve.ron"]"#,
-            &format!(r#"include: [{:?}]"#, resolve_path),
-        );
+    let recover = including(
+        &std::fs::read_to_string(trees.join("recover.ron")).ok()?,
+        &resolve_path,
+    );
     let tree = logs.join("recover-pose-sim.ron");
     std::fs::write(&tree, recover).ok()?;
     run(&tree, scenario, seed, &[setting], logs)
+}
+
+/// `recover.ron`'s text with its include of `resolve.ron` pointing at `resolve` instead (so a copy written
+/// elsewhere still finds it).
+fn including(recover: &str, resolve: &std::path::Path) -> String {
+    recover.replace(
+        r#"include: ["resolve.ron"]"#,
+        &format!(r#"include: [{resolve:?}]"#),
+    )
 }
 
 fn run(
