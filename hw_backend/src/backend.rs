@@ -10,6 +10,7 @@ use crate::protocol::{
     self, ArmMode, ArmState, CameraInfo, Capture, EStop, Encoding, ExecuteReply, ExecuteRequest,
     ExecuteStatus, FrameHeader, Keys, Report, Truth, TruthRequest,
 };
+use crate::twin_query;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
@@ -610,18 +611,19 @@ impl ZenohBackend {
         if !self.settings.capture || !self.twin {
             return Ok(None);
         }
-        let replies = self
-            .session
-            .get(self.keys.twin_capture())
-            .consolidation(ConsolidationMode::None)
-            .timeout(self.twin_timeout())
-            .wait()
-            .map_err(|e| BackendError::LinkDown(format!("cannot ask for a capture: {e}")))?;
-        let Ok(reply) = replies.recv() else {
+        let asked = twin_query::ask(
+            &self.session,
+            &self.keys.twin_capture(),
+            None,
+            self.twin_timeout(),
+        )
+        .map_err(|e| BackendError::LinkDown(format!("cannot ask for a capture: {e}")))?;
+        let Some(reply) = asked.reply else {
             return Err(BackendError::LinkDown(format!(
-                "the twin gives no capture ({}): it is gone or did not answer within {} s",
+                "the twin gives no capture ({}): it is gone or did not answer within {} s ({} queries)",
                 self.keys.twin_capture(),
-                self.twin_timeout().as_secs()
+                self.twin_timeout().as_secs(),
+                asked.tries
             )));
         };
         // An error reply: the twin cannot capture now (the arm moving); the streamed frames serve.
@@ -638,20 +640,20 @@ impl ZenohBackend {
         if !self.settings.truth || !self.twin {
             return Ok(BTreeMap::new());
         }
-        let replies = self
-            .session
-            .get(self.keys.twin_truth())
-            .payload(protocol::encode(&TruthRequest { seq }))
-            .consolidation(ConsolidationMode::None)
-            .timeout(self.twin_timeout())
-            .wait()
-            .map_err(|e| BackendError::LinkDown(format!("cannot ask for ground truth: {e}")))?;
-        let Ok(reply) = replies.recv() else {
+        let asked = twin_query::ask(
+            &self.session,
+            &self.keys.twin_truth(),
+            Some(&protocol::encode(&TruthRequest { seq })),
+            self.twin_timeout(),
+        )
+        .map_err(|e| BackendError::LinkDown(format!("cannot ask for ground truth: {e}")))?;
+        let Some(reply) = asked.reply else {
             // The twin is gone with its camera and arm, and the frame just taken from the cache may be its last.
             return Err(BackendError::LinkDown(format!(
-                "the twin gives no ground truth ({}): it is gone or did not answer within {} s",
+                "the twin gives no ground truth ({}): it is gone or did not answer within {} s ({} queries)",
                 self.keys.twin_truth(),
-                self.twin_timeout().as_secs()
+                self.twin_timeout().as_secs(),
+                asked.tries
             )));
         };
         let sample = reply
@@ -939,16 +941,15 @@ impl Backend for ZenohBackend {
         if !self.twin {
             return BTreeMap::new();
         }
-        let Ok(replies) = self
-            .session
-            .get(self.keys.twin_report())
-            .consolidation(ConsolidationMode::None)
-            .timeout(self.twin_timeout())
-            .wait()
+        let Ok(twin_query::Asked {
+            reply: Some(reply), ..
+        }) = twin_query::ask(
+            &self.session,
+            &self.keys.twin_report(),
+            None,
+            self.twin_timeout(),
+        )
         else {
-            return BTreeMap::new();
-        };
-        let Ok(reply) = replies.recv() else {
             return BTreeMap::new();
         };
         reply

@@ -8,5 +8,6 @@ pub mod backend;
 pub mod link;
 pub mod protocol;
 pub mod twin;
+mod twin_query;
 
 pub use backend::{register, ZenohBackend, ZenohSettings, SETTINGS};

@@ -243,10 +243,13 @@ impl Twin {
                 .wait()
                 .map_err(zerr("camera token"))?,
         ));
+        // Dropping, as a real camera does (PROTOCOL.md, "Frames"): a reader that falls behind loses frame sets,
+        // never the link. Blocking stalled the link under load until zenoh closed it after 5 s, and every query
+        // in flight (ground truth, the report) ended with no reply.
         let publisher = |key: String| {
             session
                 .declare_publisher(key.clone())
-                .congestion_control(CongestionControl::Block)
+                .congestion_control(CongestionControl::Drop)
                 .wait()
                 .map_err(zerr(&key))
         };

@@ -381,9 +381,7 @@ fn the_authorised_client_runs_the_resolve_tree_over_tls() {
     let dir = tmp("tls_resolve");
     let pki = pki(&dir);
     // 1 frame set a second (2 MB each, through TLS in a debug build; observations get theirs on capture): the
-    // twin publishes with blocking congestion control, and zenoh closes a link that stays blocked for 5 s,
-    // which a loaded 2-core machine decrypting more can reach (the run then fails with the arm's token gone:
-    // 1 run in 8 at 5 fps, none in 10 at 1 fps).
+    // tests beside this one stream too, on as few as 2 cores.
     let (twin, _) = tls_twin(&pki, &["--fps", "1"]);
     let log = dir.join("log");
     let report = run(
