@@ -35,6 +35,8 @@ pub struct SimBackend {
     initial_limbs: Vec<Limb>,
     /// The score when the episode began and after each manipulation that ran to its end.
     score_history: Vec<f64>,
+    /// Whether any observation (or the start) had the face covered: safe cover asks that none did.
+    face_covered_any: bool,
 }
 
 /// How the backend carries out a manipulation once the particle is grasped: lowered to a third of the lift
@@ -184,8 +186,10 @@ impl SimBackend {
         if camera_set {
             world.camera = camera.for_seed(options.seed);
         }
+        let start = world.coverage();
         Ok(SimBackend {
-            score_history: vec![f64::from(world.coverage().score)],
+            score_history: vec![f64::from(start.score)],
+            face_covered_any: start.face_covered,
             initial_limbs: world.limbs_on_quilt(),
             world,
             motion: None,
@@ -220,6 +224,7 @@ impl Backend for SimBackend {
     }
 
     fn observe(&mut self) -> Result<Observation, BackendError> {
+        self.face_covered_any |= self.world.coverage().face_covered;
         let frame = self.world.render();
         let mut truth_map = BTreeMap::new();
         truth_map.insert(
@@ -364,6 +369,8 @@ impl Backend for SimBackend {
 
     fn episode_report(&mut self) -> BTreeMap<String, Value> {
         let cov = self.world.coverage();
+        let failed =
+            crate::safe_cover::failed(&self.world, self.face_covered_any || cov.face_covered);
         let mut parts = BTreeMap::new();
         for (part, f) in &cov.parts {
             parts.insert(
@@ -392,6 +399,15 @@ impl Backend for SimBackend {
             (
                 "interferences_final".to_string(),
                 limb_list(&self.world.limbs_on_quilt()),
+            ),
+            ("safe_cover".to_string(), Value::Bool(failed.is_empty())),
+            (
+                "safe_cover_failed".to_string(),
+                Value::List(failed.into_iter().map(Value::Text).collect()),
+            ),
+            (
+                "face_covered_any_step".to_string(),
+                Value::Bool(self.face_covered_any),
             ),
         ])
     }

@@ -547,6 +547,16 @@ impl Body {
         }
     }
 
+    /// A point on the face's surface at head-frame (x, y) (see [`face`]): the nose's is `face::NOSE`.
+    pub fn face_point(&self, [x, y]: [f32; 2]) -> V3 {
+        let (c, [ax, ay, _]) = self.head_frame();
+        [
+            c[0] + ax[0] * x + ay[0] * y,
+            c[1] + ax[1] * x + ay[1] * y,
+            c[2] + head_surface(x, y),
+        ]
+    }
+
     /// What the camera sees: every part's shape, except the hands and feet, which are drawn as their
     /// details, and the details — each with its part and look.
     pub fn surfaces(&self) -> Vec<(Part, &Shape, Look)> {

@@ -14,6 +14,7 @@ pub mod npz;
 pub mod oracle;
 pub mod pick_place;
 pub mod render;
+pub mod safe_cover;
 pub mod scenario;
 pub mod truth;
 pub mod world;

@@ -83,27 +83,50 @@ pub struct Coverage {
 /// edge does not make an infant cold).
 pub const COVERED_FRACTION: f32 = 0.9;
 
+/// Each part's top surface is sampled on this many rings along it, of this many points around.
+pub const SAMPLES_ALONG: usize = 8;
+pub const SAMPLES_AROUND: usize = 8;
+
 /// Raster resolution of the coverage check over the workspace (3.5 mm cells for a 0.9 m workspace).
 const COVERAGE_RES: usize = 256;
 
-pub fn coverage(cloth: &Cloth, body: &Body, ws: &Workspace) -> Coverage {
-    let heights = quilt_height_map(cloth, ws, COVERAGE_RES);
-    let cell = ws.size as f32 / COVERAGE_RES as f32;
-    let x0 = ws.center_x as f32 - ws.size as f32 / 2.0;
-    let y1 = ws.center_y as f32 + ws.size as f32 / 2.0;
-    let covered = |p: V3| -> bool {
-        let col = ((p[0] - x0) / cell).floor();
-        let row = ((y1 - p[1]) / cell).floor();
+/// The quilt seen from above over the workspace: whether it lies over a point.
+pub struct Overhead {
+    heights: Vec<f32>,
+    cell: f32,
+    x0: f32,
+    y1: f32,
+}
+
+impl Overhead {
+    pub fn new(cloth: &Cloth, ws: &Workspace) -> Overhead {
+        Overhead {
+            heights: quilt_height_map(cloth, ws, COVERAGE_RES),
+            cell: ws.size as f32 / COVERAGE_RES as f32,
+            x0: ws.center_x as f32 - ws.size as f32 / 2.0,
+            y1: ws.center_y as f32 + ws.size as f32 / 2.0,
+        }
+    }
+
+    /// Whether quilt lies above `p` (outside the workspace: no).
+    pub fn covers(&self, p: V3) -> bool {
+        let col = ((p[0] - self.x0) / self.cell).floor();
+        let row = ((self.y1 - p[1]) / self.cell).floor();
         if col < 0.0 || row < 0.0 || col >= COVERAGE_RES as f32 || row >= COVERAGE_RES as f32 {
             return false;
         }
-        heights[row as usize * COVERAGE_RES + col as usize] > p[2]
-    };
+        self.heights[row as usize * COVERAGE_RES + col as usize] > p[2]
+    }
+}
+
+pub fn coverage(cloth: &Cloth, body: &Body, ws: &Workspace) -> Coverage {
+    let overhead = Overhead::new(cloth, ws);
+    let covered = |p: V3| overhead.covers(p);
     let mut parts = BTreeMap::new();
     let mut face_covered = false;
     for &part in &PARTS {
         let shape = body.shape(part);
-        let samples = shape.top_samples(8, 8);
+        let samples = shape.top_samples(SAMPLES_ALONG, SAMPLES_AROUND);
         let fraction =
             samples.iter().filter(|&&p| covered(p)).count() as f32 / samples.len().max(1) as f32;
         parts.insert(part, fraction);

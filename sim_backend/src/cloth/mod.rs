@@ -4,7 +4,7 @@
 
 mod contact;
 mod params;
-mod self_collision;
+pub(crate) mod self_collision;
 
 pub use params::{ClothParams, StepParams};
 

@@ -126,7 +126,7 @@ pub(super) fn candidates(
 }
 
 /// Distance from `p` to triangle abc and the barycentric weights of the closest point.
-fn point_triangle_distance(p: V3, a: V3, b: V3, c: V3) -> (f32, [f32; 3]) {
+pub(crate) fn point_triangle_distance(p: V3, a: V3, b: V3, c: V3) -> (f32, [f32; 3]) {
     // Ericson, Real-Time Collision Detection, 5.1.5.
     let ab = sub(b, a);
     let ac = sub(c, a);
