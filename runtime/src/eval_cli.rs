@@ -2,6 +2,7 @@
 //! parallel; writes `results.csv`, `results.md` (scenario × strategy) and PNG plots (score after each
 //! action, like the paper's Fig. 9b; strategies compared).
 
+use crate::eval_figures::{job, mean, number, resolution, success, wilson95};
 use crate::overlay::{text_size, Canvas, BLACK, BLUE, CYAN, GREEN, MAGENTA, RED, YELLOW};
 use clap::Args;
 use serde_json::{json, Value as Json};
@@ -246,76 +247,6 @@ fn plan_times(log: &Json) -> Vec<f64> {
     log.as_str()
         .map(|dir| tuck_runtime::runlog::numbers_written(Path::new(dir), "plan_s"))
         .unwrap_or_default()
-}
-
-fn number(j: &Json) -> f64 {
-    j.as_f64().unwrap_or(f64::NAN)
-}
-
-fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
-}
-
-/// Success as the issue defines it: score 100 with the face uncovered.
-fn success(s: &Json) -> bool {
-    number(&s["score"]) >= 100.0 && s["face_covered"] == false
-}
-
-/// The Wilson score interval (95 %) of `k` successes in `n`: what a rate measured on a few dozen
-/// episodes can still be. Single pulls are close to chance (a grasp 0.1 mm away changes what is left
-/// under a foot), so two strategies are only told apart when their intervals separate.
-fn wilson95(k: usize, n: usize) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let (z, n, p) = (1.96f64, n as f64, k as f64 / n as f64);
-    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
-    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / (1.0 + z * z / n);
-    ((centre - half).max(0.0), (centre + half).min(1.0))
-}
-
-/// Interference resolution over some episodes, by ground truth: those with a limb on the quilt at the
-/// start, how many of them end with none, and the actions per limb that was on it.
-struct Resolution {
-    episodes: usize,
-    freed: usize,
-    actions: f64,
-    limbs: usize,
-}
-
-fn resolution<'a>(rows: impl IntoIterator<Item = &'a Episode>) -> Resolution {
-    let count = |j: &Json| j.as_array().map_or(0, Vec::len);
-    let mut r = Resolution {
-        episodes: 0,
-        freed: 0,
-        actions: 0.0,
-        limbs: 0,
-    };
-    for e in rows {
-        let initial = count(&e.summary["interferences_initial"]);
-        if initial == 0 {
-            continue;
-        }
-        r.episodes += 1;
-        r.freed += usize::from(count(&e.summary["interferences_final"]) == 0);
-        r.actions += number(&e.summary["actions"]);
-        r.limbs += initial;
-    }
-    r
-}
-
-impl Resolution {
-    fn per_limb(&self) -> f64 {
-        if self.limbs == 0 {
-            f64::NAN
-        } else {
-            self.actions / self.limbs as f64
-        }
-    }
 }
 
 const COLOURS: [[u8; 3]; 6] = [BLUE, RED, GREEN, MAGENTA, CYAN, YELLOW];
@@ -649,7 +580,7 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
     drop(copies);
     // results.csv
     let mut csv = String::from(
-        "strategy,scenario,seed,status,score,face_covered,actions,interferences_initial,interferences_final,wall_s,error\n",
+        "strategy,scenario,seed,status,safe_cover,safe_cover_failed,score,face_covered,face_covered_any_step,actions,resolution_actions,spreading_actions,interferences_initial,interferences_final,wall_s,error\n",
     );
     for e in &episodes {
         let s = &e.summary;
@@ -665,14 +596,19 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
         };
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{:?}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:?}",
             e.strategy,
             e.scenario,
             e.seed,
             s["status"].as_str().unwrap_or(""),
+            s["safe_cover"],
+            list(&s["safe_cover_failed"]),
             number(&s["score"]),
             s["face_covered"],
+            s["face_covered_any_step"],
             s["actions"],
+            s["resolution_actions"],
+            s["spreading_actions"],
             list(&s["interferences_initial"]),
             list(&s["interferences_final"]),
             number(&s["wall_s"]),
@@ -687,7 +623,7 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
     write("results.csv", &csv)?;
     // results.md: scenario × strategy.
     let mut md = String::from(
-        "| scenario | strategy | episodes | errors | success | mean score | mean actions | plan s | face violations |\n|---|---|---|---|---|---|---|---|---|\n",
+        "Success means **safe cover** (the simulator's judgement: the quilt's top edge between the armpit and shoulder lines, nothing within 5 cm of the nose or mouth, the body below the armpits ≥ 90% covered, no limb on the quilt, the face covered at no observation; README, \"The job\"). The paper's score is beside it. Self-judged agreement: how often the robot's own verdict (the run's success or failure) matches it.\n\n| scenario | strategy | episodes | errors | safe cover | 95% interval | self-judged agreement | mean score | face covered at any step | resolution actions per limb | spreading actions | plan s |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for sc in &scenarios {
         for st in &strategies {
@@ -696,33 +632,38 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
                 .filter(|e| &e.scenario == sc && e.strategy == st.name)
                 .collect();
             let n = rows.len();
-            let ok = rows.iter().filter(|e| success(&e.summary)).count();
+            let j = job(rows.iter().map(|e| &e.summary));
+            let r = resolution(rows.iter().map(|e| &e.summary));
+            let (lo, hi) = wilson95(j.safe, n);
             let errors = rows.iter().filter(|e| e.errored()).count();
             let _ = writeln!(
                 md,
-                "| {sc} | {} | {n} | {errors} | {ok}/{n} | {:.1} | {:.1} | {:.3} | {} |",
+                "| {sc} | {} | {n} | {errors} | {}/{n} | {:.0}–{:.0}% | {} | {:.1} | {} | {} | {:.2} | {:.3} |",
                 st.label(),
+                j.safe,
+                100.0 * lo,
+                100.0 * hi,
+                j.agreement()
+                    .map_or("—".to_string(), |a| format!("{:.0}%", 100.0 * a)),
                 mean(
                     &rows
                         .iter()
                         .map(|e| number(&e.summary["score"]))
                         .collect::<Vec<_>>()
                 ),
-                mean(
-                    &rows
-                        .iter()
-                        .map(|e| number(&e.summary["actions"]))
-                        .collect::<Vec<_>>()
-                ),
+                j.face_covered_any_step,
+                if r.limbs == 0 {
+                    "—".to_string()
+                } else {
+                    format!("{:.2}", r.resolution_per_limb())
+                },
+                mean(&j.spreading_actions),
                 mean(
                     &rows
                         .iter()
                         .flat_map(|e| plan_times(&e.summary["log"]))
                         .collect::<Vec<_>>()
                 ),
-                rows.iter()
-                    .filter(|e| e.summary["face_covered"] == true)
-                    .count()
             );
         }
     }
@@ -733,7 +674,8 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
             let r = resolution(
                 episodes
                     .iter()
-                    .filter(|e| e.strategy == st.name && sc.is_none_or(|sc| &e.scenario == sc)),
+                    .filter(|e| e.strategy == st.name && sc.is_none_or(|sc| &e.scenario == sc))
+                    .map(|e| &e.summary),
             );
             if r.episodes == 0 {
                 continue;
@@ -821,13 +763,20 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
     plot_strategies(&args.out.join("strategies.png"), &bars)?;
     let n = episodes.len();
     let successes = episodes.iter().filter(|e| success(&e.summary)).count();
-    let r = resolution(&episodes);
+    let r = resolution(episodes.iter().map(|e| &e.summary));
+    let j = job(episodes.iter().map(|e| &e.summary));
     let (success_lo, success_hi) = wilson95(successes, n);
     let (freed_lo, freed_hi) = wilson95(r.freed, r.episodes);
     let summary = json!({
         "episodes": n,
         "success_rate": successes as f64 / n.max(1) as f64,
         "success_ci95": [success_lo, success_hi],
+        "safe_cover_rate": j.rate(),
+        "safe_cover_ci95": [success_lo, success_hi],
+        "self_judged_agreement": j.agreement(),
+        "face_covered_any_step": j.face_covered_any_step,
+        "resolution_actions_per_limb": r.resolution_per_limb(),
+        "spreading_actions_mean": mean(&j.spreading_actions),
         "interference_episodes": r.episodes,
         "freed_rate": r.freed as f64 / r.episodes.max(1) as f64,
         "freed_ci95": [freed_lo, freed_hi],
@@ -992,44 +941,6 @@ mod tests {
             .map(|k| (format!("a_rather_long_tree_name/planner{k}"), 100.0))
             .collect();
         assert_layout(&draw_strategies(&many));
-    }
-
-    #[test]
-    fn the_wilson_interval_brackets_the_rate_and_narrows_with_more_episodes() {
-        let (lo, hi) = wilson95(82, 100);
-        assert!(lo < 0.82 && 0.82 < hi, "{lo} {hi}");
-        assert!(
-            (lo - 0.733).abs() < 0.005 && (hi - 0.883).abs() < 0.005,
-            "{lo} {hi}"
-        );
-        let (lo4, hi4) = wilson95(328, 400);
-        assert!(hi4 - lo4 < (hi - lo) * 0.6);
-        assert_eq!(wilson95(0, 0), (0.0, 1.0));
-        let (lo0, hi0) = wilson95(0, 10);
-        let (lo10, hi10) = wilson95(10, 10);
-        assert!(lo0.abs() < 1e-12 && (hi10 - 1.0).abs() < 1e-12);
-        assert!(
-            hi0 > 0.2 && lo10 < 0.8,
-            "none or all of 10 still leaves room: {hi0} {lo10}"
-        );
-    }
-
-    #[test]
-    fn resolution_counts_only_episodes_that_started_with_an_interference() {
-        let episode = |initial: &[&str], last: &[&str], actions: i64| Episode {
-            strategy: "t".into(),
-            scenario: "s".into(),
-            seed: 0,
-            summary: json!({"interferences_initial": initial, "interferences_final": last, "actions": actions}),
-        };
-        let rows = [
-            episode(&["left_leg", "right_leg"], &[], 2),
-            episode(&["left_arm"], &["left_arm"], 3),
-            episode(&[], &[], 5),
-        ];
-        let r = resolution(&rows);
-        assert_eq!((r.episodes, r.freed, r.limbs), (2, 1, 3));
-        assert!((r.per_limb() - 5.0 / 3.0).abs() < 1e-12);
     }
 
     #[test]

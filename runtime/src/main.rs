@@ -117,6 +117,7 @@ enum Command {
 
 mod emd_cli;
 mod eval_cli;
+mod eval_figures;
 mod overlay;
 mod perceive;
 mod plan_cli;

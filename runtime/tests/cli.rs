@@ -595,6 +595,15 @@ fn eval_writes_the_csv_the_table_and_the_plots_and_a_json_summary() {
     let j = last_json_line(&run);
     assert_eq!(j["episodes"], 1, "{j}");
     assert_eq!(j["face_violations"], 0, "{j}");
+    // The resolution alone leaves the kicked-off quilt where it lies: not a safe cover, though the run
+    // succeeded, so the robot's verdict disagrees with the simulator's.
+    assert_eq!(j["safe_cover_rate"], 0.0, "{j}");
+    assert_eq!(j["success_rate"], 0.0, "{j}");
+    assert_eq!(j["self_judged_agreement"], 0.0, "{j}");
+    assert_eq!(j["face_covered_any_step"], 0, "{j}");
+    assert_eq!(j["spreading_actions_mean"], 0.0, "{j}");
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.starts_with("Success means **safe cover**"), "{md}");
     for file in [
         "results.csv",
         "results.md",
@@ -608,9 +617,10 @@ fn eval_writes_the_csv_the_table_and_the_plots_and_a_json_summary() {
         csv.lines()
             .nth(1)
             .unwrap()
-            .starts_with("resolve,none,0,success,"),
+            .starts_with("resolve,none,0,success,false,"),
         "{csv}"
     );
+    assert!(csv.starts_with("strategy,scenario,seed,status,safe_cover,safe_cover_failed,score,"));
 }
 
 #[test]

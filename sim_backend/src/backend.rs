@@ -31,6 +31,9 @@ pub struct SimBackend {
     failed: Option<String>,
     stamp_s: f64,
     pub actions: u32,
+    /// Of `actions`, those begun while a limb lay on the quilt (ground truth): the resolution's; the rest
+    /// are the spreading's.
+    resolution_actions: u32,
     /// The limbs on the quilt when the episode began (ground truth, for the episode report).
     initial_limbs: Vec<Limb>,
     /// The score when the episode began and after each manipulation that ran to its end.
@@ -190,6 +193,7 @@ impl SimBackend {
         Ok(SimBackend {
             score_history: vec![f64::from(start.score)],
             face_covered_any: start.face_covered,
+            resolution_actions: 0,
             initial_limbs: world.limbs_on_quilt(),
             world,
             motion: None,
@@ -324,6 +328,9 @@ impl Backend for SimBackend {
         arm::check(&request, &Reach::of_workspace(&self.world.workspace))
             .map_err(|e| BackendError::Rejected(format!("manipulation refused: {e}")))?;
         self.actions += 1;
+        if !self.world.limbs_on_quilt().is_empty() {
+            self.resolution_actions += 1;
+        }
         let Some(particle) = self.world.grasp(gx, gy, GRASP_RADIUS_M) else {
             self.failed = Some(format!("failed grasp: no quilt within {GRASP_RADIUS_M} m of ({gx:.3}, {gy:.3}); the quilt is untouched"));
             return Ok(());
@@ -383,6 +390,14 @@ impl Backend for SimBackend {
             ("face_covered".to_string(), Value::Bool(cov.face_covered)),
             ("coverage".to_string(), Value::Map(parts)),
             ("actions".to_string(), Value::Int(i64::from(self.actions))),
+            (
+                "resolution_actions".to_string(),
+                Value::Int(i64::from(self.resolution_actions)),
+            ),
+            (
+                "spreading_actions".to_string(),
+                Value::Int(i64::from(self.actions - self.resolution_actions)),
+            ),
             (
                 "score_history".to_string(),
                 Value::List(
