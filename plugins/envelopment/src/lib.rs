@@ -2,13 +2,16 @@
 //! still interferes when the quilt's hull encloses enough of the limb's hull. [`hull`]: convex hulls of point
 //! sets or masks, the intersection of two convex polygons, areas, the envelopment ratio. [`recognition`]:
 //! the quilt prompt points and the interference check per limb. [`recognize`]: the whole recognition on a
-//! frame with any segmentation model; the `RecognizeState` and `HasInterferences` nodes wrap it.
+//! frame with any segmentation model; the `RecognizeState` and `HasInterferences` nodes wrap it. [`cover`]:
+//! the robot's own judgement of the job done (`CoverInBand`).
 
+pub mod cover;
 mod hull;
 mod node;
 mod recognition;
 pub mod recognize;
 
+pub use cover::CoverInBand;
 pub use hull::{area, convex_hull, envelopment, intersect_convex, mask_hull, Point};
 pub use node::{HasInterferences, RecognizeState};
 pub use recognition::{
@@ -18,8 +21,9 @@ pub use recognize::{
     check_report, end_gap_px, recognize, Recognition, RecognizeError, RecognizeParams,
 };
 
-/// Registers `RecognizeState` and `HasInterferences`.
+/// Registers `RecognizeState`, `HasInterferences` and `CoverInBand`.
 pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
     r.node::<RecognizeState>()?;
-    r.node::<HasInterferences>()
+    r.node::<HasInterferences>()?;
+    r.node::<CoverInBand>()
 }

@@ -149,6 +149,12 @@ impl NodeType for RecognizeState {
         )
         .range(0.0, 1.0)
         .param(
+            "snap_px",
+            d.snap_px,
+            "with depth: the lift is also measured at the infant pixel standing highest within this many pixels of each limb point (a pose model's point beside a limb lying on the quilt); 0 turns it off",
+        )
+        .range(0.0, 64.0)
+        .param(
             "hand_at_edge_px",
             d.hand_at_edge_px,
             "with depth: an arm whose wrist or hand keypoints lie within this many pixels of the quilt mask passes the hull test (an arm along the quilt's top edge); lift and support still decide; 0 turns it off",
@@ -194,6 +200,7 @@ impl NodeType for RecognizeState {
                 edge_contact_samples: p.get::<i64>("edge_contact_samples")?.max(1) as usize,
                 emerging_min: p.get("emerging_min")?,
                 hand_at_edge_px: p.get("hand_at_edge_px")?,
+                snap_px: p.get("snap_px")?,
                 from_truth: p.get("from_truth")?,
                 face_hidden_fallback: p.get("face_hidden_fallback")?,
             },

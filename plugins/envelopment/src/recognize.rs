@@ -63,6 +63,10 @@ pub struct RecognizeParams {
     /// under the quilt's edge onto the cloth. Such a forearm stands hardly above the quilt bunched at
     /// that edge, so the lift test misses it. 0 turns it off.
     pub emerging_min: f64,
+    /// With depth, the lift is also measured at the infant pixel standing highest above the mattress
+    /// within this many pixels of each limb point: a pose model often puts a limb lying on the quilt's
+    /// points a little beside it, on the cloth, where the limb shows no lift. 0 turns it off.
+    pub snap_px: f64,
     /// Ablation, simulator only: the limbs listed are exactly those the ground truth (`limbs_on_quilt`)
     /// has on the quilt, each checked from its keypoints whatever their score (a limb the quilt hides
     /// still has a position). The masks are the perception's. It measures what the recognition's
@@ -91,6 +95,7 @@ impl Default for RecognizeParams {
             edge_contact_m: 0.0,
             edge_contact_samples: 2,
             emerging_min: 0.0,
+            snap_px: 0.0,
             hand_at_edge_px: 0.0,
             from_truth: false,
             face_hidden_fallback: true,
@@ -265,8 +270,10 @@ pub fn recognize(
         .iter()
         .map(|points| {
             let (depth, plane) = plane.as_ref()?;
+            let snapped = snap_to_top(points, depth, plane, &infant, params.snap_px);
             points
                 .iter()
+                .chain(&snapped)
                 .filter_map(|p| {
                     lift_above_quilt(
                         *p,
@@ -625,6 +632,44 @@ pub fn lift_above_quilt(
     }
     ring.sort_by(f64::total_cmp);
     Some(here - ring[ring.len() / 2])
+}
+
+/// Per point, the infant pixel within `radius` of it standing highest above the mattress (none when
+/// `radius` is 0 or no infant pixel is near): where the limb the point belongs to most likely lies.
+fn snap_to_top(
+    points: &[Point],
+    depth: &DepthImage,
+    plane: &SupportPlane,
+    infant: &Mask,
+    radius: f64,
+) -> Vec<Point> {
+    if radius <= 0.0 {
+        return Vec::new();
+    }
+    let r = radius.ceil() as i64;
+    points
+        .iter()
+        .filter_map(|p| {
+            let (cx, cy) = (p[0].floor() as i64, p[1].floor() as i64);
+            let mut best: Option<(f64, Point)> = None;
+            for y in cy - r..=cy + r {
+                for x in cx - r..=cx + r {
+                    let q = [x as f64 + 0.5, y as f64 + 0.5];
+                    if (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) > radius * radius
+                        || !inside(infant, q)
+                    {
+                        continue;
+                    }
+                    if let Some(h) = height_at(depth, plane, q) {
+                        if best.is_none_or(|(b, _)| h > b) {
+                            best = Some((h, q));
+                        }
+                    }
+                }
+            }
+            best.map(|(_, q)| q)
+        })
+        .collect()
 }
 
 fn empty_like(m: &Mask) -> Mask {

@@ -75,6 +75,9 @@ pub struct PerceiveArgs {
     /// Replaces RecognizeState's `hand_at_edge_px`.
     #[arg(long)]
     hand_at_edge: Option<f64>,
+    /// Replaces RecognizeState's `snap_px`.
+    #[arg(long)]
+    snap: Option<f64>,
     /// RecognizeState without the depth image (colour only).
     #[arg(long)]
     no_depth: bool,
@@ -160,6 +163,7 @@ fn overrides(args: &PerceiveArgs) -> Vec<Override> {
             "hand_at_edge_px",
             float(args.hand_at_edge),
         ),
+        ("--snap", "RecognizeState", "snap_px", float(args.snap)),
     ];
     given
         .into_iter()
