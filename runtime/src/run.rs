@@ -110,6 +110,9 @@ pub struct RunReport {
     /// Paths of the tree's nodes that read the simulator's ground truth (empty: the run used none, or the
     /// tree was not built).
     pub ground_truth_nodes: Vec<String>,
+    /// When the tree ended in failure: the last thing a node logged before it (`path: message`), which is
+    /// why in a tree whose verdict nodes log what they saw.
+    pub failure_reason: Option<String>,
 }
 
 impl RunReport {
@@ -123,6 +126,7 @@ impl RunReport {
             "faults": self.faults,
             "error": self.error,
             "ground_truth_nodes": self.ground_truth_nodes,
+            "failure_reason": self.failure_reason,
         });
         if let serde_json::Value::Object(map) = &mut out {
             map.extend(self.backend_report.clone());
@@ -158,6 +162,18 @@ impl Observer for SharedLog {
     }
 }
 
+/// The last line a node logged, for a failed run's reason.
+#[derive(Clone, Default)]
+struct LastWords(Arc<Mutex<Option<String>>>);
+
+impl Observer for LastWords {
+    fn on_log(&mut self, _t: f64, path: &str, message: &str) {
+        if let Ok(mut last) = self.0.lock() {
+            *last = Some(format!("{path}: {message}"));
+        }
+    }
+}
+
 /// Faults and log lines on stderr; transitions too when verbose.
 struct Console {
     verbose: bool,
@@ -188,6 +204,7 @@ fn error_report(started: Instant, log: Option<PathBuf>, error: String) -> RunRep
         faults: 0,
         interrupted: false,
         ground_truth_nodes: Vec::new(),
+        failure_reason: None,
     }
 }
 
@@ -328,10 +345,12 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         Ok(p) => p,
         Err(e) => return close(&log, config, error_report(started, Some(dir), e), &[], None),
     };
+    let last_words = LastWords::default();
     let options = ExecOptions {
         backend,
         observers: vec![
             Box::new(log.clone()),
+            Box::new(last_words.clone()),
             Box::new(Console {
                 verbose: config.verbose,
             }),
@@ -390,6 +409,9 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         faults: exec.faults().len(),
         interrupted,
         ground_truth_nodes: exec.ground_truth_nodes(),
+        failure_reason: (status == RunStatus::Failure)
+            .then(|| last_words.0.lock().ok().and_then(|l| l.clone()))
+            .flatten(),
     };
     close(&log, config, report, exec.faults(), signal.as_deref())
 }

@@ -374,10 +374,11 @@ impl Node for HasInterferences {
         }
         let except: Vec<Value> = ctx.optional_input("except")?.unwrap_or_default();
         list.retain(|i| !except.contains(&Value::Text(format!("{:?}", i.limb))));
-        Ok(if list.len() >= self.min_count {
-            Status::Success
-        } else {
-            Status::Failure
-        })
+        if list.len() < self.min_count {
+            return Ok(Status::Failure);
+        }
+        let names: Vec<String> = list.iter().map(|i| format!("{:?}", i.limb)).collect();
+        ctx.log(&format!("limbs counted on the quilt: {names:?}"));
+        Ok(Status::Success)
     }
 }
