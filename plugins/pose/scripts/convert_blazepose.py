@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Rebuild plugins/pose/models/blazepose/*.onnx from MediaPipe's BlazePose .tflite files.
+"""Rebuild plugins/pose/models/blazepose/*.onnx from MediaPipe's BlazePose and hand .tflite files.
 
 One command, from anywhere:
 
@@ -15,23 +15,31 @@ What it does:
 2. `pip download`s the mediapipe 0.10.21 wheel (cp311 manylinux_2_28 x86_64; the .tflite files
    are the same in every platform's wheel, but only this one's hash is pinned), checks its
    SHA-256, and takes out
-     mediapipe/modules/pose_detection/pose_detection.tflite    (the person detector)
-     mediapipe/modules/pose_landmark/pose_landmark_full.tflite (the 33-landmark model, "full")
+     mediapipe/modules/pose_detection/pose_detection.tflite      (the person detector)
+     mediapipe/modules/pose_landmark/pose_landmark_full.tflite   (the 33-landmark model, "full")
+     mediapipe/modules/hand_landmark/hand_landmark_full.tflite   (the 21-point hand model, "full")
+     mediapipe/modules/palm_detection/palm_detection_full.tflite (the palm detector, "full")
    checking each file's SHA-256 too.
-3. Densifies the detector: its convolution weights are stored sparse (fp16, CSR over the last
+3. Densifies the pose detector (the other three have no sparse tensors): its convolution weights are stored sparse (fp16, CSR over the last
    axis) behind 38 DENSIFY ops, which tf2onnx cannot read. The dense values are taken from
    TFLite's own DENSIFY kernel (the interpreter, run once with every tensor preserved), written
    back as plain constant buffers, and the DENSIFY ops are removed; the fp16 DEQUANTIZE ops
    after them stay and tf2onnx folds them into f32 constants, as it does for the landmark model.
-4. Converts both with tf2onnx (opset 17) and renames the inputs and outputs after what they
+4. Converts all four with tf2onnx (opset 17) and renames the inputs and outputs after what they
    hold (the tflite names are `input_1`, `Identity`, `Identity_1`, ...):
      detector: image f32[1,224,224,3] (NHWC, [-1, 1])
                -> regressors f32[1,2254,12], classificators f32[1,2254,1]
      landmark: image f32[1,256,256,3] (NHWC, [0, 1])
                -> landmarks f32[1,195], pose_flag f32[1,1], segmentation f32[1,256,256,1],
                   heatmap f32[1,64,64,39], world_landmarks f32[1,117]
+     hand:     image f32[1,224,224,3] (NHWC, [0, 1])
+               -> landmarks f32[1,63], hand_flag f32[1,1], handedness f32[1,1],
+                  world_landmarks f32[1,63]
+     palm:     image f32[1,192,192,3] (NHWC, [0, 1])
+               -> regressors f32[1,2016,18], classificators f32[1,2016,1]
 5. Verifies each ONNX file under ONNX Runtime against the .tflite under the TFLite interpreter
-   (reference kernels, no XNNPACK delegate) on the committed test photograph (resized into the
+   (reference kernels, no XNNPACK delegate) on a committed test photograph (astronaut.png for
+   the pose models, camera.png, which shows two gloved hands, for the hand models; resized into the
    input square with tf.image.resize_with_pad: a real image, not the Rust pipeline's exact
    tensor) and on three seeded random inputs, prints the largest absolute difference per output,
    and fails where it exceeds TOLERANCE of that output's scale.
@@ -53,7 +61,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 CRATE = HERE.parent
 MODELS = CRATE / "models" / "blazepose"
-PHOTO = CRATE / "tests" / "data" / "astronaut.png"
+DATA = CRATE / "tests" / "data"
 
 MEDIAPIPE_VERSION = "0.10.21"
 WHEEL = f"mediapipe-{MEDIAPIPE_VERSION}-cp311-cp311-manylinux_2_28_x86_64.whl"
@@ -66,19 +74,51 @@ PIP_TARGET_ARGS = [
 ]
 DETECTOR_TFLITE = "mediapipe/modules/pose_detection/pose_detection.tflite"
 LANDMARK_TFLITE = "mediapipe/modules/pose_landmark/pose_landmark_full.tflite"
+HAND_TFLITE = "mediapipe/modules/hand_landmark/hand_landmark_full.tflite"
+PALM_TFLITE = "mediapipe/modules/palm_detection/palm_detection_full.tflite"
 TFLITE_SHA256 = {
     DETECTOR_TFLITE: "9ba9dd3d42efaaba86b4ff0122b06f29c4122e756b329d89dca1e297fd8f866c",
     LANDMARK_TFLITE: "e9a5c5cb17f736fafd4c2ec1da3b3d331d6edbe8a0d32395855aeb2cdfd64b9f",
+    HAND_TFLITE: "11c272b891e1a99ab034208e23937a8008388cf11ed2a9d776ed3d01d0ba00e3",
+    PALM_TFLITE: "1b14e9422c6ad006cde6581a46c8b90dd573c07ab7f3934b5589e7cea3f89a54",
 }
 
-# (tflite path, onnx file name, input name, output names in the tflite's output order)
+# (tflite path, onnx file name, input name, output names in the tflite's output order, input
+# range, test photo). The ranges are those of MediaPipe's ImageToTensorCalculator options in
+# each model's graph (pose_detection_cpu, pose_landmark_by_roi_cpu, hand_landmark_cpu,
+# palm_detection_cpu).
 MODELS_TO_BUILD = [
-    (DETECTOR_TFLITE, "pose_detection.onnx", "image", ["regressors", "classificators"]),
+    (
+        DETECTOR_TFLITE,
+        "pose_detection.onnx",
+        "image",
+        ["regressors", "classificators"],
+        (-1.0, 1.0),
+        "astronaut.png",
+    ),
     (
         LANDMARK_TFLITE,
         "pose_landmark_full.onnx",
         "image",
         ["landmarks", "pose_flag", "segmentation", "heatmap", "world_landmarks"],
+        (0.0, 1.0),
+        "astronaut.png",
+    ),
+    (
+        HAND_TFLITE,
+        "hand_landmark_full.onnx",
+        "image",
+        ["landmarks", "hand_flag", "handedness", "world_landmarks"],
+        (0.0, 1.0),
+        "camera.png",
+    ),
+    (
+        PALM_TFLITE,
+        "palm_detection_full.onnx",
+        "image",
+        ["regressors", "classificators"],
+        (0.0, 1.0),
+        "camera.png",
     ),
 ]
 OPSET = 17
@@ -133,7 +173,7 @@ def ensure_venv(venv: Path) -> None:
 
 
 def fetch_tflite(work: Path) -> dict[str, Path]:
-    """The two .tflite files from the pinned wheel, hash-checked, extracted under `work`."""
+    """The .tflite files from the pinned wheel, hash-checked, extracted under `work`."""
     wheel = work / WHEEL
     if not wheel.exists():
         subprocess.run(
@@ -146,7 +186,7 @@ def fetch_tflite(work: Path) -> dict[str, Path]:
         sys.exit(f"{wheel}: SHA-256 {got}, expected {WHEEL_SHA256}")
     out = {}
     with zipfile.ZipFile(wheel) as z:
-        for member in (DETECTOR_TFLITE, LANDMARK_TFLITE):
+        for member in TFLITE_SHA256:
             path = Path(z.extract(member, work / "wheel"))
             got = sha256_of(path)
             if got != TFLITE_SHA256[member]:
@@ -297,18 +337,24 @@ def convert(tflite: Path, onnx_path: Path, input_name: str, output_names: list[s
     onnx.save(model_proto, str(onnx_path))
 
 
-def photo_input(size: int, lo: float, hi: float):
-    """The test photograph letterboxed (centred, black border) into a `size` square, values
+def photo_input(photo: Path, size: int, lo: float, hi: float):
+    """A test photograph letterboxed (centred, black border) into a `size` square, values
     scaled to [lo, hi], NHWC: like the Rust pipeline's detector input, resampled differently."""
     import numpy as np
     import tensorflow as tf
 
-    rgb = tf.io.decode_png(PHOTO.read_bytes(), channels=3)
+    rgb = tf.io.decode_png(photo.read_bytes(), channels=3)
     boxed = tf.image.resize_with_pad(tf.cast(rgb, tf.float32), size, size, antialias=False)
     return (boxed.numpy()[None] / 255.0 * (hi - lo) + lo).astype(np.float32)
 
 
-def verify(tflite: Path, onnx_path: Path, output_names: list[str]) -> dict[str, tuple[float, float]]:
+def verify(
+    tflite: Path,
+    onnx_path: Path,
+    output_names: list[str],
+    value_range: tuple[float, float],
+    photo: Path,
+) -> dict[str, tuple[float, float]]:
     """Per output, over the photo and three random inputs: the largest |onnx - tflite| and the
     largest |tflite| value."""
     import numpy as np
@@ -319,11 +365,11 @@ def verify(tflite: Path, onnx_path: Path, output_names: list[str]) -> dict[str, 
     detail = interpreter.get_input_details()[0]
     outputs = interpreter.get_output_details()
     size = int(detail["shape"][1])
-    lo = -1.0 if size == 224 else 0.0  # the detector takes [-1, 1], the landmark model [0, 1]
+    lo, hi = value_range
     session = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
     rng = np.random.default_rng(20250131)
-    inputs = [photo_input(size, lo, 1.0)] + [
-        rng.uniform(lo, 1.0, size=detail["shape"]).astype(np.float32) for _ in range(3)
+    inputs = [photo_input(photo, size, lo, hi)] + [
+        rng.uniform(lo, hi, size=detail["shape"]).astype(np.float32) for _ in range(3)
     ]
     worst = {name: (0.0, 0.0) for name in output_names}
     for x in inputs:
@@ -357,14 +403,14 @@ def main() -> None:
         tflites = fetch_tflite(work)
         args.out.mkdir(parents=True, exist_ok=True)
         failed = False
-        for member, onnx_name, input_name, output_names in MODELS_TO_BUILD:
+        for member, onnx_name, input_name, output_names, value_range, photo in MODELS_TO_BUILD:
             onnx_path = args.out / onnx_name
             if not args.verify:
                 dense = work / (Path(member).stem + "_dense.tflite")
                 n = densify(tflites[member], dense)
                 print(f"{Path(member).name}: densified {n} sparse tensors", flush=True)
                 convert(dense, onnx_path, input_name, output_names)
-            worst = verify(tflites[member], onnx_path, output_names)
+            worst = verify(tflites[member], onnx_path, output_names, value_range, DATA / photo)
             for name, (diff, scale) in worst.items():
                 relative = diff / max(scale, 1.0)
                 ok = relative <= TOLERANCE
