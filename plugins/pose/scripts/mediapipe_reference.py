@@ -21,11 +21,24 @@ COCO-WholeBody's) hand order: wrist; thumb CMC, MCP, IP, tip; index, middle, rin
 PIP, DIP, tip. And those of `mediapipe.solutions.hands.Hands` (static image, model_complexity 1:
 palm_detection_full + hand_landmark_full, up to two hands), with its handedness label (which
 assumes a mirrored selfie image, so "Left" is the person's right in an unmirrored photo).
+
+Last, tuck's hand stage (src/blazepose/hands.rs) run by MediaPipe's own calculators, below the
+presence gate (so a region without a clear hand still gives numbers to compare): for each hand of
+the pose above whose wrist is visible, the first region (HandDetectionsFromPoseToRectsCalculator's
+square on the pose's wrist, pinky and index, computed here in Python as that calculator does,
+enlarged POSE_ROI_SCALE times), then a graph of ImageToTensorCalculator, InferenceCalculator on
+hand_landmark_full.tflite, TensorsToLandmarks/Floats and LandmarkProjectionCalculator with
+hand_landmark_cpu's options, the second region from those landmarks by
+hand_landmark_landmarks_to_roi's SplitNormalizedLandmarkList + HandLandmarksToRectCalculator +
+RectTransformationCalculator, and the model again on it. Printed per pass: the region (centre x,
+y and side in pixels, rotation in radians), the hand presence and the 21 points `[x, y]` in
+pixels.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import subprocess
 import sys
@@ -44,6 +57,97 @@ pyparsing==3.3.3 python-dateutil==4.0.0 scipy==1.17.1 sentencepiece==0.2.3 sound
 tzdata==2026.6
 """.split()
 IN_VENV_ENV = "TUCK_MEDIAPIPE_IN_VENV"
+# hands.rs: POSE_ROI_SCALE, WRIST_VISIBILITY, and the pose's (wrist, pinky, index) per hand.
+POSE_ROI_SCALE = 2.0
+WRIST_VISIBILITY = 0.1
+HAND_POSE_LANDMARKS = {"left": (15, 17, 19), "right": (16, 18, 20)}
+HAND_MODEL = "mediapipe/modules/hand_landmark/hand_landmark_full.tflite"
+
+# One pass of the hand landmark model on a given region (hand_landmark_cpu's nodes and options
+# without the presence gate), and the region its landmarks give (hand_landmark_landmarks_to_roi).
+HAND_STAGE_GRAPH = """
+input_stream: "image"
+input_stream: "roi"
+output_stream: "landmarks"
+output_stream: "presence"
+output_stream: "next_roi"
+node {
+  calculator: "ImageToTensorCalculator"
+  input_stream: "IMAGE:image"
+  input_stream: "NORM_RECT:roi"
+  output_stream: "TENSORS:input_tensor"
+  output_stream: "LETTERBOX_PADDING:letterbox_padding"
+  options { [mediapipe.ImageToTensorCalculatorOptions.ext] {
+    output_tensor_width: 224 output_tensor_height: 224 keep_aspect_ratio: true
+    output_tensor_float_range { min: 0 max: 1 } } }
+}
+node {
+  calculator: "InferenceCalculatorCpu"
+  input_stream: "TENSORS:input_tensor"
+  output_stream: "TENSORS:output_tensors"
+  options { [mediapipe.InferenceCalculatorOptions.ext] {
+    model_path: "%s" delegate { xnnpack {} } } }
+}
+node {
+  calculator: "SplitTensorVectorCalculator"
+  input_stream: "output_tensors"
+  output_stream: "landmark_tensors"
+  output_stream: "hand_flag_tensor"
+  options { [mediapipe.SplitVectorCalculatorOptions.ext] {
+    ranges { begin: 0 end: 1 } ranges { begin: 1 end: 2 } } }
+}
+node {
+  calculator: "TensorsToFloatsCalculator"
+  input_stream: "TENSORS:hand_flag_tensor"
+  output_stream: "FLOAT:presence"
+}
+node {
+  calculator: "TensorsToLandmarksCalculator"
+  input_stream: "TENSORS:landmark_tensors"
+  output_stream: "NORM_LANDMARKS:raw_landmarks"
+  options { [mediapipe.TensorsToLandmarksCalculatorOptions.ext] {
+    num_landmarks: 21 input_image_width: 224 input_image_height: 224 normalize_z: 0.4 } }
+}
+node {
+  calculator: "LandmarkLetterboxRemovalCalculator"
+  input_stream: "LANDMARKS:raw_landmarks"
+  input_stream: "LETTERBOX_PADDING:letterbox_padding"
+  output_stream: "LANDMARKS:scaled_landmarks"
+}
+node {
+  calculator: "LandmarkProjectionCalculator"
+  input_stream: "NORM_LANDMARKS:scaled_landmarks"
+  input_stream: "NORM_RECT:roi"
+  output_stream: "NORM_LANDMARKS:landmarks"
+}
+node {
+  calculator: "ImagePropertiesCalculator"
+  input_stream: "IMAGE:image"
+  output_stream: "SIZE:image_size"
+}
+node {
+  calculator: "SplitNormalizedLandmarkListCalculator"
+  input_stream: "landmarks"
+  output_stream: "partial_landmarks"
+  options { [mediapipe.SplitVectorCalculatorOptions.ext] {
+    ranges { begin: 0 end: 4 } ranges { begin: 5 end: 7 } ranges { begin: 9 end: 11 }
+    ranges { begin: 13 end: 15 } ranges { begin: 17 end: 19 } combine_outputs: true } }
+}
+node {
+  calculator: "HandLandmarksToRectCalculator"
+  input_stream: "NORM_LANDMARKS:partial_landmarks"
+  input_stream: "IMAGE_SIZE:image_size"
+  output_stream: "NORM_RECT:hand_rect"
+}
+node {
+  calculator: "RectTransformationCalculator"
+  input_stream: "NORM_RECT:hand_rect"
+  input_stream: "IMAGE_SIZE:image_size"
+  output_stream: "next_roi"
+  options { [mediapipe.RectTransformationCalculatorOptions.ext] {
+    scale_x: 2.0 scale_y: 2.0 shift_y: -0.1 square_long: true } }
+}
+""" % HAND_MODEL
 
 
 def ensure_venv(venv: Path) -> None:
@@ -70,6 +174,27 @@ def main() -> None:
     from mediapipe.python.solutions import hands as mp_hands
     from mediapipe.python.solutions import holistic as mp_holistic
     from mediapipe.python.solutions import pose as mp_pose
+
+    from google.protobuf import text_format
+    from mediapipe.framework import calculator_pb2
+    from mediapipe.framework.formats import rect_pb2
+    from mediapipe.python.solution_base import SolutionBase
+
+    def pose_hand_roi(pose, side, width, height):
+        """HandDetectionsFromPoseToRectsCalculator on (wrist, pinky, index), in pixels, enlarged
+        POSE_ROI_SCALE times; None for a wrist visible at most WRIST_VISIBILITY."""
+        wrist, pinky, index = (pose[k] for k in HAND_POSE_LANDMARKS[side])
+        if wrist.visibility <= WRIST_VISIBILITY:
+            return None
+        wx, wy = wrist.x * width, wrist.y * height
+        mx = (2.0 * index.x + pinky.x) / 3.0 * width
+        my = (2.0 * index.y + pinky.y) / 3.0 * height
+        side_px = 2.0 * math.hypot(mx - wx, my - wy) * POSE_ROI_SCALE
+        angle = math.pi / 2 - math.atan2(-(my - wy), mx - wx)
+        rotation = angle - 2 * math.pi * math.floor((angle + math.pi) / (2 * math.pi))
+        return rect_pb2.NormalizedRect(x_center=mx / width, y_center=my / height,
+                                       width=side_px / width, height=side_px / height,
+                                       rotation=rotation)
 
     def print_points(landmarks, width, height, visibility):
         for lm in landmarks.landmark:
@@ -110,6 +235,31 @@ def main() -> None:
             label = handedness.classification[0]
             print(f"{path.name} hands {label.label} (score {label.score:.3f}):")
             print_points(hand, width, height, False)
+
+    config = text_format.Parse(HAND_STAGE_GRAPH, calculator_pb2.CalculatorGraphConfig())
+    for path in args.images:
+        rgb = cv2.cvtColor(cv2.imread(str(path), cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
+        height, width = rgb.shape[:2]
+        with mp_pose.Pose(static_image_mode=True, model_complexity=1,
+                          enable_segmentation=False, smooth_landmarks=False) as pose:
+            result = pose.process(rgb)
+        if result.pose_landmarks is None:
+            continue
+        for side in ("left", "right"):
+            roi = pose_hand_roi(result.pose_landmarks.landmark, side, width, height)
+            print(f"{path.name} hand stage {side}:")
+            if roi is None:
+                print("    None")
+                continue
+            for n in (1, 2):
+                # A fresh graph per pass: each is a still image, nothing carried over.
+                with SolutionBase(graph_config=config,
+                                  outputs=["landmarks", "presence", "next_roi"]) as stage:
+                    out = stage.process({"image": rgb, "roi": roi})
+                print(f"    pass {n} roi [{roi.x_center * width:.2f}, {roi.y_center * height:.2f}, "
+                      f"{roi.width * width:.2f}, {roi.rotation:.4f}], presence {out.presence:.4f}:")
+                print_points(out.landmarks, width, height, False)
+                roi = out.next_roi
 
 
 if __name__ == "__main__":
