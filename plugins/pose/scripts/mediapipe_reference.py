@@ -24,9 +24,10 @@ assumes a mirrored selfie image, so "Left" is the person's right in an unmirrore
 
 Last, tuck's hand stage (src/blazepose/hands.rs) run by MediaPipe's own calculators, below the
 presence gate (so a region without a clear hand still gives numbers to compare): for each hand of
-the pose above whose wrist is visible, the first region (HandDetectionsFromPoseToRectsCalculator's
-square on the pose's wrist, pinky and index, computed here in Python as that calculator does,
-enlarged POSE_ROI_SCALE times), then a graph of ImageToTensorCalculator, InferenceCalculator on
+the pose above whose wrist is visible, the first region (LandmarksToDetectionCalculator +
+HandDetectionsFromPoseToRectsCalculator on the pose's wrist, pinky and index, as Holistic's
+hand_landmarks_from_pose_to_recrop_roi, then RectTransformationCalculator enlarging it
+POSE_ROI_SCALE times instead of Holistic's 2.7 for its re-crop model), then a graph of ImageToTensorCalculator, InferenceCalculator on
 hand_landmark_full.tflite, TensorsToLandmarks/Floats and LandmarkProjectionCalculator with
 hand_landmark_cpu's options, the second region from those landmarks by
 hand_landmark_landmarks_to_roi's SplitNormalizedLandmarkList + HandLandmarksToRectCalculator +
@@ -38,7 +39,6 @@ pixels.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import subprocess
 import sys
@@ -62,6 +62,37 @@ POSE_ROI_SCALE = 2.0
 WRIST_VISIBILITY = 0.1
 HAND_POSE_LANDMARKS = {"left": (15, 17, 19), "right": (16, 18, 20)}
 HAND_MODEL = "mediapipe/modules/hand_landmark/hand_landmark_full.tflite"
+
+# The first hand region from the pose's (wrist, pinky, index).
+POSE_HAND_ROI_GRAPH = """
+input_stream: "image"
+input_stream: "hand_from_pose"
+output_stream: "roi"
+node {
+  calculator: "ImagePropertiesCalculator"
+  input_stream: "IMAGE:image"
+  output_stream: "SIZE:image_size"
+}
+node {
+  calculator: "LandmarksToDetectionCalculator"
+  input_stream: "NORM_LANDMARKS:hand_from_pose"
+  output_stream: "DETECTION:hand_detection"
+}
+node {
+  calculator: "HandDetectionsFromPoseToRectsCalculator"
+  input_stream: "DETECTION:hand_detection"
+  input_stream: "IMAGE_SIZE:image_size"
+  output_stream: "NORM_RECT:hand_rect"
+}
+node {
+  calculator: "RectTransformationCalculator"
+  input_stream: "NORM_RECT:hand_rect"
+  input_stream: "IMAGE_SIZE:image_size"
+  output_stream: "roi"
+  options { [mediapipe.RectTransformationCalculatorOptions.ext] {
+    scale_x: %r scale_y: %r square_long: true } }
+}
+""" % (POSE_ROI_SCALE, POSE_ROI_SCALE)
 
 # One pass of the hand landmark model on a given region (hand_landmark_cpu's nodes and options
 # without the presence gate), and the region its landmarks give (hand_landmark_landmarks_to_roi).
@@ -177,24 +208,19 @@ def main() -> None:
 
     from google.protobuf import text_format
     from mediapipe.framework import calculator_pb2
-    from mediapipe.framework.formats import rect_pb2
+    from mediapipe.framework.formats import landmark_pb2
     from mediapipe.python.solution_base import SolutionBase
 
-    def pose_hand_roi(pose, side, width, height):
-        """HandDetectionsFromPoseToRectsCalculator on (wrist, pinky, index), in pixels, enlarged
-        POSE_ROI_SCALE times; None for a wrist visible at most WRIST_VISIBILITY."""
-        wrist, pinky, index = (pose[k] for k in HAND_POSE_LANDMARKS[side])
-        if wrist.visibility <= WRIST_VISIBILITY:
+    def pose_hand_roi(rgb, pose, side):
+        """The first region of `side`'s hand; None for a wrist visible at most WRIST_VISIBILITY
+        (Holistic's hand_visibility_from_hand_landmarks_from_pose)."""
+        points = [pose[k] for k in HAND_POSE_LANDMARKS[side]]
+        if points[0].visibility <= WRIST_VISIBILITY:
             return None
-        wx, wy = wrist.x * width, wrist.y * height
-        mx = (2.0 * index.x + pinky.x) / 3.0 * width
-        my = (2.0 * index.y + pinky.y) / 3.0 * height
-        side_px = 2.0 * math.hypot(mx - wx, my - wy) * POSE_ROI_SCALE
-        angle = math.pi / 2 - math.atan2(-(my - wy), mx - wx)
-        rotation = angle - 2 * math.pi * math.floor((angle + math.pi) / (2 * math.pi))
-        return rect_pb2.NormalizedRect(x_center=mx / width, y_center=my / height,
-                                       width=side_px / width, height=side_px / height,
-                                       rotation=rotation)
+        hand = landmark_pb2.NormalizedLandmarkList(landmark=points)
+        config = text_format.Parse(POSE_HAND_ROI_GRAPH, calculator_pb2.CalculatorGraphConfig())
+        with SolutionBase(graph_config=config, outputs=["roi"]) as graph:
+            return graph.process({"image": rgb, "hand_from_pose": hand}).roi
 
     def print_points(landmarks, width, height, visibility):
         for lm in landmarks.landmark:
@@ -246,7 +272,7 @@ def main() -> None:
         if result.pose_landmarks is None:
             continue
         for side in ("left", "right"):
-            roi = pose_hand_roi(result.pose_landmarks.landmark, side, width, height)
+            roi = pose_hand_roi(rgb, result.pose_landmarks.landmark, side)
             print(f"{path.name} hand stage {side}:")
             if roi is None:
                 print("    None")

@@ -25,6 +25,8 @@ impl DetectPose {
     pub const BLAZEPOSE_DETECTION_SCORE: &'static str = "blazepose_detection_score";
     pub const BLAZEPOSE_PRESENCE: &'static str = "blazepose_presence";
     pub const BLAZEPOSE_VISIBILITY: &'static str = "blazepose_visibility";
+    pub const BLAZEPOSE_HAND_LANDMARK: &'static str = "blazepose_hand_landmark";
+    pub const BLAZEPOSE_HAND_PRESENCE: &'static str = "blazepose_hand_presence";
 }
 
 impl NodeType for DetectPose {
@@ -45,7 +47,7 @@ impl NodeType for DetectPose {
             Ty::Keypoints,
             "133 scored keypoints, image pixels",
         )
-        .param(Self::MODEL, crate::models::BLAZEPOSE, "pose model (a registered name: pose.blazepose, pose.dwpose, pose.sim, or a plugin's)")
+        .param(Self::MODEL, crate::models::BLAZEPOSE, "pose model (a registered name: pose.blazepose, pose.blazepose_hands, pose.dwpose, pose.sim, or a plugin's)")
         .refers(Refers::PoseModel)
         .param("detector", "", "pose.dwpose: path of yolox_l.onnx")
         .param("pose", "", "pose.dwpose: path of dw-ll_ucoco_384.onnx")
@@ -75,6 +77,17 @@ impl NodeType for DetectPose {
             Self::BLAZEPOSE_VISIBILITY,
             0.0,
             "pose.blazepose: landmarks less visible than this are reported missing (score 0)",
+        )
+        .range(0.0, 1.0)
+        .param(
+            Self::BLAZEPOSE_HAND_LANDMARK,
+            "",
+            "pose.blazepose_hands: path of hand_landmark_full.onnx; empty for the committed model",
+        )
+        .param(
+            Self::BLAZEPOSE_HAND_PRESENCE,
+            f64::from(crate::blazepose::hands::HAND_PRESENCE),
+            "pose.blazepose_hands: the hand model's presence from which a hand is found (MediaPipe's 0.5)",
         )
         .range(0.0, 1.0)
         // pose.sim's error model, its defaults calibrated against pose.blazepose (sim::SimErrors).

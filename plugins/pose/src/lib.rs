@@ -262,7 +262,8 @@ fn batch_item(
         .map_err(|e| unexpected(format!("output `{name}`: {e}")))
 }
 
-/// Registers the `DetectPose` node and the pose models `pose.sim`, `pose.dwpose`, `pose.blazepose`.
+/// Registers the `DetectPose` node and the pose models `pose.sim`, `pose.dwpose`, `pose.blazepose`,
+/// `pose.blazepose_hands`.
 pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
     r.node::<DetectPose>()?;
     models::register(r)

@@ -1,5 +1,6 @@
 //! The built-in pose models as registry entries: `pose.sim` (ground truth with a detector's errors),
-//! `pose.blazepose` (committed weights) and `pose.dwpose` (weights the user supplies). Each is built from
+//! `pose.blazepose` (committed weights), `pose.blazepose_hands` (the same with MediaPipe's hand model on
+//! each hand) and `pose.dwpose` (weights the user supplies). Each is built from
 //! DetectPose's parameters when the tree is built, so a missing file fails the load, naming it.
 
 use crate::blazepose::BlazePoseThresholds;
@@ -10,9 +11,10 @@ use tuck_api::{Frame, Keypoints, ModelError, Params, PoseModel, RegisterError, R
 
 pub const SIM: &str = "pose.sim";
 pub const BLAZEPOSE: &str = "pose.blazepose";
+pub const BLAZEPOSE_HANDS: &str = "pose.blazepose_hands";
 pub const DWPOSE: &str = "pose.dwpose";
 
-/// Registers `pose.sim`, `pose.blazepose` and `pose.dwpose`.
+/// Registers `pose.sim`, `pose.blazepose`, `pose.blazepose_hands` and `pose.dwpose`.
 pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
     r.pose_model(
         SIM,
@@ -23,7 +25,12 @@ pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
     r.pose_model(
         BLAZEPOSE,
         "MediaPipe BlazePose (committed weights; blazepose_* parameters)",
-        |p: &Params| BlazePoseModel::from_params(p),
+        |p: &Params| BlazePoseModel::from_params(p, false),
+    )?;
+    r.pose_model(
+        BLAZEPOSE_HANDS,
+        "MediaPipe BlazePose and its hand landmark model on each hand (committed weights; blazepose_* and blazepose_hand_* parameters)",
+        |p: &Params| BlazePoseModel::from_params(p, true),
     )?;
     r.pose_model(
         DWPOSE,
@@ -102,15 +109,17 @@ impl PoseModel for SimPose {
     }
 }
 
-/// `pose.blazepose`, with its thresholds from DetectPose's parameters.
+/// `pose.blazepose` (or `pose.blazepose_hands`), with its thresholds from DetectPose's parameters.
 pub struct BlazePoseModel {
     model: Box<BlazePose>,
+    name: &'static str,
     /// Landmarks whose visibility is below this are reported missing (score 0).
     min_visibility: f32,
 }
 
 impl BlazePoseModel {
-    pub fn from_params(p: &Params) -> Result<BlazePoseModel, ModelError> {
+    /// With `hands`, the hand stage too (`pose.blazepose_hands`).
+    pub fn from_params(p: &Params, hands: bool) -> Result<BlazePoseModel, ModelError> {
         let detector = path_or(
             param(p, DetectPose::BLAZEPOSE_DETECTOR)?,
             crate::blazepose::default_detector_path(),
@@ -127,8 +136,21 @@ impl BlazePoseModel {
             pose_presence: f(DetectPose::BLAZEPOSE_PRESENCE)?,
             ..model.thresholds
         };
+        if hands {
+            let hand = path_or(
+                param(p, DetectPose::BLAZEPOSE_HAND_LANDMARK)?,
+                crate::blazepose::hands::default_hand_path(),
+            );
+            model
+                .load_hands(&hand)
+                .map_err(|e| ModelError::Load(e.to_string()))?;
+            if let Some(presence) = model.hand_presence_mut() {
+                *presence = f(DetectPose::BLAZEPOSE_HAND_PRESENCE)?;
+            }
+        }
         Ok(BlazePoseModel {
             model: Box::new(model),
+            name: if hands { BLAZEPOSE_HANDS } else { BLAZEPOSE },
             min_visibility: f(DetectPose::BLAZEPOSE_VISIBILITY)?,
         })
     }
@@ -136,7 +158,7 @@ impl BlazePoseModel {
 
 impl PoseModel for BlazePoseModel {
     fn name(&self) -> &str {
-        BLAZEPOSE
+        self.name
     }
 
     fn detect(&mut self, frame: &Frame) -> Result<Option<Keypoints>, ModelError> {

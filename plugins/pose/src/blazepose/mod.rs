@@ -20,6 +20,8 @@
 //!    heatmap (7×7 window), projected back through the crop. The pose-presence output (already
 //!    a probability) under 0.5 means no person.
 //! 5. [`wholebody`]: onto the COCO-WholeBody indices; score = visibility.
+//! 6. Optionally ([`BlazePose::load_hands`]), [`hands`]: MediaPipe's hand landmark model on
+//!    each hand the pose shows, its 21 points onto the WholeBody hands (91–132).
 //!
 //! Not reproduced from MediaPipe: the temporal parts (landmark smoothing, tracking the next
 //! frame's region from the auxiliary landmarks: every call is a still image), and the
@@ -27,6 +29,7 @@
 
 pub mod anchors;
 pub mod detection;
+pub mod hands;
 pub mod landmarks;
 pub mod roi;
 pub mod wholebody;
@@ -40,6 +43,7 @@ use tuck_onnx::{Model, OnnxError, Signature, TensorSpec};
 use crate::{check_image, PersonBox, PoseError};
 use anchors::{Anchor, ANCHOR_COUNT, DETECTOR_INPUT_SIZE};
 use detection::{Detection, DETECTION_KEYPOINTS, VALUES_PER_ANCHOR};
+use hands::{HandLandmarks, HandModel, Side};
 use landmarks::{
     Landmark, HEATMAP_KERNEL, HEATMAP_SIZE, LANDMARK_INPUT_SIZE, MIN_CONFIDENCE_TO_REFINE,
     MODEL_LANDMARKS, POSE_LANDMARKS, VALUES_PER_LANDMARK,
@@ -200,6 +204,8 @@ pub struct BlazePose {
     detector: Model,
     landmark: Model,
     anchors: Vec<Anchor>,
+    /// The hand stage, when loaded.
+    hands: Option<Box<HandModel>>,
     pub thresholds: BlazePoseThresholds,
 }
 
@@ -215,6 +221,7 @@ impl BlazePose {
             detector: Model::load(detector_path.as_ref(), &detector_signature())?,
             landmark: Model::load(landmark_path.as_ref(), &landmark_signature())?,
             anchors: anchors::anchors(),
+            hands: None,
             thresholds: BlazePoseThresholds::default(),
         })
     }
@@ -224,12 +231,48 @@ impl BlazePose {
         BlazePose::load(default_detector_path(), default_landmark_path())
     }
 
+    /// Turns the hand stage on with `hand_landmark_full.onnx` at `path` (or a model with its
+    /// signature): [`BlazePose::detect`] then also fills the hands' 21 keypoints each.
+    pub fn load_hands(&mut self, path: impl AsRef<Path>) -> Result<(), OnnxError> {
+        self.hands = Some(Box::new(HandModel::load(path)?));
+        Ok(())
+    }
+
+    /// The hand stage's presence threshold, when it is loaded.
+    pub fn hand_presence_mut(&mut self) -> Option<&mut f32> {
+        self.hands.as_mut().map(|h| &mut h.presence)
+    }
+
     /// The COCO-WholeBody keypoints of the best-scoring person in `rgb` (see [`wholebody`]
-    /// for which of the 133 are filled), `None` when there is no person.
+    /// for which of the 133 are filled, and [`hands`] for the hands when that stage is loaded),
+    /// `None` when there is no person.
     pub fn detect(&mut self, rgb: &RgbImage) -> Result<Option<Keypoints>, PoseError> {
-        Ok(self
-            .detect_landmarks(rgb)?
-            .map(|found| wholebody::to_wholebody(&found.landmarks)))
+        let Some(found) = self.detect_landmarks(rgb)? else {
+            return Ok(None);
+        };
+        let mut keypoints = wholebody::to_wholebody(&found.landmarks);
+        for (side, hand) in self.hands(rgb, &found)? {
+            hands::to_wholebody(&hand, side, &mut keypoints.points);
+        }
+        Ok(Some(keypoints))
+    }
+
+    /// The hands the hand stage finds on `pose` (nothing when the stage is not loaded).
+    pub fn hands(
+        &mut self,
+        rgb: &RgbImage,
+        pose: &PoseLandmarks,
+    ) -> Result<Vec<(Side, HandLandmarks)>, PoseError> {
+        let Some(model) = self.hands.as_mut() else {
+            return Ok(Vec::new());
+        };
+        let mut found = Vec::new();
+        for side in Side::BOTH {
+            if let Some(hand) = model.hand(rgb, &pose.landmarks, side)? {
+                found.push((side, hand));
+            }
+        }
+        Ok(found)
     }
 
     /// BlazePose's own 33 landmarks for the best-scoring person, `None` when the detector finds
