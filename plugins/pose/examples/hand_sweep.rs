@@ -5,7 +5,8 @@
 //!
 //! Per hand BlazePose sees with a visible wrist: both passes' hand presence (below the gate too),
 //! whether the stage keeps the hand (presence ≥ 0.5 on both), and the distance from the hand's
-//! wrist point to the simulator's true wrist (the only hand point the simulator defines). With
+//! wrist point, and from BlazePose's own wrist, to the simulator's true wrist (the only hand
+//! point the simulator defines). With
 //! `png_dir`, writes each frame's hand crops (first pass) as PNGs for a look.
 
 use std::collections::BTreeMap;
@@ -46,7 +47,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut hands = HandModel::load(default_hand_path())?;
     let (mut frames, mut people, mut regions, mut kept) = (0, 0, 0, 0);
     let mut presences: Vec<f32> = Vec::new();
-    let mut wrist_errors: Vec<f32> = Vec::new();
+    // (hand model's wrist, BlazePose's wrist) errors of the kept hands, pixels.
+    let mut wrist_errors: Vec<(f32, f32)> = Vec::new();
     for scenario in SCENARIOS {
         for seed in first..first + seeds {
             let mut backend = sim(&BackendOptions {
@@ -82,19 +84,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 presences.push(best);
                 let keep = one.presence >= HAND_PRESENCE
                     && two.as_ref().is_some_and(|t| t.presence >= HAND_PRESENCE);
-                let wrist = match side {
-                    Side::Left => 9,
-                    Side::Right => 10,
+                let (wrist, pose_wrist) = match side {
+                    Side::Left => (9, 15),
+                    Side::Right => (10, 16),
                 };
                 let t = truth.points[wrist];
                 let final_wrist = two.as_ref().unwrap_or(&one).points[0];
                 let error = (final_wrist[0] - t.x).hypot(final_wrist[1] - t.y);
+                let bp_wrist = &pose.landmarks[pose_wrist];
+                let bp_error = (bp_wrist.x - t.x).hypot(bp_wrist.y - t.y);
                 if keep {
                     kept += 1;
-                    wrist_errors.push(error);
+                    wrist_errors.push((error, bp_error));
                 }
                 note.push(format!(
-                    "{side:?}: presence {:.4} then {:.4}{}, wrist {error:.1} px from the truth",
+                    "{side:?}: presence {:.4} then {:.4}{}, wrist {error:.1} px from the truth \
+                     (BlazePose's {bp_error:.1})",
                     one.presence,
                     two.as_ref().map_or(f32::NAN, |t| t.presence),
                     if keep { " KEPT" } else { "" }
@@ -130,7 +135,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "== {frames} frames, a person in {people}, {regions} hand regions from the pose; \
          hands kept (presence >= {HAND_PRESENCE} on both passes): {kept}; \
          best presence per region: median {median:.4}, max {max:.4}; \
-         kept hands' wrist error: {wrist_errors:?} px"
+         kept hands' wrist error (hand model, BlazePose): {wrist_errors:?} px"
     );
     Ok(())
 }

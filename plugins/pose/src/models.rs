@@ -29,7 +29,7 @@ pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
     )?;
     r.pose_model(
         BLAZEPOSE_HANDS,
-        "MediaPipe BlazePose and its hand landmark model on each hand (committed weights; blazepose_* and blazepose_hand_* parameters)",
+        "MediaPipe BlazePose and its hand landmark model on each hand (committed weights; blazepose_* and blazepose_hand_* parameters); measured not to help on the simulator's mittens",
         |p: &Params| BlazePoseModel::from_params(p, true),
     )?;
     r.pose_model(
