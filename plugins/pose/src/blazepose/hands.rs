@@ -7,18 +7,19 @@
 //! wrist → knuckle points up (`HandDetectionsFromPoseToRectsCalculator`). Holistic then enlarges
 //! that 2.7 times for its hand re-crop model, which tuck does not run; instead the landmark model
 //! runs twice: first on the pose's square enlarged [`POSE_ROI_SCALE`] times, then, when it found a
-//! hand, on the region its own landmarks give (`hand_landmarks_to_roi`: the stable points' rotated
-//! box, rotation from the wrist to the knuckles, shifted 0.1 toward the fingers, squared, doubled),
-//! the region MediaPipe would track the hand with on the next frame. The second pass's points are
-//! kept. The palm detector is not used (the pose already says where each hand is).
+//! hand, on the region its own landmarks give (MediaPipe Hands' `hand_landmark_landmarks_to_roi`:
+//! the stable points' box turned with the wrist → knuckles direction, moved a tenth of its height
+//! toward the fingers, squared, doubled), the region MediaPipe would track the hand with on the
+//! next frame. The second pass's points are kept. The palm detector is not used (the pose already
+//! says where each hand is).
 
 use tuck_api::{Keypoint, RgbImage};
-use tuck_onnx::ndarray::{ArrayD, Axis};
+use tuck_onnx::ndarray::Ix1;
 use tuck_onnx::{Model, OnnxError, Signature, TensorSpec};
 
 use super::landmarks::Landmark;
 use super::roi::{self, normalize_radians, Border, Roi};
-use super::IMAGE_INPUT;
+use super::{batch_item, IMAGE_INPUT};
 use crate::{check_image, PoseError};
 
 /// Side of the hand model's square input.
@@ -41,14 +42,15 @@ pub const HAND_PRESENCE: f32 = 0.5;
 /// `hand_visibility_from_hand_landmarks_from_pose`).
 pub const WRIST_VISIBILITY: f32 = 0.1;
 /// The pose's hand square (side twice wrist → knuckle) is enlarged this much for the first pass.
-/// MediaPipe's own tracking region is about 2.8 × that distance around the wrist-to-PIP box; the
-/// pose's hand points are rougher than the hand model's, so the first look is wider (4 ×).
+/// MediaPipe's own tracking region is about 2.8 × that distance across; the pose's hand points
+/// are rougher than the hand model's, so the first look is wider (4 × that distance).
 pub const POSE_ROI_SCALE: f32 = 2.0;
-/// `hand_landmarks_to_roi`'s `RectTransformationCalculator`: scale 2, `shift_y` −0.1, square.
+/// `hand_landmark_landmarks_to_roi`'s `RectTransformationCalculator`: scale 2, `shift_y` −0.1,
+/// square on the long side.
 pub const LANDMARK_ROI_SCALE: f32 = 2.0;
 pub const LANDMARK_ROI_SHIFT_Y: f32 = -0.1;
-/// The hand points `hand_landmarks_to_roi` keeps for the box: wrist, thumb CMC to IP, and the
-/// MCP and PIP of each finger (tips and DIPs move too much).
+/// The hand points `hand_landmark_landmarks_to_roi` keeps for the box: wrist, thumb CMC to IP,
+/// and the MCP and PIP of each finger (tips and DIPs move too much).
 const STABLE_POINTS: [usize; 12] = [0, 1, 2, 3, 5, 6, 9, 10, 13, 14, 17, 18];
 
 /// Shown when the hand model file is missing.
@@ -129,8 +131,8 @@ pub fn roi_from_pose(pose: &[Landmark], side: Side, scale: f32) -> Option<Roi> {
     Roi::from_alignment_points(middle, away, scale)
 }
 
-/// `hand_landmarks_to_roi`: the region the hand's own landmarks (image pixels, 21) give; `None`
-/// for fewer points or a degenerate box.
+/// `hand_landmark_landmarks_to_roi`: the region the hand's own landmarks (image pixels, 21)
+/// give; `None` for fewer points or a degenerate box.
 pub fn roi_from_hand(points: &[[f32; 2]]) -> Option<Roi> {
     if points.len() < HAND_POINTS {
         return None;
@@ -227,20 +229,7 @@ impl HandModel {
             .model
             .run_f32(&[(IMAGE_INPUT, input.view().into_dyn())])?;
         let first = |index: usize| -> Result<Vec<f32>, PoseError> {
-            let (name, array): &(String, ArrayD<f32>) =
-                outputs
-                    .get(index)
-                    .ok_or_else(|| PoseError::UnexpectedOutput {
-                        path: self.model.path().to_path_buf(),
-                        detail: format!("output {index} is missing"),
-                    })?;
-            if array.ndim() != 2 || array.shape()[0] != 1 {
-                return Err(PoseError::UnexpectedOutput {
-                    path: self.model.path().to_path_buf(),
-                    detail: format!("output `{name}` has shape {:?}", array.shape()),
-                });
-            }
-            Ok(array.index_axis(Axis(0), 0).iter().copied().collect())
+            Ok(batch_item::<Ix1>(&self.model, &outputs, index)?.to_vec())
         };
         let (raw, flag, handedness) = (first(0)?, first(1)?, first(2)?);
         if raw.len() != HAND_POINTS * 3 {
