@@ -6,8 +6,9 @@
 //! Per hand BlazePose sees with a visible wrist: both passes' hand presence (below the gate too),
 //! whether the stage keeps the hand (presence ≥ 0.5 on both), and the distance from the hand's
 //! wrist point, and from BlazePose's own wrist, to the simulator's true wrist (the only hand
-//! point the simulator defines). With
-//! `png_dir`, writes each frame's hand crops (first pass) as PNGs for a look.
+//! point the simulator defines). With `png_dir`, writes each frame and its hand crops (first
+//! pass) as PNGs, for a look or for MediaPipe's own pipelines to be run on
+//! (`scripts/mediapipe_reference.py png_dir/*[0-9].png`).
 
 use std::collections::BTreeMap;
 
@@ -61,6 +62,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 return Err("the sim backend gave no keypoints".into());
             };
             frames += 1;
+            if let Some(dir) = &png_dir {
+                std::fs::create_dir_all(dir)?;
+                write_png(&format!("{dir}/{scenario}_{seed}.png"), &obs.rgb)?;
+            }
             let Some(pose) = bp.detect_landmarks(&obs.rgb)? else {
                 println!("{scenario} {seed}: no person");
                 continue;
