@@ -1,10 +1,10 @@
 //! The whole task on every simulator scenario (seed 1), with the committed perception (pose.blazepose, the
 //! classical segmenter): the face is never covered at the end, the manipulations stay within the tree's
 //! budget, and the run ends as success or as a failure it explains — never as an error. A failure is what
-//! the robot says when its own last look does not let it call the job done: e.g. no person found once the
-//! quilt covers the body to the neck, so the face cannot be checked (both_arms seed 1). The paper's bar
-//! (score 100 with every interference gone) is not asserted: the system does not reach it yet;
-//! `--nocapture` prints each episode's summary.
+//! the robot says when its own last look does not let it call the job done (`failure_reason`): a limb still
+//! on the quilt, the quilt's edge not seen between the armpit and shoulder lines, or a face it cannot see
+//! clear. A success must be a safe cover by the simulator's judgement. Safe cover itself is not asserted:
+//! the system does not reach it yet (issue 27); `--nocapture` prints each episode's summary.
 
 use tuck_scenarios::{recover, recover_from, recover_from_with_pose_sim, ACTION_BUDGET};
 
@@ -22,13 +22,19 @@ fn check(scenario: &str) {
         "{actions} actions: {r}"
     );
     match r["status"].as_str() {
-        Some("success") => {}
+        // The robot calls the job done only when it is: a false "done" leaves an infant uncovered.
+        Some("success") => assert_eq!(
+            r["safe_cover"], true,
+            "the robot called the job done, the simulator disagrees: {r}"
+        ),
         Some("failure") => {
-            // The robot says why it does not call the job done: the face it could not clear or see.
-            let events =
-                std::fs::read_to_string(logs.join(format!("{scenario}-1/events.jsonl"))).unwrap();
+            // The robot says why it does not call the job done: a limb still on the quilt, the cover not in
+            // the band, or the face it could not clear or see.
+            let why = r["failure_reason"].as_str().unwrap_or("");
             assert!(
-                events.contains("face covered: "),
+                ["limbs counted on the quilt", "cover not", "face covered: "]
+                    .iter()
+                    .any(|w| why.contains(w)),
                 "an unexplained failure: {r}"
             );
         }
@@ -127,7 +133,12 @@ fn a_quilt_hiding_the_whole_face_is_pulled_off_before_the_resolution() {
     let Some(r) = recover_from("right_foot", 1, ("quilt", "over_face:0.15"), &logs) else {
         return;
     };
-    assert_eq!(r["status"], "success", "{r}");
+    // The job may still be unfinished at the end (the robot then says why); the face is clear either way.
+    match r["status"].as_str() {
+        Some("success") => assert_eq!(r["safe_cover"], true, "{r}"),
+        Some("failure") => assert!(r["failure_reason"].is_string(), "{r}"),
+        _ => panic!("{r}"),
+    }
     assert_eq!(r["face_covered"], false, "{r}");
     let events = std::fs::read_to_string(logs.join("right_foot-1/events.jsonl")).unwrap();
     assert!(
