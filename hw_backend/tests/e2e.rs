@@ -83,7 +83,8 @@ fn the_resolve_tree_over_zenoh_scores_as_on_the_simulator() {
         Registry::with_builtins(),
         &AtomicBool::new(false),
     );
-    assert_eq!(sim.status, RunStatus::Success, "{:?}", sim.error);
+    // The robot's verdict (success, or failure saying why), never an error; the same over zenoh.
+    assert_ne!(sim.status, RunStatus::Error, "{:?}", sim.error);
 
     let twin = TwinProcess::spawn("same", SCENARIO, SEED, &[]);
     let started = Instant::now();
@@ -97,7 +98,8 @@ fn the_resolve_tree_over_zenoh_scores_as_on_the_simulator() {
         sim.wall_s,
         started.elapsed().as_secs_f64()
     );
-    assert_eq!(over.status, RunStatus::Success, "{:?}", over.error);
+    assert_eq!(over.status, sim.status, "{:?}", over.error);
+    assert_eq!(over.failure_reason, sim.failure_reason);
     assert_eq!(over.faults, 0);
     for key in [
         "score",
@@ -211,14 +213,16 @@ fn recover_is_the_same_over_zenoh(scenario: &str, seed: u64) -> bool {
         Registry::with_builtins(),
         &AtomicBool::new(false),
     );
-    assert_eq!(sim.status, RunStatus::Success, "{:?}", sim.error);
+    // The robot's verdict (success, or failure saying why), never an error; the same over zenoh.
+    assert_ne!(sim.status, RunStatus::Error, "{:?}", sim.error);
     let twin = TwinProcess::spawn(&format!("recover-{scenario}"), scenario, seed, &[]);
     let over = run(
         &config(&tree, "zenoh", scenario, seed, &dir.join("zenoh")),
         registry_with_zenoh(twin.settings()),
         &AtomicBool::new(false),
     );
-    assert_eq!(over.status, RunStatus::Success, "{:?}", over.error);
+    assert_eq!(over.status, sim.status, "{:?}", over.error);
+    assert_eq!(over.failure_reason, sim.failure_reason);
     assert_eq!(over.faults, sim.faults, "{scenario}");
     let figures = |r: &tuck_runtime::run::RunReport| {
         let mut f = r.backend_report.clone();
