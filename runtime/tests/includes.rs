@@ -363,7 +363,10 @@ fn recover_uses_the_resolve_and_perceive_trees_of_resolve_ron() {
     let raw = tree::read_header(&trees.join("recover.ron")).unwrap_or_else(|e| panic!("{e}"));
     let mut names = raw.tree_names();
     names.sort();
-    assert_eq!(names, ["guard_face", "perceive", "recover", "resolve"]);
+    assert_eq!(
+        names,
+        ["guard_face", "judge_done", "perceive", "recover", "resolve"]
+    );
 }
 
 #[test]

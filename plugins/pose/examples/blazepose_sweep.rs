@@ -13,18 +13,6 @@ use tuck_api::{BackendOptions, Keypoints, RgbImage, Value};
 use tuck_pose::BlazePose;
 use tuck_runtime::Registry;
 
-const SCENARIOS: [&str; 9] = [
-    "none",
-    "left_arm",
-    "right_arm",
-    "both_arms",
-    "left_foot",
-    "right_foot",
-    "both_feet",
-    "right_foot_left_arm",
-    "all_limbs",
-];
-
 /// Body points compared for the pixel error: shoulders, elbows, wrists, hips, knees, ankles.
 const BODY: [usize; 12] = [5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
 
@@ -49,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let (mut frames, mut found, mut swaps, mut quilt_cut) = (0, 0, 0, 0);
     let mut errors: Vec<f32> = Vec::new();
-    for scenario in SCENARIOS {
+    for scenario in tuck_sim::scenario::names() {
         let (mut s_found, mut s_swaps) = (0, 0);
         for seed in first..first + seeds {
             let mut backend = sim(&BackendOptions {

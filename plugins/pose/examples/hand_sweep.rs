@@ -21,18 +21,6 @@ use tuck_pose::blazepose::roi::{tensor, Border};
 use tuck_pose::BlazePose;
 use tuck_runtime::Registry;
 
-const SCENARIOS: [&str; 9] = [
-    "none",
-    "left_arm",
-    "right_arm",
-    "both_arms",
-    "left_foot",
-    "right_foot",
-    "both_feet",
-    "right_foot_left_arm",
-    "all_limbs",
-];
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let first: u64 = args.next().map_or(Ok(0), |s| s.parse())?;
@@ -50,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut presences: Vec<f32> = Vec::new();
     // (hand model's wrist, BlazePose's wrist) errors of the kept hands, pixels.
     let mut wrist_errors: Vec<(f32, f32)> = Vec::new();
-    for scenario in SCENARIOS {
+    for scenario in tuck_sim::scenario::names() {
         for seed in first..first + seeds {
             let mut backend = sim(&BackendOptions {
                 scenario: Some(scenario.into()),
