@@ -587,6 +587,10 @@ impl ZenohBackend {
         self.shared.lock().arm_alive
     }
 
+    fn twin_alive(&self) -> bool {
+        self.shared.lock().twin_alive
+    }
+
     /// World coordinates of a target; grid targets use the workspace of the latest camera info.
     fn world_point(&self, t: &Target) -> Result<[f64; 3], BackendError> {
         match *t {
@@ -616,6 +620,7 @@ impl ZenohBackend {
             &self.keys.twin_capture(),
             None,
             self.twin_timeout(),
+            &|| self.twin_alive(),
         )
         .map_err(|e| BackendError::LinkDown(format!("cannot ask for a capture: {e}")))?;
         let Some(reply) = asked.reply else {
@@ -645,6 +650,7 @@ impl ZenohBackend {
             &self.keys.twin_truth(),
             Some(&protocol::encode(&TruthRequest { seq })),
             self.twin_timeout(),
+            &|| self.twin_alive(),
         )
         .map_err(|e| BackendError::LinkDown(format!("cannot ask for ground truth: {e}")))?;
         let Some(reply) = asked.reply else {
@@ -948,6 +954,7 @@ impl Backend for ZenohBackend {
             &self.keys.twin_report(),
             None,
             self.twin_timeout(),
+            &|| self.twin_alive(),
         )
         else {
             return BTreeMap::new();

@@ -197,7 +197,15 @@ impl Twin {
             settings: BTreeMap::new(),
         })
         .map_err(|e| format!("scenario `{}`: {e}", options.scenario))?;
-        let config = options.link.to_config()?;
+        let mut config = options.link.to_config()?;
+        // A frame set (2 MB, many fragments) may take up to a second to go out on a loaded machine before it is
+        // dropped (zenoh's default deadline, 50 ms, drops most of them there); it never stalls the link.
+        config
+            .insert_json5(
+                "transport/link/tx/queue/congestion_control/drop/max_wait_before_drop_fragments",
+                "1000000",
+            )
+            .map_err(|e| format!("zenoh config: {e}"))?;
         let session = zenoh::open(config)
             .wait()
             .map_err(|e| format!("cannot open the zenoh session: {e}"))?;

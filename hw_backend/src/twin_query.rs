@@ -1,6 +1,7 @@
 //! Queries to a twin (a capture, ground truth, the episode report). Each is idempotent, so one whose replies
 //! end with none before its deadline — it reached no queryable: a declaration still on its way, a link being
-//! re-established under load — is asked again until the deadline, rather than taken for a twin gone.
+//! re-established under load — is asked again until the deadline while the twin's liveliness token is still
+//! there, rather than taken for a twin gone; once the token is gone, at once.
 
 use std::time::{Duration, Instant};
 use zenoh::query::{ConsolidationMode, Reply};
@@ -15,12 +16,14 @@ pub(crate) struct Asked {
     pub tries: usize,
 }
 
-/// Asks `key` (with `payload`, if any) until a reply comes or `timeout` has passed.
+/// Asks `key` (with `payload`, if any) until a reply comes, `timeout` has passed, or `still_there` says the
+/// twin is gone.
 pub(crate) fn ask(
     session: &Session,
     key: &str,
     payload: Option<&[u8]>,
     timeout: Duration,
+    still_there: &dyn Fn() -> bool,
 ) -> Result<Asked, zenoh::Error> {
     let deadline = Instant::now() + timeout;
     let mut tries = 0;
@@ -44,7 +47,11 @@ pub(crate) fn ask(
                 tries,
             });
         }
+        // A link that closed ends the query and drops the token together; give the token's loss a moment.
         std::thread::sleep(PAUSE.min(deadline.saturating_duration_since(Instant::now())));
+        if !still_there() {
+            return Ok(Asked { reply: None, tries });
+        }
     }
 }
 
@@ -68,7 +75,7 @@ mod tests {
     fn a_query_that_reached_no_queryable_is_asked_again_until_its_deadline() {
         let session = session();
         let key = "tuck/test/twin_query/late";
-        let nobody = ask(&session, key, None, Duration::from_millis(200)).unwrap();
+        let nobody = ask(&session, key, None, Duration::from_millis(200), &|| true).unwrap();
         assert!(nobody.reply.is_none());
         assert!(nobody.tries >= 2, "asked {} times", nobody.tries);
 
@@ -86,7 +93,14 @@ mod tests {
                 .unwrap();
             let _ = keep_rx.recv();
         });
-        let asked = ask(&session, key, Some(b"payload"), Duration::from_secs(30)).unwrap();
+        let asked = ask(
+            &session,
+            key,
+            Some(b"payload"),
+            Duration::from_secs(30),
+            &|| true,
+        )
+        .unwrap();
         keep_tx.send(()).unwrap();
         server.join().unwrap();
         let reply = asked.reply.expect("a reply once the queryable is there");
@@ -99,5 +113,22 @@ mod tests {
             .into_owned();
         assert_eq!(text, "here");
         assert!(asked.tries >= 2, "asked {} times", asked.tries);
+    }
+
+    #[test]
+    fn a_twin_gone_is_not_asked_again() {
+        let session = session();
+        let started = Instant::now();
+        let gone = ask(
+            &session,
+            "tuck/test/twin_query/gone",
+            None,
+            Duration::from_secs(30),
+            &|| false,
+        )
+        .unwrap();
+        assert!(gone.reply.is_none());
+        assert_eq!(gone.tries, 1);
+        assert!(started.elapsed() < Duration::from_secs(30));
     }
 }
