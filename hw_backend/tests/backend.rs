@@ -107,7 +107,8 @@ fn a_stale_camera_is_an_error_that_says_so() {
         &[
             ("stale_ms", "200"),
             ("frame_timeout_ms", "300"),
-            ("connect_timeout_ms", "6000"),
+            // Two frame periods and more: the twin drops a frame set a loaded machine cannot send in time.
+            ("connect_timeout_ms", "10000"),
             // A robot's camera: a capture would make the twin publish at once, and nothing would be stale.
             ("capture", "off"),
         ],
