@@ -641,6 +641,11 @@ fn execute(
     loop {
         let slice_started = Instant::now();
         let stopped = shared.estop.swap(false, Ordering::SeqCst);
+        if stopped {
+            // The arm halts and lets go at once; the quilt settling and the frame of it (simulated and
+            // rendered below) are the world's, not the arm's, and must not delay what its peers see.
+            state(ArmMode::Idle);
+        }
         let (status, settled_ns) = {
             let mut w = shared.lock();
             let status = if stopped {
