@@ -587,8 +587,15 @@ impl ZenohBackend {
         self.shared.lock().arm_alive
     }
 
-    fn twin_alive(&self) -> bool {
-        self.shared.lock().twin_alive
+    /// Asks one of the twin's queryables, again while it is there (see `twin_query`).
+    fn ask_twin(
+        &self,
+        key: &str,
+        payload: Option<&[u8]>,
+    ) -> Result<twin_query::Asked, zenoh::Error> {
+        twin_query::ask(&self.session, key, payload, self.twin_timeout(), &|| {
+            self.shared.lock().twin_alive
+        })
     }
 
     /// World coordinates of a target; grid targets use the workspace of the latest camera info.
@@ -615,14 +622,9 @@ impl ZenohBackend {
         if !self.settings.capture || !self.twin {
             return Ok(None);
         }
-        let asked = twin_query::ask(
-            &self.session,
-            &self.keys.twin_capture(),
-            None,
-            self.twin_timeout(),
-            &|| self.twin_alive(),
-        )
-        .map_err(|e| BackendError::LinkDown(format!("cannot ask for a capture: {e}")))?;
+        let asked = self
+            .ask_twin(&self.keys.twin_capture(), None)
+            .map_err(|e| BackendError::LinkDown(format!("cannot ask for a capture: {e}")))?;
         let Some(reply) = asked.reply else {
             return Err(BackendError::LinkDown(format!(
                 "the twin gives no capture ({}): it is gone or did not answer within {} s ({} queries)",
@@ -645,14 +647,12 @@ impl ZenohBackend {
         if !self.settings.truth || !self.twin {
             return Ok(BTreeMap::new());
         }
-        let asked = twin_query::ask(
-            &self.session,
-            &self.keys.twin_truth(),
-            Some(&protocol::encode(&TruthRequest { seq })),
-            self.twin_timeout(),
-            &|| self.twin_alive(),
-        )
-        .map_err(|e| BackendError::LinkDown(format!("cannot ask for ground truth: {e}")))?;
+        let asked = self
+            .ask_twin(
+                &self.keys.twin_truth(),
+                Some(&protocol::encode(&TruthRequest { seq })),
+            )
+            .map_err(|e| BackendError::LinkDown(format!("cannot ask for ground truth: {e}")))?;
         let Some(reply) = asked.reply else {
             // The twin is gone with its camera and arm, and the frame just taken from the cache may be its last.
             return Err(BackendError::LinkDown(format!(
@@ -949,13 +949,7 @@ impl Backend for ZenohBackend {
         }
         let Ok(twin_query::Asked {
             reply: Some(reply), ..
-        }) = twin_query::ask(
-            &self.session,
-            &self.keys.twin_report(),
-            None,
-            self.twin_timeout(),
-            &|| self.twin_alive(),
-        )
+        }) = self.ask_twin(&self.keys.twin_report(), None)
         else {
             return BTreeMap::new();
         };
