@@ -207,6 +207,15 @@ pub mod face {
     pub const EAR_Z: f32 = 0.006;
 }
 
+/// A head-frame point (x across, y toward the crown, z above the head's centre) in the world.
+fn head_point(center: V3, [ax, ay, _]: [V3; 3], x: f32, y: f32, z: f32) -> V3 {
+    [
+        center[0] + ax[0] * x + ay[0] * y,
+        center[1] + ax[1] * x + ay[1] * y,
+        center[2] + z,
+    ]
+}
+
 /// The height above the head's centre of its surface at head-frame (x, y).
 fn head_surface(x: f32, y: f32) -> f32 {
     let [rx, ry, rz] = HEAD_RADII;
@@ -310,15 +319,7 @@ impl Body {
                 },
             ),
         ];
-        // A head-frame point (x across, y toward the crown, z above the head's centre) in the world.
-        let in_head = |x: f32, y: f32, z: f32| {
-            let [ax, ay, _] = head_axes;
-            [
-                head_c[0] + ax[0] * x + ay[0] * y,
-                head_c[1] + ax[1] * x + ay[1] * y,
-                head_c[2] + z,
-            ]
-        };
+        let in_head = |x: f32, y: f32, z: f32| head_point(head_c, head_axes, x, y, z);
         let mut details = Vec::new();
         // The nose: a small bump on the face, so it shades as well as being painted.
         let nose_z = head_surface(face::NOSE[0], face::NOSE[1]) - 0.003;
@@ -549,12 +550,8 @@ impl Body {
 
     /// A point on the face's surface at head-frame (x, y) (see [`face`]): the nose's is `face::NOSE`.
     pub fn face_point(&self, [x, y]: [f32; 2]) -> V3 {
-        let (c, [ax, ay, _]) = self.head_frame();
-        [
-            c[0] + ax[0] * x + ay[0] * y,
-            c[1] + ax[1] * x + ay[1] * y,
-            c[2] + head_surface(x, y),
-        ]
+        let (c, axes) = self.head_frame();
+        head_point(c, axes, x, y, head_surface(x, y))
     }
 
     /// What the camera sees: every part's shape, except the hands and feet, which are drawn as their
