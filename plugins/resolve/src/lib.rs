@@ -9,6 +9,7 @@ mod observe;
 mod plan_resolution;
 pub mod primitives;
 pub mod safety;
+mod spread_band;
 #[cfg(test)]
 mod test_scene;
 mod tuck_up;
@@ -17,6 +18,7 @@ pub use execute::Execute;
 pub use face::{FaceCovered, UncoverFace};
 pub use observe::Observe;
 pub use plan_resolution::PlanResolution;
+pub use spread_band::SpreadToBand;
 pub use tuck_up::TuckUp;
 
 use tuck_api::{RegisterError, Registrar};
@@ -28,5 +30,6 @@ pub fn register(r: &mut Registrar) -> Result<(), RegisterError> {
     r.node::<FaceCovered>()?;
     r.node::<UncoverFace>()?;
     r.node::<TuckUp>()?;
+    r.node::<SpreadToBand>()?;
     Ok(())
 }

@@ -1,0 +1,499 @@
+//! `SpreadToBand`: spreading as a carer does it, model-free, toward the job's goal state (README, "The job"):
+//! the quilt's top edge in the band between the armpit and shoulder lines, the body below it covered, the
+//! arms beside it too. Each tick plans one pull from the observed edge:
+//! 1. an edge above its line (quilt toward the neck) is pulled back down, from a grasp clear of the face;
+//! 2. the lane of the edge that stops shortest of its line is pulled up to it;
+//! 3. a side of the body the quilt does not reach (an arm showing) gets the quilt's side edge pulled out.
+//!
+//! Failure when every lane of the edge is within `tolerance_m` of its line and both sides are reached (the
+//! loop around it ends), or when no safe pull is left.
+//!
+//! Everything is measured in the body's frame from the quilt pixels lifted to the world through the depth
+//! image (so the draped edge's height does not shift it), the shoulders' and hips' keypoints (the model's
+//! guesses where the quilt hides them) and the head-to-feet direction.
+
+use crate::primitives::{feet_direction, guessed, world_move, Scene, View};
+use crate::safety::{drag_clearance, FaceRegion, QuiltFootprint};
+use nalgebra::Vector2;
+use tuck_api::{Context, Manifest, Node, NodeResult, NodeType, Params, Plan, Status, Ty, Value};
+
+/// The node's settings (its parameters).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BandParams {
+    /// The edge's line lies this far below the shoulders' line, metres.
+    pub below_shoulders_m: f64,
+    /// A lane of the edge this close to its line is done, metres.
+    pub tolerance_m: f64,
+    /// The quilt must reach this far beyond each shoulder (the arms lie there), metres.
+    pub beyond_shoulders_m: f64,
+    /// The grasp lies this far inside the edge, metres.
+    pub grip_m: f64,
+    /// No grasp nearer a face keypoint than this, metres.
+    pub grasp_keep_out_m: f64,
+    /// Execute's drag rule: the quilt moved rigidly by a pull toward the head stays this far from the face.
+    pub drag_keep_out_m: f64,
+    /// Releases stay this far inside the bed, metres.
+    pub bed_margin_m: f64,
+}
+
+impl Default for BandParams {
+    fn default() -> Self {
+        BandParams {
+            below_shoulders_m: 0.022,
+            tolerance_m: 0.012,
+            beyond_shoulders_m: 0.06,
+            grip_m: 0.03,
+            grasp_keep_out_m: 0.07,
+            drag_keep_out_m: 0.03,
+            bed_margin_m: 0.03,
+        }
+    }
+}
+
+/// Lanes up the body are this wide, metres.
+const LANE_M: f64 = 0.02;
+/// The body reaches this far below the hips' line (legs and feet), metres.
+const LEGS_M: f64 = 0.32;
+/// Quilt farther than this above the shoulders is the face guard's business (over the head), metres.
+const ABOVE_LIMIT_M: f64 = 0.12;
+
+/// The body's frame on the bed: `t` toward the head from the shoulders' line, `s` across toward the right
+/// shoulder.
+struct Frame {
+    mid: Vector2<f64>,
+    up: Vector2<f64>,
+    across: Vector2<f64>,
+    half_shoulders: f64,
+    hips_t: f64,
+}
+
+impl Frame {
+    fn of(view: &View) -> Result<Frame, String> {
+        let feet = feet_direction(view, 0.5).map_err(|e| e.to_string())?;
+        let (Some(l), Some(r)) = (guessed(view, 5), guessed(view, 6)) else {
+            return Err("no shoulders".into());
+        };
+        let hips: Vec<Vector2<f64>> = [11, 12].iter().filter_map(|&k| guessed(view, k)).collect();
+        if hips.is_empty() {
+            return Err("no hips".into());
+        }
+        let hips = hips.iter().sum::<Vector2<f64>>() / hips.len() as f64;
+        let mid = (l + r) / 2.0;
+        let up = -feet;
+        let mut across = Vector2::new(up.y, -up.x);
+        if across.dot(&(r - l)) < 0.0 {
+            across = -across;
+        }
+        Ok(Frame {
+            mid,
+            up,
+            across,
+            half_shoulders: ((r - l).dot(&across) / 2.0).abs(),
+            hips_t: (hips - mid).dot(&up),
+        })
+    }
+
+    fn st(&self, p: [f64; 2]) -> (f64, f64) {
+        let d = Vector2::new(p[0], p[1]) - self.mid;
+        (d.dot(&self.across), d.dot(&self.up))
+    }
+
+    fn world(&self, s: f64, t: f64) -> Vector2<f64> {
+        self.mid + self.across * s + self.up * t
+    }
+}
+
+/// Which correction a pull makes (for the log).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pull {
+    Down,
+    Out,
+    Up,
+}
+
+/// One planned pull: grasp, release, what it corrects and by how much (metres).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BandPull {
+    pub kind: Pull,
+    pub grasp: Vector2<f64>,
+    pub release: Vector2<f64>,
+    pub by_m: f64,
+}
+
+/// The next pull toward the band, or why there is none (`Ok(None)`: the cover is in the band).
+pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String> {
+    let frame = Frame::of(view)?;
+    let face = FaceRegion::from_keypoints(view.keypoints, view.depth, view.camera, 0.3)
+        .ok_or("no face keypoint seen")?;
+    let footprint = QuiltFootprint::from_mask(view.quilt, view.depth, view.camera, 2);
+    // Quilt over the head is the face guard's business.
+    let pts: Vec<(f64, f64)> = footprint
+        .points
+        .iter()
+        .map(|&q| frame.st(q))
+        .filter(|&(_, t)| t <= ABOVE_LIMIT_M)
+        .collect();
+    if pts.is_empty() {
+        return Err("no quilt in view".into());
+    }
+    let line = -p.below_shoulders_m;
+    let reach = frame.half_shoulders + p.beyond_shoulders_m;
+    let lanes = (2.0 * reach / LANE_M).ceil().max(1.0) as usize;
+    // Each lane's quilt: its top edge and its bottom edge.
+    let edges: Vec<(f64, Option<(f64, f64)>)> = (0..lanes)
+        .map(|k| {
+            let s = -reach + (k as f64 + 0.5) * (2.0 * reach / lanes as f64);
+            let span = pts
+                .iter()
+                .filter(|(ps, _)| (ps - s).abs() <= LANE_M / 2.0)
+                .fold(None, |m: Option<(f64, f64)>, &(_, t)| {
+                    Some(m.map_or((t, t), |(lo, hi)| (lo.min(t), hi.max(t))))
+                });
+            (s, span)
+        })
+        .collect();
+    let clamp = |q: Vector2<f64>| {
+        let ws = view.workspace;
+        let half = ws.size / 2.0 - p.bed_margin_m;
+        Vector2::new(
+            q.x.clamp(ws.center_x - half, ws.center_x + half),
+            q.y.clamp(ws.center_y - half, ws.center_y + half),
+        )
+    };
+    let pull = |kind, grasp: Vector2<f64>, to: Vector2<f64>| {
+        let release = clamp(to);
+        let by_m = (release - grasp).norm();
+        (by_m >= p.tolerance_m).then_some(BandPull {
+            kind,
+            grasp,
+            release,
+            by_m,
+        })
+    };
+    let top = |e: &(f64, Option<(f64, f64)>)| e.1.map(|(_, hi)| hi);
+
+    // 1. Too high: the highest lane's quilt pulled down from its bottom edge (away from the face, and the
+    // whole quilt follows a pull from its far end), or failing that from inside its top edge, clear of
+    // the face.
+    if let Some(&(s, Some((bottom, edge)))) = edges
+        .iter()
+        .filter(|e| top(e).is_some_and(|t| t > line + p.tolerance_m))
+        .max_by(|a, b| {
+            top(a)
+                .partial_cmp(&top(b))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+    {
+        let by = edge - line;
+        let g = frame.world(s, bottom + p.grip_m);
+        let from_bottom = pull(Pull::Down, g, g - frame.up * by);
+        // The bed's edge may cut the pull from the bottom short: then from the top, if that goes further.
+        if from_bottom.as_ref().is_some_and(|m| m.by_m >= 0.8 * by) {
+            return Ok(from_bottom);
+        }
+        let mut t = edge - p.grip_m;
+        while t > bottom {
+            let g = frame.world(s, t);
+            if face.distance(g.x, g.y) >= p.grasp_keep_out_m {
+                let from_top = pull(Pull::Down, g, g - frame.up * by);
+                if from_top.as_ref().map(|m| m.by_m) > from_bottom.as_ref().map(|m| m.by_m) {
+                    return Ok(from_top);
+                }
+                break;
+            }
+            t -= 0.01;
+        }
+        if from_bottom.is_some() {
+            return Ok(from_bottom);
+        }
+        return Err(format!(
+            "the edge lies {:.0} mm above its line, but no pull down is clear of the face and on the bed",
+            by * 1000.0
+        ));
+    }
+
+    // 2. A side of the body the quilt does not reach: the quilt's edge on that side, over the body's
+    // length, pulled out past it.
+    let body: Vec<(f64, f64)> = pts
+        .iter()
+        .copied()
+        .filter(|&(_, t)| t <= line && t >= frame.hips_t - LEGS_M)
+        .collect();
+    let sides = body
+        .iter()
+        .fold(None, |m: Option<((f64, f64), (f64, f64))>, &q| {
+            Some(m.map_or((q, q), |(lo, hi)| {
+                (
+                    if q.0 < lo.0 { q } else { lo },
+                    if q.0 > hi.0 { q } else { hi },
+                )
+            }))
+        });
+    if let Some((left, right)) = sides {
+        let (edge, short, sign) = if reach - right.0 >= left.0 + reach {
+            (right, reach - right.0, 1.0)
+        } else {
+            (left, left.0 + reach, -1.0)
+        };
+        if short > p.tolerance_m {
+            let t = edge.1.min(line - p.grip_m);
+            let g = frame.world(edge.0 - sign * p.grip_m, t);
+            if let Some(m) = pull(Pull::Out, g, g + frame.across * (sign * short)) {
+                return Ok(Some(m));
+            }
+        }
+    }
+
+    // 3. Too low: the lane that stops shortest, pulled up from inside its top edge to its line
+    // (shortened by the drag rule).
+    if let Some(&(s, Some((_, edge)))) = edges
+        .iter()
+        .filter(|e| top(e).is_some_and(|t| t < line - p.tolerance_m))
+        .min_by(|a, b| {
+            top(a)
+                .partial_cmp(&top(b))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+    {
+        let grasp = frame.world(s, edge - p.grip_m);
+        let clear = |d: f64| {
+            let shift = frame.up * d;
+            drag_clearance(&footprint, &face, shift.x, shift.y) >= p.drag_keep_out_m + 0.005
+        };
+        let mut by = line - edge;
+        while by >= p.tolerance_m && !clear(by) {
+            by -= 0.005;
+        }
+        return match pull(Pull::Up, grasp, grasp + frame.up * by) {
+            Some(m) => Ok(Some(m)),
+            None => Err(format!(
+                "the edge lies {:.0} mm short of its line, but pulling it up would bring the quilt within {:.0} mm of the face",
+                (line - edge) * 1000.0,
+                p.drag_keep_out_m * 1000.0
+            )),
+        };
+    }
+    if edges.iter().all(|e| e.1.is_none()) {
+        return Err("no quilt across the body".into());
+    }
+    Ok(None)
+}
+
+pub struct SpreadToBand {
+    params: BandParams,
+    lift_m: f64,
+}
+
+impl NodeType for SpreadToBand {
+    fn manifest() -> Manifest {
+        let d = BandParams::default();
+        Scene::inputs(Manifest::action(
+            "SpreadToBand",
+            "plans one pull that brings the quilt toward the job's goal (its top edge `below_shoulders_m` under the shoulders' line, the sides reaching beyond the arms): an edge too high is pulled down, the lane shortest of the line pulled up, a side short of the arms pulled out; Failure when the edge is in its band and both sides are reached, or no safe pull is left (logs which)",
+        ))
+        .output("plan", Ty::Plan, "one manipulation")
+        .param(
+            "below_shoulders_m",
+            d.below_shoulders_m,
+            "the top edge's line lies this far below the shoulders' line, metres (the band ends at the armpits, about 4 cm below)",
+        )
+        .range(0.0, 0.1)
+        .param("tolerance_m", d.tolerance_m, "a lane this close to its line is done, metres")
+        .range(0.002, 0.1)
+        .param(
+            "beyond_shoulders_m",
+            d.beyond_shoulders_m,
+            "the quilt must reach this far beyond each shoulder (the arms), metres",
+        )
+        .range(0.0, 0.3)
+        .param("grip_m", d.grip_m, "the grasp lies this far inside the edge, metres")
+        .range(0.0, 0.1)
+        .param(
+            "grasp_keep_out_m",
+            d.grasp_keep_out_m,
+            "no grasp nearer a face keypoint than this, metres (keep at least Execute's)",
+        )
+        .range(0.0, 0.3)
+        .param(
+            "drag_keep_out_m",
+            d.drag_keep_out_m,
+            "a pull up is shortened until the quilt, moved rigidly by it, stays this far from the face (Execute's drag rule; keep the two equal)",
+        )
+        .range(0.0, 0.5)
+        .param("bed_margin_m", d.bed_margin_m, "releases stay this far inside the bed, metres")
+        .range(0.0, 0.2)
+        .param("lift_m", 0.05, "gripper altitude: low, so the quilt slides rather than folds")
+        .range(0.02, 0.4)
+    }
+
+    fn create(p: &Params) -> Result<Self, tuck_api::NodeError> {
+        Ok(SpreadToBand {
+            params: BandParams {
+                below_shoulders_m: p.get("below_shoulders_m")?,
+                tolerance_m: p.get("tolerance_m")?,
+                beyond_shoulders_m: p.get("beyond_shoulders_m")?,
+                grip_m: p.get("grip_m")?,
+                grasp_keep_out_m: p.get("grasp_keep_out_m")?,
+                drag_keep_out_m: p.get("drag_keep_out_m")?,
+                bed_margin_m: p.get("bed_margin_m")?,
+            },
+            lift_m: p.get("lift_m")?,
+        })
+    }
+}
+
+impl Node for SpreadToBand {
+    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
+        let scene = Scene::read(ctx)?;
+        match plan_band(&scene.view(), &self.params) {
+            Ok(Some(pull)) => {
+                let what = match pull.kind {
+                    Pull::Down => "the top edge pulled down toward its line",
+                    Pull::Out => "the side edge pulled out past the arm",
+                    Pull::Up => "the top edge pulled up to its line",
+                };
+                ctx.log(&format!(
+                    "spread to band: {what}, {:.0} mm",
+                    pull.by_m * 1000.0
+                ));
+                ctx.output(
+                    "plan",
+                    Value::Plan(Plan {
+                        steps: vec![world_move(pull.grasp, pull.release, self.lift_m, 0.2)],
+                    }),
+                )?;
+                Ok(Status::Success)
+            }
+            Ok(None) => {
+                ctx.log(
+                    "spread to band: the top edge is in its band and the sides reach past the arms",
+                );
+                Ok(Status::Failure)
+            }
+            Err(why) => {
+                ctx.log(&format!("spread to band: no pull: {why}"));
+                Ok(Status::Failure)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_scene::{bed, camera, flat_depth, keypoints, quilt};
+    use tuck_api::{Keypoints, Mask};
+
+    /// Head up (+y): nose at y 0.25, shoulders at 0.15 (x ±0.07), hips at −0.05.
+    fn infant() -> Keypoints {
+        keypoints(
+            13,
+            &[
+                (0, 0.0, 0.25),
+                (1, -0.02, 0.27),
+                (2, 0.02, 0.27),
+                (5, -0.07, 0.15),
+                (6, 0.07, 0.15),
+                (11, -0.05, -0.05),
+                (12, 0.05, -0.05),
+            ],
+        )
+    }
+
+    fn plan(quilt_mask: &Mask) -> Result<Option<BandPull>, String> {
+        let (cam, kp) = (camera(), infant());
+        let depth = flat_depth();
+        let infant_mask = quilt(&[]);
+        let workspace = bed();
+        let view = View {
+            camera: &cam,
+            depth: &depth,
+            keypoints: &kp,
+            quilt: quilt_mask,
+            infant: &infant_mask,
+            workspace: &workspace,
+        };
+        plan_band(&view, &BandParams::default())
+    }
+
+    /// The line: 2.2 cm below the shoulders (y 0.128). The reach: 7 + 6 = 13 cm each side.
+    const LINE: f64 = 0.128;
+
+    #[test]
+    fn an_edge_in_its_band_with_the_sides_reached_needs_no_pull() {
+        assert_eq!(plan(&quilt(&[(-0.3, -0.4, 0.3, LINE + 0.005)])), Ok(None));
+    }
+
+    #[test]
+    fn a_low_edge_is_pulled_up_to_its_line_where_it_stops_shortest() {
+        // 4 cm short of the line on the right, 10 cm short of it on the left.
+        let uneven = quilt(&[(-0.3, -0.4, 0.0, LINE - 0.1), (0.0, -0.4, 0.3, LINE - 0.04)]);
+        let pull = plan(&uneven).unwrap().unwrap();
+        assert_eq!(pull.kind, Pull::Up);
+        assert!(pull.grasp.x < 0.0, "{pull:?}");
+        assert!(
+            (pull.grasp.y - (LINE - 0.1 - 0.03)).abs() < 0.01,
+            "{pull:?}"
+        );
+        assert!((pull.by_m - 0.1).abs() < 0.01, "{pull:?}");
+        assert!((pull.release.x - pull.grasp.x).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_edge_toward_the_neck_is_pulled_down_from_the_quilts_far_end() {
+        // The quilt up to y 0.2, 5 cm below the nose, its far end at y −0.3.
+        let pull = plan(&quilt(&[(-0.3, -0.3, 0.3, 0.2)])).unwrap().unwrap();
+        assert_eq!(pull.kind, Pull::Down);
+        assert!((pull.by_m - (0.2 - LINE)).abs() < 0.01, "{pull:?}");
+        assert!((pull.grasp.y - (-0.3 + 0.03)).abs() < 0.01, "{pull:?}");
+        assert!(pull.release.y < pull.grasp.y);
+    }
+
+    #[test]
+    fn at_the_beds_edge_an_edge_too_high_is_pulled_down_from_a_grasp_clear_of_the_face() {
+        // The far end at the bed's foot (y −0.42 is as far as a release may go): from there the pull
+        // would be cut short, so it is grasped inside the top edge instead, clear of the face.
+        let pull = plan(&quilt(&[(-0.3, -0.41, 0.3, 0.2)])).unwrap().unwrap();
+        assert_eq!(pull.kind, Pull::Down);
+        assert!((pull.by_m - (0.2 - LINE)).abs() < 0.01, "{pull:?}");
+        assert!(pull.grasp.y > 0.0, "{pull:?}");
+        let face = [(0.0, 0.25), (-0.02, 0.27), (0.02, 0.27)];
+        let near = face
+            .iter()
+            .map(|(x, y)| ((pull.grasp.x - x).powi(2) + (pull.grasp.y - y).powi(2)).sqrt())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            near >= BandParams::default().grasp_keep_out_m,
+            "grasp {near:.3} m from the face"
+        );
+    }
+
+    #[test]
+    fn a_side_short_of_the_arm_has_its_edge_pulled_out() {
+        // At its line, but ending 2 cm right of the body's middle: 11 cm short of the right arm's reach.
+        let pull = plan(&quilt(&[(-0.3, -0.4, 0.02, LINE)])).unwrap().unwrap();
+        assert_eq!(pull.kind, Pull::Out);
+        assert!((pull.by_m - 0.11).abs() < 0.01, "{pull:?}");
+        assert!(pull.release.x > pull.grasp.x + 0.1, "{pull:?}");
+        assert!((pull.release.y - pull.grasp.y).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_pull_up_is_shortened_where_the_quilt_moved_rigidly_would_near_the_face() {
+        // At its line on the right (10 cm below the nose), 10 cm short on the left: moved up rigidly by
+        // the full 10 cm, the right part would end 2 cm from the nose.
+        let uneven = quilt(&[(-0.3, -0.4, 0.0, LINE - 0.1), (0.0, -0.4, 0.3, LINE)]);
+        let pull = plan(&uneven).unwrap().unwrap();
+        assert_eq!(pull.kind, Pull::Up);
+        assert!(pull.by_m > 0.05 && pull.by_m < 0.09, "{pull:?}");
+    }
+
+    #[test]
+    fn no_pull_up_drags_the_quilt_onto_the_face() {
+        // A flap of the quilt lies over the crown, beside the eyes: any pull toward the head sweeps it
+        // over the face.
+        let mask = quilt(&[(-0.3, -0.4, 0.3, LINE - 0.1), (-0.01, 0.28, 0.01, 0.285)]);
+        let e = plan(&mask).unwrap_err();
+        assert!(e.contains("face"), "{e}");
+    }
+}
