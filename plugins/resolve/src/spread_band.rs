@@ -34,6 +34,14 @@ pub struct BandParams {
     pub drag_keep_out_m: f64,
     /// Releases stay this far inside the bed, metres.
     pub bed_margin_m: f64,
+    /// A pull up is released this far short of its line (the hanging cloth falls forward), metres.
+    pub settle_m: f64,
+    /// The armpit line lies this far below the edge's line, metres.
+    pub armpit_below_line_m: f64,
+    /// Less of the body than this showing below the armpit line is done, m².
+    pub max_exposed_m2: f64,
+    /// A part showing is covered this far past it, metres.
+    pub cover_margin_m: f64,
 }
 
 impl Default for BandParams {
@@ -46,6 +54,10 @@ impl Default for BandParams {
             grasp_keep_out_m: 0.07,
             drag_keep_out_m: 0.03,
             bed_margin_m: 0.03,
+            settle_m: 0.0,
+            armpit_below_line_m: 0.025,
+            max_exposed_m2: 0.001,
+            cover_margin_m: 0.04,
         }
     }
 }
@@ -126,10 +138,16 @@ pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String
     let face = FaceRegion::from_keypoints(view.keypoints, view.depth, view.camera, 0.3)
         .ok_or("no face keypoint seen")?;
     let footprint = QuiltFootprint::from_mask(view.quilt, view.depth, view.camera, 2);
-    // Quilt over the head is the face guard's business.
+    // Quilt over the head is the face guard's business; quilt hanging off the bed cannot be grasped.
+    let ws = view.workspace;
+    let on_bed = |q: &[f64; 2]| {
+        let half = ws.size / 2.0 - p.bed_margin_m;
+        (q[0] - ws.center_x).abs() <= half && (q[1] - ws.center_y).abs() <= half
+    };
     let pts: Vec<(f64, f64)> = footprint
         .points
         .iter()
+        .filter(|q| on_bed(q))
         .map(|&q| frame.st(q))
         .filter(|&(_, t)| t <= ABOVE_LIMIT_M)
         .collect();
@@ -153,7 +171,6 @@ pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String
         })
         .collect();
     let clamp = |q: Vector2<f64>| {
-        let ws = view.workspace;
         let half = ws.size / 2.0 - p.bed_margin_m;
         Vector2::new(
             q.x.clamp(ws.center_x - half, ws.center_x + half),
@@ -244,6 +261,8 @@ pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String
         }
     }
 
+    // A pull up the drag rule forbids leaves the rest to try; said when nothing else is left.
+    let mut blocked = None;
     // 3. Too low: the lane that stops shortest, pulled up from inside its top edge to its line
     // (shortened by the drag rule).
     if let Some(&(s, Some((_, edge)))) = edges
@@ -260,28 +279,106 @@ pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String
             let shift = frame.up * d;
             drag_clearance(&footprint, &face, shift.x, shift.y) >= p.drag_keep_out_m + 0.005
         };
-        let mut by = line - edge;
+        let mut by = line - edge - p.settle_m;
         while by >= p.tolerance_m && !clear(by) {
             by -= 0.005;
         }
-        return match pull(Pull::Up, grasp, grasp + frame.up * by) {
-            Some(m) => Ok(Some(m)),
-            None => Err(format!(
-                "the edge lies {:.0} mm short of its line, but pulling it up would bring the quilt within {:.0} mm of the face",
-                (line - edge) * 1000.0,
-                p.drag_keep_out_m * 1000.0
-            )),
-        };
+        match pull(Pull::Up, grasp, grasp + frame.up * by) {
+            Some(m) => return Ok(Some(m)),
+            None => {
+                blocked = Some(format!(
+                    "the edge lies {:.0} mm short of its line, but pulling it up would bring the quilt within {:.0} mm of the face (its nearest part lies {:.0} mm from it now)",
+                    (line - edge) * 1000.0,
+                    p.drag_keep_out_m * 1000.0,
+                    drag_clearance(&footprint, &face, 0.0, 0.0) * 1000.0
+                ))
+            }
+        }
     }
     if edges.iter().all(|e| e.1.is_none()) {
         return Err("no quilt across the body".into());
     }
-    Ok(None)
+
+    // 4. The body showing below the armpit line (an arm beside the quilt, a foot below it): the quilt's
+    // edge nearest the part showing farthest out pulled over it.
+    let armpits = line - p.armpit_below_line_m;
+    let exposed: Vec<(f64, f64)> =
+        QuiltFootprint::from_mask(view.infant, view.depth, view.camera, 2)
+            .points
+            .iter()
+            .map(|&q| frame.st(q))
+            .filter(|&(_, t)| t < armpits)
+            .collect();
+    let px_area = exposed_area_per_point(view, &frame);
+    if (exposed.len() as f64) * px_area < p.max_exposed_m2 {
+        return blocked.map_or(Ok(None), Err);
+    }
+    // Farthest out from the quilt's middle across the body, or below the hips along it.
+    let feet_t = frame.hips_t - 0.1;
+    let worst = exposed
+        .iter()
+        .copied()
+        .max_by(|a, b| {
+            let out = |q: &(f64, f64)| (q.0.abs() - frame.half_shoulders).max(feet_t - q.1);
+            out(a)
+                .partial_cmp(&out(b))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+        .expect("not empty");
+    if worst.0.abs() - frame.half_shoulders >= feet_t - worst.1 {
+        // Out across: the quilt's side edge near that part's level.
+        let sign = worst.0.signum();
+        let Some(edge) = pts
+            .iter()
+            .filter(|(_, t)| (t - worst.1).abs() <= 0.05)
+            .map(|&(s, _)| s * sign)
+            .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))))
+        else {
+            return Err("the body shows beside the quilt, but no quilt lies at its level".into());
+        };
+        let short = worst.0.abs() + p.cover_margin_m - edge;
+        let g = frame.world(sign * (edge - p.grip_m), worst.1.min(line - p.grip_m));
+        return pull(Pull::Out, g, g + frame.across * (sign * short))
+            .map(Some)
+            .ok_or_else(|| {
+                "the body shows beside the quilt, but no pull out is left on the bed".into()
+            });
+    }
+    // Down along: the quilt's bottom edge in that part's lane (the top edge comes down a little too; the
+    // next look pulls it up).
+    let Some(bottom) = pts
+        .iter()
+        .filter(|(s, _)| (s - worst.0).abs() <= 0.05)
+        .map(|&(_, t)| t)
+        .fold(None, |m: Option<f64>, t| Some(m.map_or(t, |m| m.min(t))))
+    else {
+        return Err("the body shows below the quilt, but no quilt lies in its lane".into());
+    };
+    let short = bottom - (worst.1 - p.cover_margin_m);
+    let g = frame.world(worst.0, bottom + p.grip_m);
+    pull(Pull::Down, g, g - frame.up * short)
+        .map(Some)
+        .ok_or_else(|| "the body shows below the quilt, but no pull down is left on the bed".into())
+}
+
+/// The bed area one lifted mask sample (every second pixel both ways) stands for, m², at the shoulders.
+fn exposed_area_per_point(view: &View, frame: &Frame) -> f64 {
+    let per_px = |q: Vector2<f64>| {
+        crate::geometry::world_to_pixel(view.camera, nalgebra::Point3::new(q.x, q.y, 0.0))
+    };
+    match (per_px(frame.mid), per_px(frame.mid + frame.across * 0.1)) {
+        (Some(a), Some(b)) => {
+            let px_per_m = ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt() / 0.1;
+            4.0 / (px_per_m * px_per_m).max(1e-9)
+        }
+        _ => 0.0,
+    }
 }
 
 pub struct SpreadToBand {
     params: BandParams,
     lift_m: f64,
+    slide_lift_m: f64,
 }
 
 impl NodeType for SpreadToBand {
@@ -322,8 +419,42 @@ impl NodeType for SpreadToBand {
         .range(0.0, 0.5)
         .param("bed_margin_m", d.bed_margin_m, "releases stay this far inside the bed, metres")
         .range(0.0, 0.2)
-        .param("lift_m", 0.05, "gripper altitude: low, so the quilt slides rather than folds")
+        .param(
+            "lift_m",
+            0.15,
+            "gripper altitude of the pulls up and out, metres: high enough that the quilt comes down over the limbs rather than sliding under them",
+        )
         .range(0.02, 0.4)
+        .param(
+            "slide_lift_m",
+            0.05,
+            "gripper altitude of the pulls down, metres: low, so the quilt slides rather than folds",
+        )
+        .range(0.02, 0.4)
+        .param(
+            "settle_m",
+            d.settle_m,
+            "a pull up is released this far short of its line: the cloth hanging from the gripper falls forward as it is lowered, metres",
+        )
+        .range(0.0, 0.15)
+        .param(
+            "armpit_below_line_m",
+            d.armpit_below_line_m,
+            "the armpit line lies this far below the edge's line, metres: the body showing below it gets the quilt pulled over",
+        )
+        .range(0.0, 0.1)
+        .param(
+            "max_exposed_m2",
+            d.max_exposed_m2,
+            "less of the body than this showing below the armpit line is done, m² (keep it at CoverInBand's `max_exposed_m2` or below)",
+        )
+        .range(0.0, 0.1)
+        .param(
+            "cover_margin_m",
+            d.cover_margin_m,
+            "a part showing is covered this far past it, metres",
+        )
+        .range(0.0, 0.2)
     }
 
     fn create(p: &Params) -> Result<Self, tuck_api::NodeError> {
@@ -336,8 +467,13 @@ impl NodeType for SpreadToBand {
                 grasp_keep_out_m: p.get("grasp_keep_out_m")?,
                 drag_keep_out_m: p.get("drag_keep_out_m")?,
                 bed_margin_m: p.get("bed_margin_m")?,
+                settle_m: p.get("settle_m")?,
+                armpit_below_line_m: p.get("armpit_below_line_m")?,
+                max_exposed_m2: p.get("max_exposed_m2")?,
+                cover_margin_m: p.get("cover_margin_m")?,
             },
             lift_m: p.get("lift_m")?,
+            slide_lift_m: p.get("slide_lift_m")?,
         })
     }
 }
@@ -347,10 +483,13 @@ impl Node for SpreadToBand {
         let scene = Scene::read(ctx)?;
         match plan_band(&scene.view(), &self.params) {
             Ok(Some(pull)) => {
-                let what = match pull.kind {
-                    Pull::Down => "the top edge pulled down toward its line",
-                    Pull::Out => "the side edge pulled out past the arm",
-                    Pull::Up => "the top edge pulled up to its line",
+                let (what, lift) = match pull.kind {
+                    Pull::Down => (
+                        "the top edge pulled down toward its line",
+                        self.slide_lift_m,
+                    ),
+                    Pull::Out => ("the side edge pulled out past the arm", self.lift_m),
+                    Pull::Up => ("the top edge pulled up to its line", self.lift_m),
                 };
                 ctx.log(&format!(
                     "spread to band: {what}, {:.0} mm",
@@ -359,7 +498,7 @@ impl Node for SpreadToBand {
                 ctx.output(
                     "plan",
                     Value::Plan(Plan {
-                        steps: vec![world_move(pull.grasp, pull.release, self.lift_m, 0.2)],
+                        steps: vec![world_move(pull.grasp, pull.release, lift, 0.2)],
                     }),
                 )?;
                 Ok(Status::Success)
