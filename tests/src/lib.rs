@@ -16,6 +16,22 @@ pub fn recover(scenario: &str, seed: u64, logs: &std::path::Path) -> Option<serd
     run(&root.join("trees/recover.ron"), scenario, seed, &[], logs)
 }
 
+/// The same with `trees/recover_band.ron` (SpreadToBand's model-free spreading in place of the planner).
+pub fn recover_band(
+    scenario: &str,
+    seed: u64,
+    logs: &std::path::Path,
+) -> Option<serde_json::Value> {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    run(
+        &root.join("trees/recover_band.ron"),
+        scenario,
+        seed,
+        &[],
+        logs,
+    )
+}
+
 /// The same from a start state the simulator sets up (a backend setting, e.g. `("quilt", "over_face")`).
 pub fn recover_from(
     scenario: &str,
