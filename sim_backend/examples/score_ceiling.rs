@@ -3,16 +3,20 @@
 //! perfect camera would reach, under the same face keep-outs as `trees/recover.ron` (no grasp within 5 cm,
 //! no release within 8 cm of a face keypoint).
 //! `cargo run --release -p tuck-sim --example score_ceiling -- SCENARIO SEED CANDIDATES STEPS
-//! [GX,GY,RX,RY,LIFT…] [--drag-rule]`: the optional pick-and-places (world metres, as a run log's plan
+//! [GX,GY,RX,RY,LIFT…] [--drag-rule] [--safe]`: the optional pick-and-places (world metres, as a run log's plan
 //! writes hold them) are replayed first, so the search starts where a run's resolution left the quilt;
 //! `--run=RUN_DIR` replays instead what a recover.ron run executed before its first spreading plan;
 //! `--drag-rule` also refuses what Execute's drag rule refuses (the whole quilt, moved rigidly by the pull,
-//! within 3 cm of a face keypoint anywhere on the way). The search is greedy over random candidates, so
+//! within 3 cm of a face keypoint anywhere on the way); `--safe` searches for the job's goal instead of the
+//! paper's score: the candidate that leaves the least shortfall from a safe cover (`safe_cover::shortfall`),
+//! never one that covers the face, stopping once safely re-covered; its last line is then
+//! `safe SCENARIO SEED start F best F at K safe_cover BOOL failed [...]`. The search is greedy over random candidates, so
 //! it is a reference, not a bound: a planner can beat it. The last line is
 //! `ceiling SCENARIO SEED start S best B at K` (K: the step that first reached B; 0 when no step
 //! improved on the start).
 use rand::{Rng, SeedableRng};
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
+use tuck_sim::safe_cover;
 use tuck_sim::world::World;
 
 mod common;
@@ -29,6 +33,7 @@ fn main() {
         std::env::args().partition(|a| a.starts_with("--"));
     // Execute's drag rule: the whole quilt moved rigidly by the pull stays 3 cm from the face all the way.
     let drag_rule = flags.iter().any(|f| f == "--drag-rule");
+    let safe = flags.iter().any(|f| f == "--safe");
     let scenario = args.get(1).map_or("none", |s| s.as_str());
     let seed: u64 = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(0);
     let candidates: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(150);
@@ -67,13 +72,26 @@ fn main() {
         })
     };
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let start = world.coverage().score;
+    let objective = |w: &World| {
+        if safe {
+            -safe_cover::shortfall(w)
+        } else {
+            w.coverage().score
+        }
+    };
+    let start = objective(&world);
     let (mut best_score, mut best_at) = (start, 0);
     println!("{scenario} {seed}: start {start:.1}");
     for step in 0..steps {
+        if safe && safe_cover::failed(&world, false).is_empty() {
+            break;
+        }
         let n = world.cloth.pos.len();
         let mut actions: Vec<(usize, [f32; 2])> = Vec::with_capacity(candidates);
-        while actions.len() < candidates {
+        // A quilt heaped against the face leaves few pulls the keep-outs allow: the draw stops at a bound.
+        let mut draws = 0;
+        while actions.len() < candidates && draws < 100 * candidates {
+            draws += 1;
             let k = rng.random_range(0..n);
             let p = world.cloth.pos[k];
             let r = rng.random_range(0.05..0.5f32);
@@ -89,6 +107,10 @@ fn main() {
                 actions.push((k, release));
             }
         }
+        if actions.is_empty() {
+            println!("  step {}: no pull the keep-outs allow", step + 1);
+            break;
+        }
         let half = actions.len() / 2;
         let (a, b) = actions.split_at(half);
         let run = |part: &[(usize, [f32; 2])]| -> Vec<(f32, bool, World, [f32; 4])> {
@@ -100,7 +122,17 @@ fn main() {
                         w.run(pick_place(g, rel, LIFT_M, 0.3));
                     }
                     let c = w.coverage();
-                    (c.score, c.face_covered, w, [p[0], p[1], rel[0], rel[1]])
+                    let value = if safe {
+                        // A face covered on the way is the search's to refuse, not to weigh.
+                        if c.face_covered {
+                            f32::NEG_INFINITY
+                        } else {
+                            -safe_cover::shortfall(&w)
+                        }
+                    } else {
+                        c.score
+                    };
+                    (value, c.face_covered, w, [p[0], p[1], rel[0], rel[1]])
                 })
                 .collect()
         };
@@ -112,6 +144,11 @@ fn main() {
         });
         results.sort_by(|x, y| y.0.total_cmp(&x.0));
         let (score, face, best, act) = results.swap_remove(0);
+        // A greedy step that makes things worse is not taken (the search stops where it stands).
+        if safe && score <= best_score {
+            println!("  step {}: no candidate improves {best_score:.3}", step + 1);
+            break;
+        }
         world = best;
         if score > best_score {
             (best_score, best_at) = (score, step + 1);
@@ -133,5 +170,15 @@ fn main() {
             parts.join(" ")
         );
     }
-    println!("ceiling {scenario} {seed} start {start:.1} best {best_score:.1} at {best_at}");
+    if safe {
+        let failed = safe_cover::failed(&world, false);
+        println!(
+            "safe {scenario} {seed} start {:.3} best {:.3} at {best_at} safe_cover {} failed {failed:?}",
+            -start,
+            -best_score,
+            failed.is_empty()
+        );
+    } else {
+        println!("ceiling {scenario} {seed} start {start:.1} best {best_score:.1} at {best_at}");
+    }
 }

@@ -81,40 +81,15 @@ pub fn failed(world: &World, face_covered_during: bool) -> Vec<String> {
     if face_covered_during {
         failed.push("face_covered_during_episode".to_string());
     }
-    let body = &world.body;
-    let lines = Lines::of(body);
-    let overhead = Overhead::new(&world.cloth, &world.workspace);
-    let samples: Vec<(Part, Vec<V3>)> = PARTS
-        .iter()
-        .map(|&part| {
-            let shape = body.shape(part);
-            (
-                part,
-                shape.top_samples(crate::truth::SAMPLES_ALONG, SAMPLES_AROUND),
-            )
-        })
-        .collect();
-    if samples
-        .iter()
-        .flat_map(|(_, s)| s)
-        .any(|&p| lines.above_shoulders(p) > 0.0 && overhead.covers(p))
-    {
+    let m = Measures::of(world);
+    if m.above_shoulders > 0.0 {
         failed.push("quilt_above_shoulders".to_string());
     }
-    if near_nose_or_mouth(world) {
+    if m.near_nose_or_mouth {
         failed.push("quilt_near_nose_or_mouth".to_string());
     }
-    for (part, points) in &samples {
-        let below: Vec<V3> = points
-            .iter()
-            .copied()
-            .filter(|&p| lines.below_armpits(p))
-            .collect();
-        if *part == Part::Head || below.len() < MIN_SAMPLES_BELOW {
-            continue;
-        }
-        let covered = below.iter().filter(|&&p| overhead.covers(p)).count();
-        if (covered as f32) < COVERED_FRACTION * below.len() as f32 {
+    for (part, covered) in &m.below_armpits {
+        if *covered < COVERED_FRACTION {
             failed.push(format!("uncovered_{}", part.name()));
         }
     }
@@ -122,6 +97,77 @@ pub fn failed(world: &World, face_covered_during: bool) -> Vec<String> {
         failed.push(format!("limb_on_quilt_{}", crate::backend::limb_name(limb)));
     }
     failed
+}
+
+/// How far the end state is from a safe cover, 0 exactly when [`failed`] finds nothing (the face during the
+/// episode aside): each judged part's shortfall below 90% covered, the fraction of the body's top samples
+/// above the shoulder line under the quilt, and one for a quilt near the nose or mouth and for each limb on
+/// the quilt. A search's objective (the greedy reference in `examples/score_ceiling.rs`), not a report.
+pub fn shortfall(world: &World) -> f32 {
+    let m = Measures::of(world);
+    let parts: f32 = m
+        .below_armpits
+        .iter()
+        .map(|(_, c)| (COVERED_FRACTION - c).max(0.0))
+        .sum();
+    parts
+        + m.above_shoulders
+        + f32::from(u8::from(m.near_nose_or_mouth))
+        + world.limbs_on_quilt().len() as f32
+}
+
+/// What the judgement reads off the end state.
+struct Measures {
+    /// The fraction of the body's top samples above the shoulder line that the quilt covers.
+    above_shoulders: f32,
+    near_nose_or_mouth: bool,
+    /// Each judged part (enough samples below the armpit line) and the fraction of those it has covered.
+    below_armpits: Vec<(Part, f32)>,
+}
+
+impl Measures {
+    fn of(world: &World) -> Measures {
+        let body = &world.body;
+        let lines = Lines::of(body);
+        let overhead = Overhead::new(&world.cloth, &world.workspace);
+        let samples: Vec<(Part, Vec<V3>)> = PARTS
+            .iter()
+            .map(|&part| {
+                let shape = body.shape(part);
+                (
+                    part,
+                    shape.top_samples(crate::truth::SAMPLES_ALONG, SAMPLES_AROUND),
+                )
+            })
+            .collect();
+        let above: Vec<V3> = samples
+            .iter()
+            .flat_map(|(_, s)| s)
+            .copied()
+            .filter(|&p| lines.above_shoulders(p) > 0.0)
+            .collect();
+        let above_covered = above.iter().filter(|&&p| overhead.covers(p)).count();
+        let below_armpits = samples
+            .iter()
+            .filter(|(part, _)| *part != Part::Head)
+            .filter_map(|(part, points)| {
+                let below: Vec<V3> = points
+                    .iter()
+                    .copied()
+                    .filter(|&p| lines.below_armpits(p))
+                    .collect();
+                (below.len() >= MIN_SAMPLES_BELOW).then(|| {
+                    let covered = below.iter().filter(|&&p| overhead.covers(p)).count();
+                    (*part, covered as f32 / below.len() as f32)
+                })
+            })
+            .collect();
+        Measures {
+            above_shoulders: above_covered as f32 / above.len().max(1) as f32,
+            near_nose_or_mouth: near_nose_or_mouth(world),
+            below_armpits,
+        }
+    }
 }
 
 fn near_nose_or_mouth(world: &World) -> bool {
@@ -190,6 +236,22 @@ mod tests {
             !low.contains(&"quilt_above_shoulders".to_string()),
             "{low:?}"
         );
+    }
+
+    #[test]
+    fn the_shortfall_is_nil_for_a_safe_cover_and_grows_with_the_edge_out_of_the_band() {
+        let lines = Lines::of(&crate::body::Body::new(0));
+        assert_eq!(shortfall(&quilt_with_edge_at(-lines.armpit_m / 2.0)), 0.0);
+        let (high, higher) = (
+            shortfall(&quilt_with_edge_at(0.03)),
+            shortfall(&quilt_with_edge_at(0.08)),
+        );
+        assert!(0.0 < high && high < higher, "{high} {higher}");
+        let (low, lower) = (
+            shortfall(&quilt_with_edge_at(-lines.armpit_m - 0.02)),
+            shortfall(&quilt_with_edge_at(-lines.armpit_m - 0.08)),
+        );
+        assert!(0.0 < low && low < lower, "{low} {lower}");
     }
 
     #[test]

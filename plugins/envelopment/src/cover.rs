@@ -160,7 +160,11 @@ impl NodeType for CoverInBand {
         .input("camera", Ty::Camera, "the camera's intrinsics")
         .param("min_score", 0.3, "a keypoint scored lower is not seen")
         .range(0.0, 1.0)
-        .param("armpit_m", 0.05, "the armpit line lies this far below the shoulder line, metres")
+        .param(
+            "armpit_m",
+            0.035,
+            "the armpit line lies this far below the shoulder line, metres: a little above an infant's (about 4.4 cm), so that an arm at the armpits is not called covered",
+        )
         .range(0.0, 0.2)
         .param(
             "above_tolerance_m",
@@ -182,7 +186,7 @@ impl NodeType for CoverInBand {
         .range(0.0, 0.1)
         .param(
             "max_exposed_m2",
-            0.0015,
+            0.0003,
             "at most this much of the body showing below the armpit line, m²",
         )
         .range(0.0, 0.1)

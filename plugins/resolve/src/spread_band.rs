@@ -55,8 +55,8 @@ impl Default for BandParams {
             drag_keep_out_m: 0.03,
             bed_margin_m: 0.03,
             settle_m: 0.0,
-            armpit_below_line_m: 0.025,
-            max_exposed_m2: 0.001,
+            armpit_below_line_m: 0.013,
+            max_exposed_m2: 0.0003,
             cover_margin_m: 0.04,
         }
     }
