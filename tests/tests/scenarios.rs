@@ -4,7 +4,8 @@
 //! the robot says when its own last look does not let it call the job done (`failure_reason`): a limb still
 //! on the quilt, the quilt's edge not seen between the armpit and shoulder lines, or a face it cannot see
 //! clear. A success must be a safe cover by the simulator's judgement. Safe cover itself is not asserted:
-//! the system does not reach it yet (issue 27); `--nocapture` prints each episode's summary.
+//! the system does not reach it yet (issue 27; `band.rs` asserts it on the two tuning episodes
+//! recover_band.ron re-covers); `--nocapture` prints each episode's summary.
 
 use tuck_scenarios::{recover, recover_from, recover_from_with_pose_sim, ACTION_BUDGET};
 
