@@ -520,39 +520,11 @@ impl Node for SpreadToBand {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scene::{bed, camera, flat_depth, keypoints, quilt};
-    use tuck_api::{Keypoints, Mask};
-
-    /// Head up (+y): nose at y 0.25, shoulders at 0.15 (x ±0.07), hips at −0.05.
-    fn infant() -> Keypoints {
-        keypoints(
-            13,
-            &[
-                (0, 0.0, 0.25),
-                (1, -0.02, 0.27),
-                (2, 0.02, 0.27),
-                (5, -0.07, 0.15),
-                (6, 0.07, 0.15),
-                (11, -0.05, -0.05),
-                (12, 0.05, -0.05),
-            ],
-        )
-    }
+    use crate::test_scene::{quilt, with_view};
+    use tuck_api::Mask;
 
     fn plan(quilt_mask: &Mask) -> Result<Option<BandPull>, String> {
-        let (cam, kp) = (camera(), infant());
-        let depth = flat_depth();
-        let infant_mask = quilt(&[]);
-        let workspace = bed();
-        let view = View {
-            camera: &cam,
-            depth: &depth,
-            keypoints: &kp,
-            quilt: quilt_mask,
-            infant: &infant_mask,
-            workspace: &workspace,
-        };
-        plan_band(&view, &BandParams::default())
+        with_view(quilt_mask, |view| plan_band(view, &BandParams::default()))
     }
 
     /// The line: 2.2 cm below the shoulders (y 0.128). The reach: 7 + 6 = 13 cm each side.

@@ -82,3 +82,33 @@ pub fn keypoints(n: usize, seen: &[(usize, f64, f64)]) -> Keypoints {
     }
     Keypoints { points }
 }
+
+/// An infant lying head up (+y) on the flat bed: nose at y 0.25, shoulders at 0.15 (x ±0.07), hips at −0.05.
+pub fn infant_head_up() -> Keypoints {
+    keypoints(
+        13,
+        &[
+            (0, 0.0, 0.25),
+            (1, -0.02, 0.27),
+            (2, 0.02, 0.27),
+            (5, -0.07, 0.15),
+            (6, 0.07, 0.15),
+            (11, -0.05, -0.05),
+            (12, 0.05, -0.05),
+        ],
+    )
+}
+
+/// `f` on the view of [`infant_head_up`] on the flat bed under `quilt_mask` (the infant's mask empty).
+pub fn with_view<T>(quilt_mask: &Mask, f: impl FnOnce(&crate::primitives::View) -> T) -> T {
+    let (cam, kp, depth, workspace) = (camera(), infant_head_up(), flat_depth(), bed());
+    let infant_mask = quilt(&[]);
+    f(&crate::primitives::View {
+        camera: &cam,
+        depth: &depth,
+        keypoints: &kp,
+        quilt: quilt_mask,
+        infant: &infant_mask,
+        workspace: &workspace,
+    })
+}

@@ -180,39 +180,10 @@ impl Node for TuckUp {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_scene::{bed, camera, flat_depth, keypoints, quilt};
-    use tuck_api::Keypoints;
-
-    /// Head up (+y): nose at y 0.25, shoulders at 0.15, hips at −0.05.
-    fn infant() -> Keypoints {
-        keypoints(
-            13,
-            &[
-                (0, 0.0, 0.25),
-                (1, -0.02, 0.27),
-                (2, 0.02, 0.27),
-                (5, -0.07, 0.15),
-                (6, 0.07, 0.15),
-                (11, -0.05, -0.05),
-                (12, 0.05, -0.05),
-            ],
-        )
-    }
+    use crate::test_scene::{quilt, with_view};
 
     fn plan(quilt_mask: &Mask) -> Result<(Vector2<f64>, Vector2<f64>), String> {
-        let (cam, kp) = (camera(), infant());
-        let depth = flat_depth();
-        let infant_mask = quilt(&[]);
-        let workspace = bed();
-        let view = View {
-            camera: &cam,
-            depth: &depth,
-            keypoints: &kp,
-            quilt: quilt_mask,
-            infant: &infant_mask,
-            workspace: &workspace,
-        };
-        tuck_up(&view, 0.02, 0.03, 0.03, 0.03)
+        with_view(quilt_mask, |view| tuck_up(view, 0.02, 0.03, 0.03, 0.03))
     }
 
     #[test]
