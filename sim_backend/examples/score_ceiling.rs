@@ -17,6 +17,7 @@
 use rand::{Rng, SeedableRng};
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
 use tuck_sim::safe_cover;
+use tuck_sim::truth::Coverage;
 use tuck_sim::world::World;
 
 mod common;
@@ -72,18 +73,20 @@ fn main() {
         })
     };
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let objective = |w: &World| {
+    // What the search maximises, from a state and its coverage (computed once per candidate).
+    let objective = |w: &World, c: &Coverage| {
         if safe {
             -safe_cover::shortfall(w)
         } else {
-            w.coverage().score
+            c.score
         }
     };
-    let start = objective(&world);
+    let start = objective(&world, &world.coverage());
     let (mut best_score, mut best_at) = (start, 0);
     println!("{scenario} {seed}: start {start:.1}");
     for step in 0..steps {
-        if safe && safe_cover::failed(&world, false).is_empty() {
+        // No shortfall left is a safe cover.
+        if safe && best_score >= 0.0 {
             break;
         }
         let n = world.cloth.pos.len();
@@ -122,15 +125,11 @@ fn main() {
                         w.run(pick_place(g, rel, LIFT_M, 0.3));
                     }
                     let c = w.coverage();
-                    let value = if safe {
-                        // A face covered on the way is the search's to refuse, not to weigh.
-                        if c.face_covered {
-                            f32::NEG_INFINITY
-                        } else {
-                            -safe_cover::shortfall(&w)
-                        }
+                    // A face covered on the way is the safe search's to refuse, not to weigh.
+                    let value = if safe && c.face_covered {
+                        f32::NEG_INFINITY
                     } else {
-                        c.score
+                        objective(&w, &c)
                     };
                     (value, c.face_covered, w, [p[0], p[1], rel[0], rel[1]])
                 })

@@ -9,11 +9,15 @@ use tuck_runtime::Registry;
 /// Manipulations the tree can spend at most: 6 resolutions of 2, then 3 spreading actions.
 pub const ACTION_BUDGET: i64 = 6 * 2 + 3;
 
+/// The committed trees' folder.
+fn trees() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../trees")
+}
+
 /// The episode's summary (its run log under `logs`); `None` when ONNX Runtime is missing (the test says so and
 /// passes, as every model test does), except under CI, where that panics as a broken library always does.
 pub fn recover(scenario: &str, seed: u64, logs: &std::path::Path) -> Option<serde_json::Value> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    run(&root.join("trees/recover.ron"), scenario, seed, &[], logs)
+    run(&trees().join("recover.ron"), scenario, seed, &[], logs)
 }
 
 /// The same with `trees/recover_band.ron` (SpreadToBand's model-free spreading in place of the planner).
@@ -22,14 +26,7 @@ pub fn recover_band(
     seed: u64,
     logs: &std::path::Path,
 ) -> Option<serde_json::Value> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
-    run(
-        &root.join("trees/recover_band.ron"),
-        scenario,
-        seed,
-        &[],
-        logs,
-    )
+    run(&trees().join("recover_band.ron"), scenario, seed, &[], logs)
 }
 
 /// The same from a start state the simulator sets up (a backend setting, e.g. `("quilt", "over_face")`).
@@ -39,9 +36,8 @@ pub fn recover_from(
     setting: (&str, &str),
     logs: &std::path::Path,
 ) -> Option<serde_json::Value> {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     run(
-        &root.join("trees/recover.ron"),
+        &trees().join("recover.ron"),
         scenario,
         seed,
         &[setting],
@@ -57,7 +53,7 @@ pub fn recover_with_planner(
     seed: u64,
     logs: &std::path::Path,
 ) -> Option<serde_json::Value> {
-    let trees = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../trees");
+    let trees = trees();
     let text = std::fs::read_to_string(trees.join("recover.ron")).ok()?;
     let edited = including(
         &tuck_runtime::tree::with_planner(&text, planner),
@@ -83,7 +79,7 @@ pub fn recover_from_with_pose_sim(
     setting: (&str, &str),
     logs: &std::path::Path,
 ) -> Option<serde_json::Value> {
-    let trees = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../trees");
+    let trees = trees();
     let resolve = std::fs::read_to_string(trees.join("resolve.ron")).ok()?;
     let edits = [
         (

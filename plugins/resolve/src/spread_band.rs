@@ -140,10 +140,9 @@ pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String
     let footprint = QuiltFootprint::from_mask(view.quilt, view.depth, view.camera, 2);
     // Quilt over the head is the face guard's business; quilt hanging off the bed cannot be grasped.
     let ws = view.workspace;
-    let on_bed = |q: &[f64; 2]| {
-        let half = ws.size / 2.0 - p.bed_margin_m;
-        (q[0] - ws.center_x).abs() <= half && (q[1] - ws.center_y).abs() <= half
-    };
+    let half = ws.size / 2.0 - p.bed_margin_m;
+    let on_bed =
+        |q: &[f64; 2]| (q[0] - ws.center_x).abs() <= half && (q[1] - ws.center_y).abs() <= half;
     let pts: Vec<(f64, f64)> = footprint
         .points
         .iter()
@@ -171,7 +170,6 @@ pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String
         })
         .collect();
     let clamp = |q: Vector2<f64>| {
-        let half = ws.size / 2.0 - p.bed_margin_m;
         Vector2::new(
             q.x.clamp(ws.center_x - half, ws.center_x + half),
             q.y.clamp(ws.center_y - half, ws.center_y + half),
