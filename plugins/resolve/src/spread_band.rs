@@ -1,12 +1,13 @@
 //! `SpreadToBand`: spreading as a carer does it, model-free, toward the job's goal state (README, "The job"):
 //! the quilt's top edge in the band between the armpit and shoulder lines, the body below it covered, the
-//! arms beside it too. Each tick plans one pull from the observed edge:
-//! 1. an edge above its line (quilt toward the neck) is pulled back down, from a grasp clear of the face;
-//! 2. the lane of the edge that stops shortest of its line is pulled up to it;
-//! 3. a side of the body the quilt does not reach (an arm showing) gets the quilt's side edge pulled out.
+//! arms beside it too. Each tick plans one pull from the observed edge, the first of these that applies:
+//! 1. an edge above its line (quilt toward the neck) is pulled back down, from the quilt's far end or else
+//!    from a grasp clear of the face;
+//! 2. a side of the body the quilt does not reach (an arm showing) gets the quilt's side edge pulled out;
+//! 3. the lane of the edge that stops shortest of its line is pulled up to it (shortened by the drag rule);
+//! 4. a part showing below the armpit line gets the nearest edge pulled over it.
 //!
-//! Failure when every lane of the edge is within `tolerance_m` of its line and both sides are reached (the
-//! loop around it ends), or when no safe pull is left.
+//! Failure when none applies (the loop around it ends), or when no safe pull is left.
 //!
 //! Everything is measured in the body's frame from the quilt pixels lifted to the world through the depth
 //! image (so the draped edge's height does not shift it), the shoulders' and hips' keypoints (the model's
@@ -384,7 +385,7 @@ impl NodeType for SpreadToBand {
         let d = BandParams::default();
         Scene::inputs(Manifest::action(
             "SpreadToBand",
-            "plans one pull that brings the quilt toward the job's goal (its top edge `below_shoulders_m` under the shoulders' line, the sides reaching beyond the arms): an edge too high is pulled down, the lane shortest of the line pulled up, a side short of the arms pulled out; Failure when the edge is in its band and both sides are reached, or no safe pull is left (logs which)",
+            "plans one pull that brings the quilt toward the job's goal (its top edge `below_shoulders_m` under the shoulders' line, the sides reaching beyond the arms, nothing showing below the armpit line): an edge too high is pulled down, a side short of the arms pulled out, the lane shortest of the line pulled up, a part showing covered; Failure when none is needed, or no safe pull is left (logs which)",
         ))
         .output("plan", Ty::Plan, "one manipulation")
         .param(
@@ -503,7 +504,7 @@ impl Node for SpreadToBand {
             }
             Ok(None) => {
                 ctx.log(
-                    "spread to band: the top edge is in its band and the sides reach past the arms",
+                    "spread to band: the top edge is in its band, the sides reach past the arms and nothing shows below the armpit line",
                 );
                 Ok(Status::Failure)
             }
