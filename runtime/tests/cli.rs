@@ -885,3 +885,27 @@ fn plan_with_an_unknown_planner_or_model_is_an_error_naming_it() {
         assert!(stderr.contains(why), "{args:?}: {stderr}");
     }
 }
+
+/// Issue 27's case: a three-step GA plan whose second step the envelope used to refuse after the first
+/// had moved. The planner now keeps Execute's rules over the plan's pulls, so every step reaches the arm.
+#[test]
+fn a_three_step_plan_passes_the_envelope_at_every_step() {
+    let out = tuck(&[
+        "plan",
+        "--planner",
+        "ga",
+        "--steps",
+        "3",
+        "--scenario",
+        "none",
+        "--seed",
+        "32",
+        "--json",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("refused"), "{stderr}");
+    assert!(stderr.contains("Execute[5]: step 3 of 3"), "{stderr}");
+    let j = last_json_line(&out);
+    assert_eq!(j["actions"], 3, "{j}");
+    assert_eq!(j["face_covered"], false, "{j}");
+}

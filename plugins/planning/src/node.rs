@@ -3,6 +3,7 @@
 
 use crate::desired::{desired_grid, BodyAxis};
 use crate::pruning::{cells_near, grasp_allowed, release_weight};
+use crate::search::keep_out_cells;
 use std::collections::BTreeMap;
 use std::time::Instant;
 use tuck_api::{
@@ -129,13 +130,13 @@ impl NodeType for PlanSpreading {
         .param(
             "face_keep_out_m",
             0.06,
-            "a predicted quilt within this of the face keypoints covers the face: the plan is rejected; no grasp there either",
+            "a predicted quilt within this of the face keypoints covers the face: the plan is rejected; no grasp there either, and the quilt dragged by the plan keeps this far (Execute's own keep-outs must not be wider)",
         )
         .range(0.0, 0.5)
         .param(
             "release_keep_out_m",
             0.10,
-            "no release within this of the face keypoints",
+            "no release within this of the face keypoints (Execute's must not be wider)",
         )
         .range(0.0, 0.5)
         .param(
@@ -259,7 +260,12 @@ impl PlanSpreading {
             self.quilt_length_m / cell,
             self.quilt_width_m / cell,
         );
-        let Some(face) = FaceRegion::from_keypoints(&kp, &depth, &camera, 0.3) else {
+        let Some(face) = FaceRegion::from_keypoints(
+            &kp,
+            &depth,
+            &camera,
+            tuck_resolve::safety::FACE_MIN_SCORE as f32,
+        ) else {
             ctx.log("no face keypoint seen: no plan is safe");
             return Ok(None);
         };
@@ -302,6 +308,13 @@ impl PlanSpreading {
             face_cells,
             face_max_level: 0.5,
             quilt_points,
+            face_points: face_grid
+                .iter()
+                .map(|p| [p[0] as f32, p[1] as f32])
+                .collect(),
+            grasp_keep_out: keep_out_cells(self.face_keep_out_m, &ws),
+            release_keep_out: keep_out_cells(self.release_keep_out_m, &ws),
+            drag_keep_out: keep_out_cells(self.face_keep_out_m, &ws),
             seed,
             options: self.options.clone(),
         }))

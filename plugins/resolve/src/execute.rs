@@ -7,8 +7,9 @@ use tuck_api::{
 /// Executes a manipulation, or a plan step by step, on the backend: Running while the arm moves.
 /// Halting it stops the arm. Before anything moves, every step must be well formed (finite numbers, a
 /// positive lift, a speed in the arm's range): a step that is not is a defect of the planner or the tree,
-/// an error naming the step. Every step then passes the safety envelope (bed, lift, face keep-out); a
-/// refused step fails the node with the reason and nothing reaches the backend.
+/// an error naming the step. Every step then passes the safety envelope (bed, lift, face keep-out, and
+/// with `quilt_mask` the drag rule over the plan's pulls so far), all before the first moves: a refused
+/// step fails the node with the reason and nothing reaches the backend.
 pub struct Execute {
     first_only: bool,
     safety: bool,
@@ -71,7 +72,7 @@ impl NodeType for Execute {
         .optional_input(
             "quilt_mask",
             Ty::Mask,
-            "the quilt: when connected, no step may drag it (moved rigidly) near the face",
+            "the quilt: when connected, no step may drag it near the face (each part moved by any share of each pull so far)",
         )
         .param(
             Self::FIRST_ONLY,
@@ -97,7 +98,7 @@ impl NodeType for Execute {
         .range(0.0, 1.0)
         .param(
             "drag_keep_out_m",
-            0.03,
+            safety::DRAG_KEEP_OUT_M,
             "with quilt_mask: the quilt moved by a step's displacement stays this far from the face all the way",
         )
         .range(0.0, 0.5)
@@ -121,7 +122,7 @@ impl NodeType for Execute {
         .range(0.001, 10.0)
         .param(
             "face_min_score",
-            0.3,
+            safety::FACE_MIN_SCORE,
             "face keypoints scored at least this place the face; lower it to keep the keep-outs around a pose model's guesses where the quilt hides the face (guard_face does: otherwise a covered face refuses the very pull that uncovers it)",
         )
         .range(0.0, 1.0)
@@ -189,26 +190,36 @@ impl Execute {
         Ok((envelope, face))
     }
 
+    /// Every step against the envelope before the first moves: a plan that would be refused halfway is
+    /// not begun. The drag rule judges each step with the plan's earlier pulls (the quilt they may have
+    /// moved), as the planners do.
+    fn refusal(&self) -> Option<String> {
+        let (envelope, face) = self.envelope.as_ref()?;
+        let n = self.steps.len();
+        for (k, step) in self.steps.iter().enumerate() {
+            if let Err(violation) = safety::check(envelope, step, face.as_ref()) {
+                return Some(format!("step {} of {n}: {violation}", k + 1));
+            }
+        }
+        if let (Some(quilt), Some(face)) = (&self.quilt, face) {
+            let drag = safety::check_plan_drag(
+                envelope,
+                &self.steps,
+                quilt,
+                face,
+                self.limits.drag_keep_out_m,
+            );
+            if let Err((k, violation)) = drag {
+                return Some(format!("step {} of {n}: {violation}", k + 1));
+            }
+        }
+        None
+    }
+
     fn start_next(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let Some(step) = self.steps.get(self.next).cloned() else {
             return Ok(Status::Success);
         };
-        if let Some((envelope, face)) = &self.envelope {
-            let drag = match (&self.quilt, face) {
-                (Some(quilt), Some(face)) => {
-                    safety::check_drag(envelope, &step, quilt, face, self.limits.drag_keep_out_m)
-                }
-                _ => Ok(()),
-            };
-            if let Err(violation) = safety::check(envelope, &step, face.as_ref()).and(drag) {
-                ctx.log(&format!(
-                    "step {} of {} refused by the safety envelope: {violation}",
-                    self.next + 1,
-                    self.steps.len()
-                ));
-                return Ok(Status::Failure);
-            }
-        }
         ctx.log(&format!("step {} of {}", self.next + 1, self.steps.len()));
         ctx.backend()?.start(&step)?;
         self.next += 1;
@@ -278,6 +289,12 @@ impl Node for Execute {
             None
         };
         self.next = 0;
+        if let Some(why) = self.refusal() {
+            ctx.log(&format!(
+                "refused by the safety envelope, nothing was executed: {why}"
+            ));
+            return Ok(Status::Failure);
+        }
         self.start_next(ctx)
     }
 
@@ -295,5 +312,85 @@ impl Node for Execute {
     fn on_halted(&mut self, ctx: &mut dyn Context) -> Result<(), NodeError> {
         ctx.backend()?.stop()?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_scene::bed;
+
+    fn world(x: f64, y: f64) -> Target {
+        Target::World { x, y, z: 0.0 }
+    }
+
+    fn pull(from: (f64, f64), to: (f64, f64)) -> Manipulation {
+        Manipulation {
+            grasp: world(from.0, from.1),
+            release: world(to.0, to.1),
+            lift_m: 0.1,
+            speed_mps: 0.3,
+        }
+    }
+
+    fn execute(steps: Vec<Manipulation>) -> Execute {
+        let limits = Limits {
+            margin_m: 0.0,
+            min_lift_m: 0.02,
+            max_lift_m: 0.4,
+            grasp_keep_out_m: 0.05,
+            release_keep_out_m: 0.1,
+            drag_keep_out_m: 0.03,
+            face_min_score: 0.3,
+            min_speed_mps: 0.05,
+            max_speed_mps: 1.5,
+        };
+        let envelope = SafetyEnvelope {
+            workspace: bed(),
+            margin_m: 0.0,
+            min_lift_m: 0.02,
+            max_lift_m: 0.4,
+            grasp_keep_out_m: 0.05,
+            release_keep_out_m: 0.1,
+        };
+        // The nose at y = 0.3; the quilt's top edge 20 cm below it.
+        let face = FaceRegion {
+            points: vec![[0.0, 0.3]],
+        };
+        let quilt = QuiltFootprint {
+            points: (0..=20).map(|i| [0.0, 0.1 - 0.01 * f64::from(i)]).collect(),
+        };
+        Execute {
+            first_only: false,
+            safety: true,
+            limits,
+            steps,
+            next: 0,
+            envelope: Some((envelope, Some(face))),
+            quilt: Some(quilt),
+        }
+    }
+
+    #[test]
+    fn a_plan_whose_later_step_breaks_the_drag_rule_is_refused_before_its_first_step_moves() {
+        // 15 cm toward the feet, then 18 cm back toward the head: the sum (3 cm up) looks harmless, but a
+        // part the first pull left where it was ends 2 cm from the nose.
+        let plan = vec![
+            pull((0.0, 0.0), (0.0, -0.15)),
+            pull((0.0, -0.15), (0.0, 0.03)),
+        ];
+        let why = execute(plan.clone()).refusal().expect("refused");
+        assert!(why.starts_with("step 2 of 2: the pull (0.000, 0.180) m, after the plan's first pull, would drag the quilt to 0.020 m"), "{why}");
+        // Its first step alone is fine, and so is a second pull that keeps 3 cm.
+        assert_eq!(execute(plan[..1].to_vec()).refusal(), None);
+        let gentle = vec![plan[0].clone(), pull((0.0, -0.15), (0.0, -0.02))];
+        assert_eq!(execute(gentle).refusal(), None);
+        // A later step's grasp near the face is found before anything moves too.
+        let near = vec![plan[0].clone(), pull((0.0, 0.27), (0.0, 0.0))];
+        let why = execute(near).refusal().expect("refused");
+        assert!(
+            why.starts_with("step 2 of 2: grasp at (0.000, 0.270) m"),
+            "{why}"
+        );
     }
 }

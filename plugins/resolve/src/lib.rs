@@ -10,6 +10,7 @@ mod plan_resolution;
 pub mod primitives;
 pub mod safety;
 mod spread_band;
+pub mod sweep;
 #[cfg(test)]
 mod test_scene;
 mod tuck_up;

@@ -3,6 +3,7 @@
 //! score, so the check knows nothing about planners and trusts none of them.
 
 use crate::geometry::pixel_to_world;
+use crate::sweep::Sweep;
 use tuck_api::{Camera, DepthImage, Keypoints, Manipulation, Target, Workspace};
 
 /// COCO-WholeBody face keypoints: nose, eyes, ears.
@@ -65,13 +66,23 @@ pub enum Violation {
     },
     #[error("no face is known: without the head's position no manipulation is safe")]
     NoFace,
-    #[error("the pull ({dx:.3}, {dy:.3}) m would drag the quilt to {distance:.3} m from the face (keep-out {keep_out:.3} m)")]
+    #[error("the pull ({dx:.3}, {dy:.3}) m{} would drag the quilt to {distance:.3} m from the face (keep-out {keep_out:.3} m)", after_pulls(*earlier))]
     DragsQuiltOverFace {
         dx: f64,
         dy: f64,
+        /// The plan's pulls before this one, whose shares the quilt may already have moved by.
+        earlier: usize,
         distance: f64,
         keep_out: f64,
     },
+}
+
+fn after_pulls(earlier: usize) -> String {
+    match earlier {
+        0 => String::new(),
+        1 => ", after the plan's first pull,".into(),
+        n => format!(", after the plan's {n} earlier pulls,"),
+    }
 }
 
 /// Where the quilt lies now, world (x, y) of a sample of its pixels.
@@ -106,9 +117,49 @@ impl QuiltFootprint {
     }
 }
 
-/// The model-free drag rule: the whole quilt moved rigidly by the manipulation's displacement must stay
-/// `keep_out` from the face, all the way (see [`drag_clearance`]). A dragged quilt's parts move by about the grasp's displacement at most, so a
-/// pull toward the head that passes this cannot put cloth on the face.
+/// Keep-outs both the planners and `Execute` default to, so that a plan the planner passes is a plan the
+/// envelope passes (a planner may keep a wider margin, never a narrower one).
+pub const DRAG_KEEP_OUT_M: f64 = 0.03;
+/// Face keypoints scored at least this place the face, for the planners and the envelope alike.
+pub const FACE_MIN_SCORE: f64 = 0.3;
+
+/// The model-free drag rule for a plan: the quilt as it lies, each part moved by any share of each pull
+/// so far (see [`crate::sweep`]), stays `keep_out` from the face all the way (a part already nearer may
+/// come no nearer). A dragged quilt's parts move
+/// by at most about the grasp's displacement, so a plan that passes cannot put cloth on the face however
+/// the cloth shares the pulls. The error names the first step whose pull breaks the rule.
+pub fn check_plan_drag(
+    envelope: &SafetyEnvelope,
+    steps: &[Manipulation],
+    quilt: &QuiltFootprint,
+    face: &FaceRegion,
+    keep_out: f64,
+) -> Result<(), (usize, Violation)> {
+    let mut pulls = Vec::with_capacity(steps.len());
+    for (k, m) in steps.iter().enumerate() {
+        let (g, r) = (
+            target_xy(&m.grasp, &envelope.workspace),
+            target_xy(&m.release, &envelope.workspace),
+        );
+        let (dx, dy) = (r.0 - g.0, r.1 - g.1);
+        pulls.push([dx, dy]);
+        if let Some(distance) = Sweep::new(&pulls).breach(&quilt.points, &face.points, keep_out) {
+            return Err((
+                k,
+                Violation::DragsQuiltOverFace {
+                    dx,
+                    dy,
+                    earlier: k,
+                    distance,
+                    keep_out,
+                },
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// [`check_plan_drag`] for one manipulation.
 pub fn check_drag(
     envelope: &SafetyEnvelope,
     m: &Manipulation,
@@ -116,39 +167,24 @@ pub fn check_drag(
     face: &FaceRegion,
     keep_out: f64,
 ) -> Result<(), Violation> {
-    let (g, r) = (
-        target_xy(&m.grasp, &envelope.workspace),
-        target_xy(&m.release, &envelope.workspace),
-    );
-    let (dx, dy) = (r.0 - g.0, r.1 - g.1);
-    let distance = drag_clearance(quilt, face, dx, dy);
-    if distance < keep_out {
-        return Err(Violation::DragsQuiltOverFace {
-            dx,
-            dy,
-            distance,
-            keep_out,
-        });
-    }
-    Ok(())
+    check_plan_drag(envelope, std::slice::from_ref(m), quilt, face, keep_out).map_err(|(_, v)| v)
 }
 
-/// How close the quilt, moved rigidly by (dx, dy), comes to the face on the way: the least distance over
-/// the quilt's points, centimetre by centimetre along the displacement (cloth beside the nose pulled past
-/// the head sweeps over the face even though it ends clear of it).
-pub fn drag_clearance(quilt: &QuiltFootprint, face: &FaceRegion, dx: f64, dy: f64) -> f64 {
-    let steps = ((dx * dx + dy * dy).sqrt() / 0.01)
-        .ceil()
-        .clamp(1.0, 1000.0) as u32;
-    (1..=steps)
-        .map(|k| f64::from(k) / f64::from(steps))
-        .flat_map(|t| {
-            quilt
-                .points
-                .iter()
-                .map(move |p| face.distance(p[0] + t * dx, p[1] + t * dy))
-        })
-        .fold(f64::INFINITY, f64::min)
+/// Whether a pull of (dx, dy) keeps the drag rule with `keep_out` (for nodes that shorten a pull until it
+/// does): cloth beside the nose pulled past the head sweeps over the face even though it ends clear of it.
+pub fn drag_allowed(
+    quilt: &QuiltFootprint,
+    face: &FaceRegion,
+    dx: f64,
+    dy: f64,
+    keep_out: f64,
+) -> bool {
+    Sweep::new(&[[dx, dy]]).clears(&quilt.points, &face.points, keep_out)
+}
+
+/// How near the quilt lies to the face now.
+pub fn quilt_face_distance(quilt: &QuiltFootprint, face: &FaceRegion) -> f64 {
+    Sweep::new(&[]).clearance(&quilt.points, &face.points)
 }
 
 /// Where a target lies in the world, (x, y) metres.

@@ -14,7 +14,7 @@
 //! guesses where the quilt hides them) and the head-to-feet direction.
 
 use crate::primitives::{feet_direction, guessed, world_move, Scene, View};
-use crate::safety::{drag_clearance, FaceRegion, QuiltFootprint};
+use crate::safety::{drag_allowed, quilt_face_distance, FaceRegion, QuiltFootprint};
 use nalgebra::Vector2;
 use tuck_api::{Context, Manifest, Node, NodeResult, NodeType, Params, Plan, Status, Ty, Value};
 
@@ -31,7 +31,7 @@ pub struct BandParams {
     pub grip_m: f64,
     /// No grasp nearer a face keypoint than this, metres.
     pub grasp_keep_out_m: f64,
-    /// Execute's drag rule: the quilt moved rigidly by a pull toward the head stays this far from the face.
+    /// Execute's drag rule: the quilt, each part moved by any share of a pull toward the head, stays this far from the face.
     pub drag_keep_out_m: f64,
     /// Releases stay this far inside the bed, metres.
     pub bed_margin_m: f64,
@@ -136,8 +136,13 @@ pub struct BandPull {
 /// The next pull toward the band, or why there is none (`Ok(None)`: the cover is in the band).
 pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String> {
     let frame = Frame::of(view)?;
-    let face = FaceRegion::from_keypoints(view.keypoints, view.depth, view.camera, 0.3)
-        .ok_or("no face keypoint seen")?;
+    let face = FaceRegion::from_keypoints(
+        view.keypoints,
+        view.depth,
+        view.camera,
+        crate::safety::FACE_MIN_SCORE as f32,
+    )
+    .ok_or("no face keypoint seen")?;
     let footprint = QuiltFootprint::from_mask(view.quilt, view.depth, view.camera, 2);
     // Quilt over the head is the face guard's business; quilt hanging off the bed cannot be grasped.
     let ws = view.workspace;
@@ -276,7 +281,13 @@ pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String
         let grasp = frame.world(s, edge - p.grip_m);
         let clear = |d: f64| {
             let shift = frame.up * d;
-            drag_clearance(&footprint, &face, shift.x, shift.y) >= p.drag_keep_out_m + 0.005
+            drag_allowed(
+                &footprint,
+                &face,
+                shift.x,
+                shift.y,
+                p.drag_keep_out_m + 0.005,
+            )
         };
         let mut by = line - edge - p.settle_m;
         while by >= p.tolerance_m && !clear(by) {
@@ -289,7 +300,7 @@ pub fn plan_band(view: &View, p: &BandParams) -> Result<Option<BandPull>, String
                     "the edge lies {:.0} mm short of its line, but pulling it up would bring the quilt within {:.0} mm of the face (its nearest part lies {:.0} mm from it now)",
                     (line - edge) * 1000.0,
                     p.drag_keep_out_m * 1000.0,
-                    drag_clearance(&footprint, &face, 0.0, 0.0) * 1000.0
+                    quilt_face_distance(&footprint, &face) * 1000.0
                 ))
             }
         }
@@ -413,7 +424,7 @@ impl NodeType for SpreadToBand {
         .param(
             "drag_keep_out_m",
             d.drag_keep_out_m,
-            "a pull up is shortened until the quilt, moved rigidly by it, stays this far from the face (Execute's drag rule; keep the two equal)",
+            "a pull up is shortened until the quilt dragged by it stays this far from the face (Execute's drag rule; keep the two equal)",
         )
         .range(0.0, 0.5)
         .param("bed_margin_m", d.bed_margin_m, "releases stay this far inside the bed, metres")
@@ -589,9 +600,9 @@ mod tests {
     }
 
     #[test]
-    fn a_pull_up_is_shortened_where_the_quilt_moved_rigidly_would_near_the_face() {
-        // At its line on the right (10 cm below the nose), 10 cm short on the left: moved up rigidly by
-        // the full 10 cm, the right part would end 2 cm from the nose.
+    fn a_pull_up_is_shortened_where_the_quilt_dragged_by_it_would_near_the_face() {
+        // At its line on the right (10 cm below the nose), 10 cm short on the left: dragged up by the
+        // full 10 cm, the right part would end 2 cm from the nose.
         let uneven = quilt(&[(-0.3, -0.4, 0.0, LINE - 0.1), (0.0, -0.4, 0.3, LINE)]);
         let pull = plan(&uneven).unwrap().unwrap();
         assert_eq!(pull.kind, Pull::Up);
@@ -599,11 +610,12 @@ mod tests {
     }
 
     #[test]
-    fn no_pull_up_drags_the_quilt_onto_the_face() {
-        // A flap of the quilt lies over the crown, beside the eyes: any pull toward the head sweeps it
-        // over the face.
+    fn a_flap_above_the_eyes_does_not_stop_the_edge_being_pulled_up() {
+        // A flap of the quilt lies over the crown, 1 cm above the eyes (inside the drag keep-out): a pull
+        // toward the head moves it away from the face, so the low edge is still pulled up to its line.
         let mask = quilt(&[(-0.3, -0.4, 0.3, LINE - 0.1), (-0.01, 0.28, 0.01, 0.285)]);
-        let e = plan(&mask).unwrap_err();
-        assert!(e.contains("face"), "{e}");
+        let pull = plan(&mask).unwrap().unwrap();
+        assert_eq!(pull.kind, Pull::Up);
+        assert!(pull.by_m > 0.05, "{pull:?}");
     }
 }

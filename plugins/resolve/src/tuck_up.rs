@@ -4,7 +4,7 @@
 
 use crate::face::quilt_within;
 use crate::primitives::{feet_direction, guessed, world_move, Scene, View};
-use crate::safety::{drag_clearance, FaceRegion, QuiltFootprint};
+use crate::safety::{drag_allowed, FaceRegion, QuiltFootprint};
 use nalgebra::Vector2;
 use tuck_api::{
     Camera, Context, Manifest, Mask, Node, NodeResult, NodeType, Params, Plan, Status, Ty, Value,
@@ -44,7 +44,7 @@ impl NodeType for TuckUp {
         .param(
             "drag_keep_out_m",
             0.03,
-            "the pull is shortened until the quilt, moved rigidly by it, stays this far from the face (Execute's drag rule; keep the two equal)",
+            "the pull is shortened until the quilt dragged by it stays this far from the face (Execute's drag rule; keep the two equal)",
         )
         .range(0.0, 0.5)
     }
@@ -122,15 +122,20 @@ pub fn tuck_up(
             short.max(0.0) * 1000.0
         ));
     }
-    // Execute's drag rule: the whole quilt moved rigidly by the pull stays `drag_keep_out_m` (and 5 mm
-    // more, against rounding) from the face. Pulled less far when it would not, and not at all when less
+    // Execute's drag rule: the quilt dragged by the pull stays `drag_keep_out_m` (and 5 mm more, against
+    // rounding) from the face. Pulled less far when it would not, and not at all when less
     // than `min_gap_m` remains.
-    let face = FaceRegion::from_keypoints(view.keypoints, view.depth, view.camera, 0.3)
-        .ok_or("no face keypoint seen")?;
+    let face = FaceRegion::from_keypoints(
+        view.keypoints,
+        view.depth,
+        view.camera,
+        crate::safety::FACE_MIN_SCORE as f32,
+    )
+    .ok_or("no face keypoint seen")?;
     let footprint = QuiltFootprint::from_mask(view.quilt, view.depth, view.camera, 6);
     let clear = |d: f64| {
         let shift = -feet * d;
-        drag_clearance(&footprint, &face, shift.x, shift.y) >= drag_keep_out_m + 0.005
+        drag_allowed(&footprint, &face, shift.x, shift.y, drag_keep_out_m + 0.005)
     };
     let mut pull = short;
     while pull >= min_gap_m && !clear(pull) {
@@ -210,7 +215,7 @@ mod tests {
     }
 
     #[test]
-    fn the_pull_is_shortened_so_the_quilt_moved_rigidly_keeps_off_the_face() {
+    fn the_pull_is_shortened_so_the_quilt_dragged_by_it_keeps_off_the_face() {
         // A fold of the quilt lies below and beside the nose: the full 11 cm pull would carry it onto
         // the face.
         let (grasp, release) =

@@ -246,7 +246,9 @@ fn a_release_on_the_face_is_refused_before_the_backend_sees_it() {
     )
     .unwrap();
     assert!(
-        log.contains("refused by the safety envelope: release at"),
+        log.contains(
+            "refused by the safety envelope, nothing was executed: step 1 of 1: release at"
+        ),
         "{log}"
     );
 }

@@ -31,6 +31,14 @@ pub struct SpreadingProblem {
     /// Where the whole quilt lies, grid coordinates (x = column, y = row), including any part off the
     /// grid; empty: the state's occupied cells stand for it. The model-free face rule drags these.
     pub quilt_points: Vec<[f32; 2]>,
+    /// The face keypoints the safety envelope keeps clear, grid coordinates, and `Execute`'s rules in
+    /// cells: no grasp nearer them than `grasp_keep_out`, no release nearer than `release_keep_out`, and
+    /// the quilt dragged by the plan (each part moved by any share of each pull so far) no nearer than
+    /// `drag_keep_out`. A plan that keeps them is a plan the envelope executes, every step of it.
+    pub face_points: Vec<[f32; 2]>,
+    pub grasp_keep_out: f32,
+    pub release_keep_out: f32,
+    pub drag_keep_out: f32,
     /// The body parts the quilt should cover, seen from above (from the keypoints): when not empty the
     /// objective is the score they would give — each part's covered share of its cells, full marks from
     /// 90% — with the squared difference to `desired` only breaking ties; empty: `desired` alone (the
