@@ -82,7 +82,7 @@ fn halt_cycle(registry: &Registry) -> f64 {
 }
 
 fn main() {
-    let registry = Registry::with_builtins();
+    let registry = Registry::with_core();
     // Warm up both paths once.
     bonsai_baseline();
     tuck_executor(&registry);

@@ -4,7 +4,8 @@ use crate::error::PluginError;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 use tuck_api::plugin::{
-    BackendFactory, ModelFactory, NodeFactory, PlannerFactory, PoseModelFactory, SegmenterFactory,
+    BackendFactory, ModelFactory, NodeFactory, PlannerFactory, PoseModelFactory, RegisterFn,
+    SegmenterFactory,
 };
 use tuck_api::{Manifest, Models, NodeError, Params, PoseModel, Refers, Registrar, SegmentModel};
 
@@ -59,12 +60,20 @@ impl Registry {
         Self::default()
     }
 
-    /// The registry with every built-in plugin registered statically.
-    pub fn with_builtins() -> Self {
+    /// The registry with the runtime's own nodes (see [`crate::builtin`]).
+    pub fn with_core() -> Self {
+        Self::with_plugins(&[])
+    }
+
+    /// The runtime's own nodes plus `plugins`, each `(origin, register)` called statically — how an
+    /// application links its plugins.
+    pub fn with_plugins(plugins: &[(&str, RegisterFn)]) -> Self {
         let mut registry = Self::empty();
-        for (origin, register) in crate::builtin::PLUGINS {
+        let core: (&str, RegisterFn) =
+            ("built-in tuck-runtime core", crate::builtin::register_core);
+        for (origin, register) in std::iter::once(&core).chain(plugins) {
             let mut registrar = Registrar::new(origin);
-            // Built-ins are ours; a failure here is a bug that every test would show.
+            // Linked into the program: a failure here is a bug that every test would show.
             register(&mut registrar).unwrap_or_else(|e| panic!("built-in plugin {origin}: {e}"));
             registry
                 .add(registrar)

@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use tuck_runtime::run::{run_episode, RunConfig};
-use tuck_runtime::Registry;
 
 /// Manipulations the tree can spend at most: 6 resolutions of 2, then 3 spreading actions.
 pub const ACTION_BUDGET: i64 = 6 * 2 + 3;
@@ -139,6 +138,6 @@ fn run(
     }
     c.tick_period = std::time::Duration::ZERO;
     c.log_dir = Some(logs.join(format!("{scenario}-{seed}")));
-    let report = run_episode(&c, Registry::with_builtins(), &AtomicBool::new(false));
+    let report = run_episode(&c, tuck_cli::builtins::registry(), &AtomicBool::new(false));
     Some(report.to_json())
 }

@@ -238,52 +238,6 @@ pub fn read_npy(b: &[u8]) -> Result<NpyArray, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use tuck_sim::npz;
-
-    #[test]
-    fn reads_back_what_the_simulator_writes() {
-        let dir = std::env::temp_dir().join(format!("tuck-emd-npz-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let n = 3;
-        let before: Vec<u8> = (0..n * CELLS).map(|k| (k % 31) as u8).collect();
-        let after: Vec<u8> = (0..n * CELLS).map(|k| ((k / 7) % 31) as u8).collect();
-        let action: Vec<f32> = (0..n * 4).map(|k| k as f32 * 1.5).collect();
-        let kind = vec![0u8, 1, 0];
-        let g = GRID_SIZE;
-        npz::write(
-            &dir.join("random_00000.npz"),
-            &[
-                npz::Array {
-                    name: "before",
-                    shape: vec![n, g, g],
-                    data: npz::Data::U8(&before),
-                },
-                npz::Array {
-                    name: "action",
-                    shape: vec![n, 4],
-                    data: npz::Data::F32(&action),
-                },
-                npz::Array {
-                    name: "after",
-                    shape: vec![n, g, g],
-                    data: npz::Data::U8(&after),
-                },
-                npz::Array {
-                    name: "kind",
-                    shape: vec![n],
-                    data: npz::Data::U8(&kind),
-                },
-            ],
-        )
-        .unwrap();
-        let d = Dataset::load_dir(&dir).unwrap();
-        assert_eq!(d.len(), 3);
-        assert_eq!(d.before, before);
-        assert_eq!(d.after(2), &after[2 * CELLS..]);
-        assert_eq!(d.action[1], [6.0, 7.5, 9.0, 10.5]);
-        assert_eq!(d.kind, kind);
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
 
     #[test]
     fn an_empty_folder_says_how_to_make_data() {

@@ -8,21 +8,18 @@
 //! * Two models are committed in `models/`: `emd.depth` (the paper's revised loss, MSE on levels, eq. 4)
 //!   and `emd.voxel` (the original EM*D loss, 32-level one-hot per cell, cross-entropy).
 //! * [`PredictPlan`]: a node that writes the predicted grid after a plan to the blackboard.
-//! * [`eval()`] and [`bench()`]: `tuck emd eval` and `tuck emd bench`.
+//! * `tuck emd eval` and `tuck emd bench` measure the models against the simulator (in tuck-cli: a model
+//!   plugin does not link the simulator).
 //!
 //! Training (PyTorch, not needed to build, run or test tuck) lives in `training/`; see the README.
 //!
 //! [`ForwardModel`]: tuck_api::ForwardModel
 
-pub mod bench;
 pub mod cautious;
 pub mod data;
-pub mod eval;
 pub mod model;
 mod predict_plan;
 
-pub use bench::{bench, BenchArgs};
-pub use eval::{eval, EvalArgs};
 pub use model::{Emd, Kind};
 pub use predict_plan::{grid_action, PredictPlan};
 

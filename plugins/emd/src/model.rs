@@ -329,6 +329,17 @@ pub fn to_grid(levels: &[f32]) -> Grid {
     }
 }
 
+/// Mean per-cell cross-entropy of level log-probabilities (`[LEVELS][cells]`) against a grid: the original
+/// EM*D loss.
+pub fn cross_entropy(logp: &[f32], target: &[u8]) -> f64 {
+    -target
+        .iter()
+        .enumerate()
+        .map(|(c, &l)| f64::from(logp[usize::from(l).min(LEVELS - 1) * GRID_SIZE * GRID_SIZE + c]))
+        .sum::<f64>()
+        / target.len() as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -130,13 +130,13 @@ fn voxel_log_probabilities_come_from_their_own_graph() {
     assert_eq!(logp[0].len(), 32 * CELLS);
     // Fixture: logp[l, c] = -|l - level(c)|, so the cross-entropy against the encoded grid itself is 0 and
     // against a grid one level off everywhere is 1.
-    assert_eq!(tuck_emd::eval::cross_entropy(&logp[0], &grid.levels), 0.0);
+    assert_eq!(tuck_emd::model::cross_entropy(&logp[0], &grid.levels), 0.0);
     let shifted: Vec<u8> = grid
         .levels
         .iter()
         .map(|&l| if l < 31 { l + 1 } else { 30 })
         .collect();
-    assert!((tuck_emd::eval::cross_entropy(&logp[0], &shifted) - 1.0).abs() < 1e-9);
+    assert!((tuck_emd::model::cross_entropy(&logp[0], &shifted) - 1.0).abs() < 1e-9);
     let mut depth = Emd::load(&tiny(), Kind::Depth).unwrap();
     assert!(depth.decode_logp(&[z]).is_err());
 }

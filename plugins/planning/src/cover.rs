@@ -8,7 +8,7 @@
 //! the predicted quilt lies on it.
 
 use tuck_api::{CoverPart, GRID_SIZE};
-use tuck_resolve::geometry::segment_distance2;
+use tuck_scene::geometry::segment_distance2;
 
 /// A part counts as covered from this share of its cells on (the simulator's score uses the same).
 pub const COVERED_FRACTION: f32 = 0.9;

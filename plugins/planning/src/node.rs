@@ -11,8 +11,8 @@ use tuck_api::{
     NodeResult, NodeType, Params, Plan, Refers, SpreadingProblem, Status, Target, Ty, Value,
     Workspace, GRID_LEVELS,
 };
-use tuck_resolve::geometry::{grid_from_depth, pixel_to_world};
-use tuck_resolve::safety::{depth_at, FaceRegion};
+use tuck_scene::geometry::{grid_from_depth, pixel_to_world};
+use tuck_scene::safety::{depth_at, FaceRegion};
 
 /// The quilt's level grid (the planners' state) from the depth image and the quilt mask.
 pub struct QuiltGrid;
@@ -264,7 +264,7 @@ impl PlanSpreading {
             &kp,
             &depth,
             &camera,
-            tuck_resolve::safety::FACE_MIN_SCORE as f32,
+            tuck_scene::safety::FACE_MIN_SCORE as f32,
         ) else {
             ctx.log("no face keypoint seen: no plan is safe");
             return Ok(None);
@@ -283,7 +283,7 @@ impl PlanSpreading {
         let quilt_mask: Option<Mask> = ctx.optional_input("quilt_mask")?;
         let quilt_points = quilt_mask
             .map(|m| {
-                tuck_resolve::safety::QuiltFootprint::from_mask(&m, &depth, &camera, 6)
+                tuck_scene::safety::QuiltFootprint::from_mask(&m, &depth, &camera, 6)
                     .points
                     .iter()
                     .map(|p| {

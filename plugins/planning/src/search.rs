@@ -100,7 +100,7 @@ pub fn grasps_allowed(plan: &[GridAction], problem: &SpreadingProblem) -> bool {
 }
 
 /// The geometric face rule, independent of any model and the same as `Execute`'s (one function,
-/// `tuck_resolve::safety::Sweep`, in grid cells): the quilt as it lies, each part moved by any share of
+/// `tuck_scene::safety::Sweep`, in grid cells): the quilt as it lies, each part moved by any share of
 /// each pull so far, stays `drag_keep_out` from the face points all the way. A dragged quilt's parts move
 /// by at most about the grasp's displacement, so a plan that passes cannot pull cloth over the face
 /// however wrong the model's prediction is. (Measured before a rule like it: GA and PSO plans whose
@@ -123,7 +123,7 @@ pub fn drag_keeps_face_clear(plan: &[GridAction], problem: &SpreadingProblem) ->
         .iter()
         .map(|a| [f64::from(a[2] - a[0]), f64::from(a[3] - a[1])])
         .collect();
-    tuck_resolve::sweep::Sweep::new(&pulls).clears(&quilt, &face, f64::from(problem.drag_keep_out))
+    tuck_scene::sweep::Sweep::new(&pulls).clears(&quilt, &face, f64::from(problem.drag_keep_out))
 }
 
 /// Whether a planner's answer keeps every rule: the problem's length, grasps under the pruning, releases
@@ -614,7 +614,7 @@ mod tests {
     fn every_plan_the_planner_passes_the_envelope_executes_at_every_step() {
         use rand::Rng;
         use tuck_api::{Manipulation, Target, Workspace};
-        use tuck_resolve::safety::{self, FaceRegion, QuiltFootprint, SafetyEnvelope};
+        use tuck_scene::safety::{self, FaceRegion, QuiltFootprint, SafetyEnvelope};
         let ws = Workspace {
             center_x: 0.0,
             center_y: 0.0,

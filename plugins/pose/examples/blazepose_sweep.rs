@@ -11,7 +11,6 @@ use std::collections::BTreeMap;
 
 use tuck_api::{BackendOptions, Keypoints, RgbImage, Value};
 use tuck_pose::BlazePose;
-use tuck_runtime::Registry;
 
 /// Body points compared for the pixel error: shoulders, elbows, wrists, hips, knees, ankles.
 const BODY: [usize; 12] = [5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
@@ -21,7 +20,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let first: u64 = args.next().map_or(Ok(0), |s| s.parse())?;
     let seeds: u64 = args.next().map_or(Ok(4), |s| s.parse())?;
     let png_dir = args.next();
-    let registry = Registry::with_builtins();
+    let registry = tuck_cli::builtins::registry();
     let sim = &registry
         .backends
         .get("sim")

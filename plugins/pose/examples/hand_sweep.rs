@@ -19,14 +19,13 @@ use tuck_pose::blazepose::hands::{
 };
 use tuck_pose::blazepose::roi::{tensor, Border};
 use tuck_pose::BlazePose;
-use tuck_runtime::Registry;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let first: u64 = args.next().map_or(Ok(0), |s| s.parse())?;
     let seeds: u64 = args.next().map_or(Ok(16), |s| s.parse())?;
     let png_dir = args.next();
-    let registry = Registry::with_builtins();
+    let registry = tuck_cli::builtins::registry();
     let sim = &registry
         .backends
         .get("sim")

@@ -480,7 +480,7 @@ fn blazepose_finds_the_simulated_infant_the_right_way_round() {
     if !runtime_or_skip("blazepose_finds_the_simulated_infant_the_right_way_round") {
         return;
     }
-    let registry = tuck_runtime::Registry::with_builtins();
+    let registry = tuck_cli::builtins::registry();
     let sim = &registry.backends["sim"].factory;
     let mut model = BlazePose::load_default().unwrap();
     for scenario in ["none", "both_arms", "all_limbs"] {

@@ -2,7 +2,6 @@
 
 use std::sync::atomic::AtomicBool;
 use tuck_runtime::run::{run_episode, RunConfig, RunStatus};
-use tuck_runtime::Registry;
 
 fn run(name: &str, tree: &str) -> tuck_runtime::run::RunReport {
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
@@ -18,7 +17,7 @@ fn run(name: &str, tree: &str) -> tuck_runtime::run::RunReport {
     if let Some(d) = &c.log_dir {
         let _ = std::fs::remove_dir_all(d);
     }
-    run_episode(&c, Registry::with_builtins(), &AtomicBool::new(false))
+    run_episode(&c, tuck_cli::builtins::registry(), &AtomicBool::new(false))
 }
 
 #[test]

@@ -1,19 +1,19 @@
 //! tuck-resolve: the nodes that touch the world through the backend — `Observe` and `Execute` — and the
-//! interference-resolution primitives built on them; [`geometry`] maps pixels, world and grid.
+//! interference-resolution primitives built on them. The geometry and the safety envelope they use are
+//! tuck-scene's, re-exported as [`geometry`], [`safety`] and [`sweep`].
 
 mod execute;
 mod face;
 mod face_skin;
-pub mod geometry;
 mod observe;
 mod plan_resolution;
 pub mod primitives;
-pub mod safety;
 mod spread_band;
-pub mod sweep;
 #[cfg(test)]
 mod test_scene;
 mod tuck_up;
+
+pub use tuck_scene::{geometry, safety, sweep};
 
 pub use execute::Execute;
 pub use face::{FaceCovered, UncoverFace};

@@ -6,7 +6,6 @@
 
 use std::sync::atomic::AtomicBool;
 use tuck_runtime::run::{run_episode, RunConfig};
-use tuck_runtime::Registry;
 
 /// A tree file of the project's `trees/`.
 fn committed(file: &str) -> std::path::PathBuf {
@@ -186,7 +185,7 @@ fn run(tree: &std::path::Path, scenario: &str, seed: u64, log: &str) -> serde_js
     c.tick_period = std::time::Duration::ZERO;
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"));
     c.log_dir = Some(dir.join("runs").join(log));
-    let report = run_episode(&c, Registry::with_builtins(), &AtomicBool::new(false));
+    let report = run_episode(&c, tuck_cli::builtins::registry(), &AtomicBool::new(false));
     report.to_json()
 }
 

@@ -160,7 +160,7 @@ impl Node for AimMalformed {
 }
 
 fn registry() -> Registry {
-    let mut reg = Registry::with_builtins();
+    let mut reg = tuck_cli::builtins::registry();
     let mut r = Registrar::new("tests");
     r.node::<Aim>().unwrap();
     r.node::<AimAtFace>().unwrap();
