@@ -12,6 +12,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use tuck_api::RgbImage;
 use tuck_runtime::run::{run_episode, RunConfig};
+use tuck_runtime::tree::Override;
 
 #[derive(Args)]
 pub struct EvalArgs {
@@ -27,9 +28,14 @@ pub struct EvalArgs {
     /// The first seed (held-out seeds for settings tuned on 0..N).
     #[arg(long, default_value_t = 0)]
     first_seed: u64,
-    /// Planners to compare (repeatable): each replaces every `planner: "…"` of the tree.
+    /// Planners to compare (repeatable): each sets the planner of every node that names one, on the parsed
+    /// tree (the file is not touched).
     #[arg(long = "planner")]
     planners: Vec<String>,
+    /// A node parameter set on every strategy's parsed tree, Node.param=value or param=value (repeatable;
+    /// the value as the tree writes it, e.g. `--set PlanSpreading.stop_at=90.0`).
+    #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+    sets: Vec<String>,
     /// Output folder.
     #[arg(long, default_value = "eval")]
     out: PathBuf,
@@ -43,11 +49,13 @@ pub struct EvalArgs {
     json: bool,
 }
 
-/// One strategy: a tree file, possibly with its planner replaced.
+/// One strategy: a tree file, possibly with its planner replaced (on the parsed tree; the file is not
+/// touched).
 #[derive(Clone)]
 struct Strategy {
     name: String,
     tree: PathBuf,
+    overrides: Vec<Override>,
     /// Its episodes' log folders go under `runs/<folder>/`.
     folder: String,
     /// Paths of its tree's nodes that read the simulator's ground truth (found when the tree is checked).
@@ -76,17 +84,6 @@ struct Episode {
 impl Episode {
     fn errored(&self) -> bool {
         self.summary["status"] == "error"
-    }
-}
-
-/// The per-planner copies of the trees, removed when the evaluation ends (or fails before it starts).
-struct Copies(Vec<PathBuf>);
-
-impl Drop for Copies {
-    fn drop(&mut self) {
-        for path in &self.0 {
-            let _ = std::fs::remove_file(path);
-        }
     }
 }
 
@@ -142,46 +139,35 @@ fn folder_name(name: &str) -> String {
         .to_string()
 }
 
-fn strategies(args: &EvalArgs, copies: &mut Copies) -> Result<Vec<Strategy>, String> {
+fn strategies(args: &EvalArgs) -> Result<Vec<Strategy>, String> {
     let trees = if args.trees.is_empty() {
         vec![PathBuf::from("trees/recover.ron")]
     } else {
         args.trees.clone()
     };
     let labels = tree_labels(&trees);
+    let sets = args
+        .sets
+        .iter()
+        .map(|s| Override::parse(s).map_err(|e| format!("--set {e}")))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut out = Vec::new();
     for (tree, label) in trees.into_iter().zip(labels) {
         if args.planners.is_empty() {
             out.push(Strategy {
                 name: label,
                 tree,
+                overrides: sets.clone(),
                 folder: String::new(),
                 ground_truth: Vec::new(),
             });
             continue;
         }
-        let text =
-            std::fs::read_to_string(&tree).map_err(|e| format!("{}: {e}", tree.display()))?;
-        if !text.contains("planner: \"") {
-            return Err(format!(
-                "{}: --planner replaces the tree's `planner: \"…\"`, and it names none",
-                tree.display()
-            ));
-        }
-        let stem = tree
-            .file_stem()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_else(|| "tree".into());
         for p in &args.planners {
-            // Written next to the original so relative plugin paths keep working.
-            let dir = tree.parent().unwrap_or(Path::new("."));
-            let path = dir.join(format!(".eval-{stem}-{p}.ron"));
-            copies.0.push(path.clone());
-            std::fs::write(&path, tuck_runtime::tree::with_planner(&text, p))
-                .map_err(|e| format!("{}: {e}", path.display()))?;
             out.push(Strategy {
                 name: format!("{label}/{p}"),
-                tree: path,
+                tree: tree.clone(),
+                overrides: [sets.clone(), vec![Override::planner(p)]].concat(),
                 folder: String::new(),
                 ground_truth: Vec::new(),
             });
@@ -216,7 +202,7 @@ fn check(args: &EvalArgs, scenarios: &[String], strategies: &mut [Strategy]) -> 
     }
     for st in strategies {
         let mut registry = tuck_cli::builtins::registry();
-        let tree = tuck_runtime::tree::load(&st.tree, &mut registry)
+        let tree = tuck_runtime::tree::load_with(&st.tree, &mut registry, &st.overrides)
             .map_err(|e| format!("strategy {}: {e}", st.name))?;
         st.ground_truth = tuck_runtime::tree::ground_truth_nodes(&tree, &registry);
     }
@@ -499,8 +485,7 @@ fn plot_strategies(path: &Path, bars: &[(String, f64)]) -> Result<(), String> {
 /// Runs the evaluation; the exit code is 0, or 2 when any episode ended in error (the results are written
 /// all the same, the errors counted in them). Bad arguments are an `Err` before any episode runs.
 pub fn run(args: EvalArgs) -> Result<u8, String> {
-    let mut copies = Copies(Vec::new());
-    let mut strategies = strategies(&args, &mut copies)?;
+    let mut strategies = strategies(&args)?;
     let scenarios: Vec<String> = if args.scenarios == "all" {
         tuck_sim::scenario::names()
             .into_iter()
@@ -540,6 +525,7 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
                     break;
                 };
                 let mut c = RunConfig::new(&st.tree);
+                c.overrides = st.overrides.clone();
                 c.backend = Some("sim".into());
                 c.scenario = Some(sc.clone());
                 c.seed = *seed;
@@ -576,7 +562,6 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
     episodes.sort_by(|a, b| {
         (&a.strategy, &a.scenario, a.seed).cmp(&(&b.strategy, &b.scenario, b.seed))
     });
-    drop(copies);
     // results.csv
     let mut csv = String::from(
         "strategy,scenario,seed,status,safe_cover,safe_cover_failed,score,face_covered,face_covered_any_step,actions,resolution_actions,spreading_actions,interferences_initial,interferences_final,wall_s,error\n",

@@ -89,6 +89,10 @@ enum Command {
         /// Any other backend setting, KEY=VALUE (repeatable; e.g. stale_ms=500).
         #[arg(long = "backend-setting", value_name = "KEY=VALUE")]
         backend_settings: Vec<String>,
+        /// A node parameter set on the parsed tree, Node.param=value or param=value (every node that has
+        /// it), the value as the tree writes it: `--set PlanSpreading.planner='"pso"'` (repeatable).
+        #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
+        sets: Vec<String>,
     },
     /// A run log rendered as annotated frames (masks, keypoints, planned arrows, score).
     Replay {
@@ -146,7 +150,19 @@ fn main() -> ExitCode {
             config,
             credentials,
             backend_settings,
+            sets,
         } => {
+            let overrides = match sets
+                .iter()
+                .map(|s| tree::Override::parse(s))
+                .collect::<Result<Vec<_>, _>>()
+            {
+                Ok(o) => o,
+                Err(e) => {
+                    eprintln!("error: --set {e}");
+                    return ExitCode::from(2);
+                }
+            };
             let mut settings = std::collections::BTreeMap::new();
             if !connect.is_empty() {
                 settings.insert("connect".to_string(), connect.join(","));
@@ -179,6 +195,7 @@ fn main() -> ExitCode {
                 tick_period: Duration::from_millis(tick_ms),
                 max_ticks,
                 verbose,
+                overrides,
                 ..RunConfig::new(tree)
             };
             run(&config, json)

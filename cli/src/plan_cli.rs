@@ -1,5 +1,6 @@
 //! `tuck plan`: one spreading plan on a scenario whose interferences are already resolved, executed in the
-//! simulator — the planners' benchmark (plan time, predicted loss, true score before and after).
+//! simulator — the planners' benchmark (plan time, predicted loss, true score before and after). It runs
+//! `trees/plan.ron` with the command's settings set on the parsed tree.
 
 use clap::Args;
 use serde_json::json;
@@ -10,6 +11,8 @@ use tuck_api::{Backend, BackendOptions, Refers, Value};
 use tuck_runtime::plugin_loader::load_plugin;
 use tuck_runtime::run::{check_log_dir_unused, run_episode, RunConfig, RunStatus};
 use tuck_runtime::runlog::numbers_written;
+use tuck_runtime::tree::syntax::{Ast, AstKind, Pos};
+use tuck_runtime::tree::Override;
 
 #[derive(Args)]
 pub struct PlanArgs {
@@ -41,41 +44,40 @@ pub struct PlanArgs {
     /// Run log folder.
     #[arg(long, value_name = "DIR")]
     log: Option<PathBuf>,
+    /// The tree to run (the settings above are set on it).
+    #[arg(long, default_value = "trees/plan.ron")]
+    tree: PathBuf,
     #[arg(long)]
     json: bool,
 }
 
-/// The spreading step as a tree: observe, perceive, the grid, the plan, execute.
-fn tree(a: &PlanArgs) -> String {
-    format!(
-        r#"(
-    main: "plan",
-    trees: {{
-        "plan": Sequence([
-            Observe(rgb: "{{rgb}}", depth: "{{depth}}", camera: "{{camera}}", workspace: "{{workspace}}", truth: "{{truth}}"),
-            DetectPose(model: "pose.sim", rgb: "{{rgb}}", truth: "{{truth}}", keypoints: "{{kp}}"),
-            RecognizeState(rgb: "{{rgb}}", depth: "{{depth}}", keypoints: "{{kp}}", infant_mask: "{{infant}}", quilt_mask: "{{quilt}}", interferences: "{{interferences}}"),
-            QuiltGrid(depth: "{{depth}}", quilt_mask: "{{quilt}}", camera: "{{camera}}", workspace: "{{workspace}}", grid: "{{grid}}"),
-            PlanSpreading(
-                planner: {planner:?}, model: {model:?}, steps: {steps}, seed: {seed},
-                population: {population}, iterations: {iterations},
-                grid: "{{grid}}", keypoints: "{{kp}}", depth: "{{depth}}", camera: "{{camera}}",
-                workspace: "{{workspace}}", infant_mask: "{{infant}}", quilt_mask: "{{quilt}}",
-                plan: "{{plan}}", loss: "{{loss}}", plan_s: "{{plan_s}}", desired: "{{desired}}", predicted: "{{predicted}}",
-            ),
-            Execute(plan: "{{plan}}", first_only: {first_only}, keypoints: "{{kp}}", depth: "{{depth}}", camera: "{{camera}}", workspace: "{{workspace}}", quilt_mask: "{{quilt}}"),
-        ]),
-    }},
-)
-"#,
-        planner = a.planner,
-        model = a.model,
-        steps = a.steps,
-        seed = a.seed,
-        population = a.population,
-        iterations = a.iterations,
-        first_only = a.first_only,
-    )
+/// The command's settings as overrides on `trees/plan.ron`'s parsed tree.
+fn overrides(a: &PlanArgs) -> Vec<Override> {
+    let set = |node: &str, param: &str, kind: AstKind| Override {
+        node: Some(node.into()),
+        param: param.into(),
+        value: Ast {
+            pos: Pos::default(),
+            kind,
+        },
+    };
+    vec![
+        set("PlanSpreading", "planner", AstKind::Str(a.planner.clone())),
+        set("PlanSpreading", "model", AstKind::Str(a.model.clone())),
+        set("PlanSpreading", "steps", AstKind::Int(i64::from(a.steps))),
+        set("PlanSpreading", "seed", AstKind::Int(a.seed as i64)),
+        set(
+            "PlanSpreading",
+            "population",
+            AstKind::Int(i64::from(a.population)),
+        ),
+        set(
+            "PlanSpreading",
+            "iterations",
+            AstKind::Int(i64::from(a.iterations)),
+        ),
+        set("Execute", "first_only", AstKind::Bool(a.first_only)),
+    ]
 }
 
 pub fn run(args: PlanArgs) -> Result<u8, String> {
@@ -104,11 +106,8 @@ pub fn run(args: PlanArgs) -> Result<u8, String> {
         Some(Value::Float(s)) => *s,
         _ => f64::NAN,
     };
-    let dir = std::env::temp_dir().join(format!("tuck-plan-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let tree_path = dir.join("plan.ron");
-    std::fs::write(&tree_path, tree(&args)).map_err(|e| format!("{}: {e}", tree_path.display()))?;
-    let mut config = RunConfig::new(&tree_path);
+    let mut config = RunConfig::new(&args.tree);
+    config.overrides = overrides(&args);
     config.backend = Some("sim".into());
     config.scenario = Some(args.scenario.clone());
     config.seed = args.seed;

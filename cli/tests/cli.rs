@@ -717,7 +717,7 @@ fn eval_refuses_bad_arguments_before_any_episode_runs() {
         ),
         (
             vec!["--tree", tree, "--planner", "ga"],
-            "--planner replaces the tree's `planner:",
+            "override planner: the tree has no node it applies to",
         ),
         (
             vec!["--tree", tree, "--seeds", "0"],
@@ -736,12 +736,12 @@ fn eval_refuses_bad_arguments_before_any_episode_runs() {
         assert!(stderr.contains(why), "{args:?}: {stderr}");
         assert!(!out.exists(), "{args:?}: an episode ran: {stderr}");
     }
-    // No per-planner copy of a tree is left behind by a refusal.
+    // A planner is set on the parsed tree: nothing is written into trees/.
     let trees = Path::new(recover).parent().unwrap();
     let left: Vec<_> = std::fs::read_dir(trees)
         .unwrap()
         .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().contains("-nosuch"))
+        .filter(|e| e.file_name().to_string_lossy().starts_with(".eval-"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
@@ -890,8 +890,15 @@ fn plan_with_an_unknown_planner_or_model_is_an_error_naming_it() {
 /// had moved. The planner now keeps Execute's rules over the plan's pulls, so every step reaches the arm.
 #[test]
 fn a_three_step_plan_passes_the_envelope_at_every_step() {
+    if !tuck_onnx::runtime_or_skip("a_three_step_plan_passes_the_envelope_at_every_step")
+        .unwrap_or_else(|e| panic!("{e}"))
+    {
+        return;
+    }
     let out = tuck(&[
         "plan",
+        "--tree",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/plan.ron"),
         "--planner",
         "ga",
         "--steps",
@@ -904,7 +911,7 @@ fn a_three_step_plan_passes_the_envelope_at_every_step() {
     ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("refused"), "{stderr}");
-    assert!(stderr.contains("Execute[5]: step 3 of 3"), "{stderr}");
+    assert!(stderr.contains("Execute[3]: step 3 of 3"), "{stderr}");
     let j = last_json_line(&out);
     assert_eq!(j["actions"], 3, "{j}");
     assert_eq!(j["face_covered"], false, "{j}");

@@ -49,6 +49,9 @@ pub struct RunConfig {
     /// The number of the signal that set the stop flag (0: none yet), so the log and the error can name it;
     /// `tuck run` sets it, library callers that stop a run by other means leave it `None`.
     pub stop_signal: Option<Arc<AtomicUsize>>,
+    /// Parameters set on the parsed tree before it is validated (`--planner`, `--set`); the file is not
+    /// touched.
+    pub overrides: Vec<tree::Override>,
 }
 
 impl RunConfig {
@@ -66,6 +69,7 @@ impl RunConfig {
             verbose: false,
             backend_settings: Default::default(),
             stop_signal: None,
+            overrides: Vec::new(),
         }
     }
 }
@@ -241,7 +245,8 @@ fn prepare(
     for plugin in &config.plugins {
         crate::plugin_loader::load_plugin(registry, plugin).map_err(|e| e.to_string())?;
     }
-    let tree = tree::load(&config.tree, registry).map_err(|e| e.to_string())?;
+    let tree =
+        tree::load_with(&config.tree, registry, &config.overrides).map_err(|e| e.to_string())?;
     let backend = match config.backend.as_deref() {
         None | Some("none") => None,
         Some(name) => {

@@ -44,30 +44,6 @@ pub fn recover_from(
     )
 }
 
-/// The same with another planner: `recover.ron` with its `planner:` word swapped (the one-word edit a
-/// user makes), written under `logs` with its include pointing back at `trees/`.
-pub fn recover_with_planner(
-    planner: &str,
-    scenario: &str,
-    seed: u64,
-    logs: &std::path::Path,
-) -> Option<serde_json::Value> {
-    let trees = trees();
-    let text = std::fs::read_to_string(trees.join("recover.ron")).ok()?;
-    let edited = including(
-        &tuck_runtime::tree::with_planner(&text, planner),
-        &trees.join("resolve.ron"),
-    );
-    assert!(
-        edited.contains(&format!("planner: {planner:?}")),
-        "recover.ron names no planner to swap"
-    );
-    std::fs::create_dir_all(logs).ok()?;
-    let tree = logs.join(format!("recover-{planner}.ron"));
-    std::fs::write(&tree, edited).ok()?;
-    run(&tree, scenario, seed, &[], &logs.join(planner))
-}
-
 /// [`recover_from`] with the committed perception's pose model swapped for pose.sim at its calibrated
 /// defaults (the simulator's skeleton with BlazePose-like errors; a face under the quilt still gets guessed
 /// keypoints, as from a detector that finds a person by its body): `trees/resolve.ron`'s perceive subtree

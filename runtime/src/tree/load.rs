@@ -64,9 +64,26 @@ const MAX_INCLUDE_DEPTH: usize = 64;
 
 /// Reads `path`, loads the plugins it (and its includes) list into `registry`, and validates it.
 pub fn load(path: &Path, registry: &mut Registry) -> Result<TreeFile, RunError> {
-    let raw = read_header(path)?;
+    load_with(path, registry, &[])
+}
+
+/// [`load`] with parameter overrides applied to the parsed tree before validation (see
+/// [`super::overrides`]): the file is never rewritten.
+pub fn load_with(
+    path: &Path,
+    registry: &mut Registry,
+    overrides: &[super::overrides::Override],
+) -> Result<TreeFile, RunError> {
+    let mut raw = read_header(path)?;
     for plugin in &raw.plugins {
         crate::plugin_loader::load_plugin(registry, plugin)?;
+    }
+    for o in overrides {
+        super::overrides::apply(&mut raw, registry, o).map_err(|message| LoadError {
+            file: path.to_path_buf(),
+            pos: raw.main.1,
+            message,
+        })?;
     }
     Ok(validate(&raw, registry)?)
 }
@@ -786,6 +803,11 @@ impl Checker<'_> {
 }
 
 impl RawTree {
+    /// Every tree's body, included trees too: what overrides edit.
+    pub(super) fn asts_mut(&mut self) -> impl Iterator<Item = &mut Ast> {
+        self.trees.iter_mut().map(|d| &mut d.ast)
+    }
+
     /// Positions aren't needed past validation, but tests check the header's pieces. Included trees count.
     pub fn tree_names(&self) -> Vec<&str> {
         self.trees.iter().map(|d| d.name.as_str()).collect()

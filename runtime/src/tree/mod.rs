@@ -4,16 +4,17 @@
 mod args;
 mod checks;
 mod load;
+pub mod overrides;
 pub mod syntax;
 mod text;
 mod truth;
 
-pub use load::{load, parse_header, read_header, validate, RawTree};
+pub use load::{load, load_with, parse_header, read_header, validate, RawTree};
+pub use overrides::Override;
 pub use text::MAX_TREE_BYTES;
 pub use truth::ground_truth_nodes;
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::PathBuf;
 use syntax::Pos;
 use tuck_api::{Params, Value};
@@ -145,23 +146,4 @@ pub struct LeafSpec {
     pub inputs: BTreeMap<String, Binding>,
     /// Output port → blackboard key.
     pub outputs: BTreeMap<String, String>,
-}
-
-/// Tree-file text with every `planner: "…"` set to `planner`: the one-word edit that swaps a planner,
-/// as `tuck eval --planner` and the scenario tests make it.
-pub fn with_planner(text: &str, planner: &str) -> String {
-    let mut out = String::new();
-    let mut rest = text;
-    while let Some(i) = rest.find("planner: \"") {
-        out.push_str(&rest[..i]);
-        let after = &rest[i + "planner: \"".len()..];
-        let Some(end) = after.find('"') else {
-            out.push_str(&rest[i..]);
-            return out;
-        };
-        let _ = write!(out, "planner: {planner:?}");
-        rest = &after[end + 1..];
-    }
-    out.push_str(rest);
-    out
 }
