@@ -102,7 +102,7 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Many episodes of one or more strategies over scenarios and seeds: results.csv, results.md, plots.
-    Eval(eval_cli::EvalArgs),
+    Eval(eval::EvalArgs),
     /// The EM*D forward model: held-out evaluation and speed.
     Emd {
         #[command(subcommand)]
@@ -120,8 +120,7 @@ enum Command {
 }
 
 mod emd_cli;
-mod eval_cli;
-mod eval_figures;
+mod eval;
 mod overlay;
 mod perceive;
 mod plan_cli;
@@ -207,7 +206,7 @@ fn main() -> ExitCode {
                 2
             }
         },
-        Command::Eval(args) => match eval_cli::run(args) {
+        Command::Eval(args) => match eval::run(args) {
             Ok(code) => code,
             Err(e) => {
                 eprintln!("error: {e}");

@@ -39,6 +39,10 @@ pub enum SimCommand {
         workers: Option<usize>,
         #[arg(long = "episodes-per-shard", default_value_t = 16)]
         episodes_per_shard: usize,
+        /// Make only part I of N of the dataset's shards (0 ≤ I < N), for a batch scheduler's array job;
+        /// copy the parts' folders into one.
+        #[arg(long, value_name = "I/N")]
+        part: Option<crate::eval::shard::Shard>,
         /// Cloth particles per side.
         #[arg(long, default_value_t = 32)]
         n: usize,
@@ -155,6 +159,7 @@ pub fn run(command: SimCommand) -> Result<(), String> {
             workers,
             episodes_per_shard,
             n,
+            part,
         } => {
             let workers = workers.unwrap_or_else(|| {
                 std::thread::available_parallelism()
@@ -162,6 +167,7 @@ pub fn run(command: SimCommand) -> Result<(), String> {
                     .unwrap_or(1)
             });
             let config = tuck_sim::datagen::Config {
+                part: part.map(|p| (p.index, p.count)),
                 out: out.clone(),
                 random,
                 final_covering,

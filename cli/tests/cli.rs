@@ -916,3 +916,89 @@ fn a_three_step_plan_passes_the_envelope_at_every_step() {
     assert_eq!(j["actions"], 3, "{j}");
     assert_eq!(j["face_covered"], false, "{j}");
 }
+
+/// `tuck eval --shard I/N` then `tuck eval merge`: the same results as one run of every episode (wall
+/// times aside, which no two runs share).
+#[test]
+fn sharded_evaluations_merge_to_the_results_of_one() {
+    let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval_shards");
+    let _ = std::fs::remove_dir_all(&root);
+    let tree = concat!(env!("CARGO_MANIFEST_DIR"), "/../trees/resolve.ron");
+    let eval = |out: &Path, shard: Option<&str>| {
+        let mut args = vec![
+            "eval",
+            "--tree",
+            tree,
+            "--scenarios",
+            "none,left_foot",
+            "--seeds",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ];
+        if let Some(s) = shard {
+            args.extend(["--shard", s]);
+        }
+        let run = tuck(&args);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        last_json_line(&run)
+    };
+    let whole = eval(&root.join("whole"), None);
+    let (a, b) = (root.join("a"), root.join("b"));
+    assert_eq!(eval(&a, Some("0/2"))["episodes"], 2);
+    assert_eq!(eval(&b, Some("1/2"))["episodes"], 2);
+    let merged_dir = root.join("merged");
+    let run = tuck(&[
+        "eval",
+        "merge",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        merged_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let merged = last_json_line(&run);
+    let without = |mut j: Json| {
+        j.as_object_mut().unwrap().remove("out");
+        j
+    };
+    assert_eq!(without(merged), without(whole));
+    // results.csv row for row, but for the wall time.
+    let rows = |dir: &Path| -> Vec<String> {
+        let text = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let wall = header.iter().position(|h| *h == "wall_s").unwrap();
+        text.lines()
+            .map(|l| {
+                let mut cells: Vec<&str> = l.split(',').collect();
+                cells.remove(wall);
+                cells.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(rows(&merged_dir), rows(&root.join("whole")));
+    assert_eq!(rows(&merged_dir).len(), 5);
+    let md = |dir: &Path| std::fs::read_to_string(dir.join("results.md")).unwrap();
+    assert_eq!(md(&merged_dir), md(&root.join("whole")));
+    // A shard given twice is refused, naming the episode.
+    let twice = tuck(&[
+        "eval",
+        "merge",
+        a.to_str().unwrap(),
+        a.to_str().unwrap(),
+        "--out",
+        root.join("twice").to_str().unwrap(),
+    ]);
+    assert_eq!(twice.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&twice.stderr).contains("is in two of the folders"));
+}

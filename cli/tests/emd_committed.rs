@@ -15,6 +15,7 @@ fn fresh(seed: u64) -> Dataset {
     let out =
         std::env::temp_dir().join(format!("tuck-emd-committed-{}-{seed}", std::process::id()));
     let config = tuck_sim::datagen::Config {
+        part: None,
         out: out.clone(),
         random: 32,
         final_covering: 8,

@@ -43,6 +43,9 @@ pub struct Config {
     pub episodes_per_shard: usize,
     pub workers: usize,
     pub cloth: ClothParams,
+    /// `Some((i, n))`: make only every n-th shard from the i-th (random shards first, then final), so n
+    /// machines make one dataset; their folders' files never clash and copy into one.
+    pub part: Option<(usize, usize)>,
 }
 
 /// One simulated transition before augmentation: (action, grid before, grid after).
@@ -270,6 +273,15 @@ pub fn run(config: &Config) -> Result<Summary, String> {
             config.final_covering
         };
         for index in 0..shards(wanted, kind) {
+            let position = index
+                + if kind == Kind::Final {
+                    shards(config.random, Kind::Random)
+                } else {
+                    0
+                };
+            if config.part.is_some_and(|(i, n)| position % n.max(1) != i) {
+                continue;
+            }
             if shard_path(&config.out, kind, index).exists() {
                 kept += 1;
             } else {

@@ -18,6 +18,7 @@ fn shards_are_made_once_and_a_missing_one_is_remade_identically() {
             n: 20,
             ..ClothParams::default()
         },
+        part: None,
     };
     let first = run(&config).unwrap();
     assert_eq!(
@@ -47,4 +48,45 @@ fn shards_are_made_once_and_a_missing_one_is_remade_identically() {
         manifest.contains("\"seed\": 9") && manifest.contains("\"infant\": true"),
         "{manifest}"
     );
+}
+
+#[test]
+fn two_parts_make_the_whole_dataset_between_them_byte_for_byte() {
+    let root = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("datagen_parts");
+    let _ = std::fs::remove_dir_all(&root);
+    let config = |out: &str, part| Config {
+        out: root.join(out),
+        random: 64,
+        final_covering: 16,
+        seed: 9,
+        episodes_per_shard: 1,
+        workers: 2,
+        cloth: ClothParams {
+            n: 20,
+            ..ClothParams::default()
+        },
+        part,
+    };
+    let whole = run(&config("whole", None)).unwrap();
+    let a = run(&config("a", Some((0, 2)))).unwrap();
+    let b = run(&config("b", Some((1, 2)))).unwrap();
+    assert_eq!(a.shards_made + b.shards_made, whole.shards_made);
+    assert_eq!((a.shards_made, b.shards_made), (2, 2));
+    for name in [
+        "random_00000.npz",
+        "random_00001.npz",
+        "final_00000.npz",
+        "final_00001.npz",
+    ] {
+        let part = [root.join("a").join(name), root.join("b").join(name)]
+            .into_iter()
+            .filter(|p| p.exists())
+            .collect::<Vec<_>>();
+        assert_eq!(part.len(), 1, "{name} in exactly one part");
+        assert_eq!(
+            std::fs::read(&part[0]).unwrap(),
+            std::fs::read(root.join("whole").join(name)).unwrap(),
+            "{name}"
+        );
+    }
 }

@@ -206,6 +206,7 @@ pub fn generate(
     let out = std::env::temp_dir().join(format!("tuck-emd-eval-{}-{seed}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let config = tuck_sim::datagen::Config {
+        part: None,
         out: out.clone(),
         random,
         final_covering,
