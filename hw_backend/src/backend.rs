@@ -522,6 +522,12 @@ impl ZenohBackend {
             drop(st);
             if !self.twin {
                 self.twin = self.ask_for_twin_token()?;
+                // The token was found by asking before the subscriber delivered it: record it, or the
+                // first twin query that meets a queryable not yet declared here would take the twin for
+                // gone (seen under load: "the twin gives no ground truth … (1 queries)" at once).
+                if self.twin {
+                    self.shared.update(|st| st.twin_alive = true);
+                }
             }
             return Ok(());
         }
