@@ -22,6 +22,11 @@ pub mod search;
 pub use node::{PlanSpreading, QuiltGrid};
 pub use search::{Evaluator, Scored};
 
+/// The planner guide's example is compiled as a doctest, so it cannot rot.
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/guides/planner-plugin.md")]
+pub struct PlannerGuideDoctests;
+
 /// Registers `PlanSpreading` and `QuiltGrid`.
 pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
     r.node::<PlanSpreading>()?;

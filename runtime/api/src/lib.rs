@@ -24,8 +24,12 @@ pub use planner::{CoverPart, Planner, SpreadingPlan, SpreadingProblem};
 pub use plugin::{PluginHeader, Registrar};
 pub use value::*;
 
-/// The README's plugin example is compiled and run as a doctest, so the documented way to write a plugin
-/// cannot rot.
+/// The plugin guides' examples are compiled and run as doctests, so the documented way to write a plugin
+/// cannot rot (the planner guide's, which needs tuck-planning, is tuck-planning's).
 #[cfg(doctest)]
-#[doc = include_str!("../../../README.md")]
-pub struct ReadmeDoctests;
+#[doc = include_str!("../../../docs/guides/plugins.md")]
+pub struct PluginGuideDoctests;
+
+#[cfg(doctest)]
+#[doc = include_str!("../../../docs/guides/perception-plugin.md")]
+pub struct PerceptionGuideDoctests;

@@ -53,7 +53,8 @@ use roi::{Border, Roi};
 /// Shown when a model file is missing.
 pub const BLAZEPOSE_HINT: &str =
     "the BlazePose models are committed in plugins/pose/models/blazepose/ \
-     (rebuild them with `python3 plugins/pose/scripts/convert_blazepose.py`)";
+     (rebuild them with `python3 plugins/pose/scripts/convert_blazepose.py`; a `tuck` installed away \
+     from its checkout finds them through $TUCK_BLAZEPOSE_MODELS)";
 
 /// Both models' input name.
 pub const IMAGE_INPUT: &str = "image";
@@ -124,12 +125,19 @@ pub fn landmark_signature() -> Signature {
         ))
 }
 
-/// The committed models' folder (resolved at compile time: a plugin library has no other way
-/// to find the checkout it was built from).
+/// Environment variable naming another folder with the BlazePose models (`pose_detection.onnx`,
+/// `pose_landmark_full.onnx`, …): for a `tuck` installed away from the checkout it was built in.
+pub const MODELS_ENV: &str = "TUCK_BLAZEPOSE_MODELS";
+
+/// `$TUCK_BLAZEPOSE_MODELS` when set and not empty, else the committed models' folder (resolved at
+/// compile time: a plugin library has no other way to find the checkout it was built from).
 pub fn default_model_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("models")
-        .join("blazepose")
+    match std::env::var_os(MODELS_ENV) {
+        Some(v) if !v.is_empty() => PathBuf::from(v),
+        _ => Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("models")
+            .join("blazepose"),
+    }
 }
 
 /// The committed `pose_detection.onnx`.
