@@ -745,7 +745,7 @@ const BETWEEN_REACH_M: f64 = 0.06;
 /// `between_lift_m` and carry it `between_headward_m` toward the head. The lift draws the cloth under
 /// both shins toward the grasp from both sides at once; a pull that must slide the whole quilt out from
 /// under two legs is mostly longer than the bed allows (a wide quilt, legs in its middle). Measured
-/// in the simulator alone (`cargo run --release -p tuck-sim --example lift_between -- both_feet 16 0`):
+/// in the simulator alone (`cargo run --release -p tuck-studies --example lift_between -- both_feet 16 0`):
 /// lifted 25 cm and carried 15 cm it frees both legs on both_feet seeds 0–15 in 10 of 16 (seeds 16–31:
 /// 10), where the `Auto` pull's first try, perception in the loop, frees 6 (9); the face covered in
 /// none. Carried 20 cm the face is covered once in 16, 25 cm seven times: the margin is thin, so it is

@@ -1,5 +1,5 @@
 //! Does one more pull per interfering limb, after a resolution run, free what is left? Ground truth only.
-//! `cargo run --release -p tuck-sim --example finish_study -- SCENARIO SEED LIMBS [GX,GY,RX,RY,LIFT…]`
+//! `cargo run --release -p tuck-studies --example finish_study -- SCENARIO SEED LIMBS [GX,GY,RX,RY,LIFT…]`
 //! (LIMBS: `left_arm+right_leg`…; the pick-and-places are the run's executed plan steps, world metres, as
 //! its run log's `plan` writes hold them): replays the run, then for each of 12 rules (grasp the quilt
 //! nearest the hand or foot, off the body; pull toward the feet, outward or away from the limb; 8 or 15 cm;

@@ -3,7 +3,7 @@
 //! clipped to the bed) is tried on the ground truth, once from the starting state and once more from the
 //! state that the current rule's pull left when it did not free both legs. One CSV row per pull, for
 //! scoring direction rules offline.
-//! `cargo run --release -p tuck-sim --example pull_rules -- both_feet SEEDS FIRST_SEED > rows.csv`
+//! `cargo run --release -p tuck-studies --example pull_rules -- both_feet SEEDS FIRST_SEED > rows.csv`
 use tuck_api::Limb;
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
 use tuck_sim::world::World;

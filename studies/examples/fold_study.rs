@@ -2,7 +2,7 @@
 //! quilt: for each of 16 directions (none toward the head), (a) grasp the quilt just in front of the legs
 //! and pull it as far as the quilt lies behind them plus a margin, as the `auto` pull does, or (b) grasp
 //! the quilt's trailing edge behind the legs and carry it over them to the same margin past their front.
-//! `cargo run --release -p tuck-sim --example fold_study -- both_feet SEEDS FIRST_SEED [STEPS…]`: the
+//! `cargo run --release -p tuck-studies --example fold_study -- both_feet SEEDS FIRST_SEED [STEPS…]`: the
 //! optional pick-and-places (`GX,GY,RX,RY,LIFT`) are applied first.
 use tuck_api::Limb;
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};

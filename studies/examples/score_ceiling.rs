@@ -2,12 +2,12 @@
 //! simulator itself (the true score, not a grid objective): what a planner with a perfect model and a
 //! perfect camera would reach, under the same face keep-outs as `trees/recover.ron` (no grasp within 5 cm,
 //! no release within 8 cm of a face keypoint).
-//! `cargo run --release -p tuck-sim --example score_ceiling -- SCENARIO SEED CANDIDATES STEPS
+//! `cargo run --release -p tuck-studies --example score_ceiling -- SCENARIO SEED CANDIDATES STEPS
 //! [GX,GY,RX,RY,LIFT…] [--drag-rule] [--safe]`: the optional pick-and-places (world metres, as a run log's plan
 //! writes hold them) are replayed first, so the search starts where a run's resolution left the quilt;
 //! `--run=RUN_DIR` replays instead what a recover.ron run executed before its first spreading plan;
-//! `--drag-rule` also refuses what Execute's drag rule refuses (the whole quilt, moved rigidly by the pull,
-//! within 3 cm of a face keypoint anywhere on the way); `--safe` searches for the job's goal instead of the
+//! `--drag-rule` also refuses what Execute's drag rule refuses (`tuck_scene::sweep`: the quilt, each part moved
+//! by any share of the pull, within 3 cm of a face keypoint anywhere on the way); `--safe` searches for the job's goal instead of the
 //! paper's score: the candidate that leaves the least shortfall from a safe cover (`safe_cover::shortfall`),
 //! never one that covers the face, stopping once safely re-covered; its last line is then
 //! `safe SCENARIO SEED start F best F at K safe_cover BOOL failed [...]`. The search is greedy over random candidates, so
@@ -32,7 +32,7 @@ const LIFT_M: f32 = 0.15;
 fn main() {
     let (flags, args): (Vec<String>, Vec<String>) =
         std::env::args().partition(|a| a.starts_with("--"));
-    // Execute's drag rule: the whole quilt moved rigidly by the pull stays 3 cm from the face all the way.
+    // Execute's drag rule (tuck_scene::sweep): the quilt dragged by the pull stays 3 cm from the face.
     let drag_rule = flags.iter().any(|f| f == "--drag-rule");
     let safe = flags.iter().any(|f| f == "--safe");
     let scenario = args.get(1).map_or("none", |s| s.as_str());
@@ -61,16 +61,23 @@ fn main() {
         face.iter()
             .all(|f| (f[0] - p[0]).hypot(f[1] - p[1]) >= keep_out)
     };
+    let face_wide: Vec<[f64; 2]> = face
+        .iter()
+        .map(|f| [f64::from(f[0]), f64::from(f[1])])
+        .collect();
     let drag_clear = |w: &World, d: [f32; 2]| {
-        let steps = ((d[0].hypot(d[1]) / 0.01).ceil() as usize).max(1);
-        (1..=steps).all(|k| {
-            let t = k as f32 / steps as f32;
-            w.cloth
-                .pos
-                .iter()
-                .step_by(4)
-                .all(|q| clear([q[0] + t * d[0], q[1] + t * d[1]], DRAG_KEEP_OUT_M))
-        })
+        let quilt: Vec<[f64; 2]> = w
+            .cloth
+            .pos
+            .iter()
+            .step_by(4)
+            .map(|q| [f64::from(q[0]), f64::from(q[1])])
+            .collect();
+        tuck_scene::sweep::Sweep::new(&[[f64::from(d[0]), f64::from(d[1])]]).clears(
+            &quilt,
+            &face_wide,
+            f64::from(DRAG_KEEP_OUT_M),
+        )
     };
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     // What the search maximises, from a state and its coverage (computed once per candidate).

@@ -1,6 +1,6 @@
 //! Which single pick-and-place frees the legs? A random search over grasps near the resting legs,
 //! directions, lengths and lift heights, judged by the simulator's ground truth (no perception).
-//! `cargo run --release -p tuck-sim --example leg_search -- both_feet 0 200 [GX,GY,RX,RY,LIFT…]`: the
+//! `cargo run --release -p tuck-studies --example leg_search -- both_feet 0 200 [GX,GY,RX,RY,LIFT…]`: the
 //! optional pick-and-places (world metres) are applied first, to search from the state a run left.
 use rand::{Rng, SeedableRng};
 use tuck_api::Limb;

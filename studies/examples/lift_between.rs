@@ -1,6 +1,6 @@
 //! Does lifting the quilt from between the thighs free both legs? A ground-truth study: grasp the quilt
 //! at a point on the body axis between the legs, lift it and carry it a little toward the head.
-//! `cargo run --release -p tuck-sim --example lift_between -- both_feet SEEDS FIRST_SEED`: for each lift
+//! `cargo run --release -p tuck-studies --example lift_between -- both_feet SEEDS FIRST_SEED`: for each lift
 //! and headward carry, the seeds whose legs it frees and those whose face it covers.
 use tuck_api::Limb;
 use tuck_sim::backend::{pick_place, GRASP_RADIUS_M};
