@@ -25,6 +25,13 @@ use tuck_runtime::Registry;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// More diagnostics on stderr (repeatable): -v the nodes' log lines in eval and perceive, node
+    /// transitions elsewhere; -vv everything.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Fewer diagnostics on stderr (repeatable): -q warnings only, -qq errors only.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    quiet: u8,
 }
 
 #[derive(Subcommand)]
@@ -65,9 +72,6 @@ enum Command {
         /// Stop (as an error) after this many ticks.
         #[arg(long)]
         max_ticks: Option<u64>,
-        /// Print node transitions to stderr.
-        #[arg(long, short)]
-        verbose: bool,
         /// Make the last line of stdout one JSON object with the run's result.
         #[arg(long)]
         json: bool,
@@ -119,6 +123,7 @@ enum Command {
     },
 }
 
+mod diagnostics;
 mod emd_cli;
 mod eval;
 mod overlay;
@@ -129,6 +134,12 @@ mod sim_cli;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let many_episodes = matches!(
+        cli.command,
+        Command::Eval(_) | Command::Perceive(_) | Command::Sim { .. }
+    );
+    diagnostics::init(cli.verbose, cli.quiet, many_episodes);
+    let verbose = cli.verbose > 0;
     let code = match cli.command {
         Command::Nodes { plugins, json } => nodes(&plugins, json),
         Command::Validate { tree, plugins } => validate(&tree, &plugins),
@@ -141,7 +152,6 @@ fn main() -> ExitCode {
             log,
             tick_ms,
             max_ticks,
-            verbose,
             json,
             connect,
             listen,

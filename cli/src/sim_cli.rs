@@ -179,7 +179,18 @@ pub fn run(command: SimCommand) -> Result<(), String> {
                     ..ClothParams::default()
                 },
             };
-            let summary = tuck_sim::datagen::run(&config)?;
+            // Drawn from the start: the run reports 0 of its shards before it makes the first.
+            let bar = std::sync::OnceLock::new();
+            let summary = tuck_sim::datagen::run_with_progress(&config, &|p| {
+                let bar =
+                    bar.get_or_init(|| crate::diagnostics::progress(p.total as u64, "shards"));
+                bar.set_position(p.done as u64);
+                bar.set_message(format!("{} transitions", p.transitions));
+            });
+            if let Some(bar) = bar.get() {
+                crate::diagnostics::finish(bar);
+            }
+            let summary = summary?;
             let rate = summary.transitions_made as f64 / summary.seconds.max(1e-9);
             crate::emit(&format!(
                 "{{\"out\": \"{}\", \"shards_made\": {}, \"shards_kept\": {}, \"transitions_made\": {}, \"seconds\": {:.1}, \"transitions_per_s\": {rate:.1}, \"workers\": {workers}, \"seed\": {seed}}}\n",

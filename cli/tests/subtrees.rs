@@ -99,3 +99,58 @@ fn writing_to_a_key_remapped_to_a_literal_is_refused_at_load() {
         err.message
     );
 }
+
+/// `autoremap: true` binds every key the subtree uses to the caller's key of the same name (BT.CPP's
+/// `_autoremap`), through nested autoremapped subtrees too; a `_`-prefixed key stays the subtree's own, and
+/// an explicit remap entry wins.
+#[test]
+fn an_autoremapped_subtree_shares_the_callers_keys_but_its_private_ones() {
+    let reg = registry();
+    let text = r#"(
+        main: "main",
+        blackboard: { "x": 5, "n": 2 },
+        trees: {
+            "main": Sequence([
+                SubTree(id: "outer", autoremap: true),
+                SubTree(id: "child", autoremap: true, remap: { "y": "{renamed}" }),
+            ]),
+            "outer": SubTree(id: "child", autoremap: true),
+            "child": Sequence([
+                Echo(input: "{x}", output: "{y}"),
+                Echo(input: "{n}", output: "{_scratch}"),
+            ]),
+        },
+    )"#;
+    let mut run = start(&reg, "autoremap", text);
+    assert_eq!(run.until_done(10, 0.0), Outcome::Success);
+    let bb = run.exec.blackboard();
+    assert_eq!(
+        bb.by_name("y"),
+        Some(&Value::Int(5)),
+        "through outer to the caller"
+    );
+    assert_eq!(
+        bb.by_name("renamed"),
+        Some(&Value::Int(5)),
+        "the explicit remap wins"
+    );
+    assert_eq!(
+        bb.by_name("_scratch"),
+        None,
+        "a private key stays in the subtree"
+    );
+    // Not a bool: an error at its place.
+    let bad = text.replace(
+        "SubTree(id: \"outer\", autoremap: true)",
+        "SubTree(id: \"outer\", autoremap: 1)",
+    );
+    let path = common::tree_file("autoremap_bad", &bad);
+    let e = tuck_runtime::tree::read_header(&path)
+        .and_then(|raw| tuck_runtime::tree::validate(&raw, &reg))
+        .unwrap_err();
+    assert!(
+        e.message
+            .contains("autoremap expects true or false, found an integer"),
+        "{e}"
+    );
+}

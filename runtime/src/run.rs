@@ -178,7 +178,8 @@ impl Observer for LastWords {
     }
 }
 
-/// Faults and log lines on stderr; transitions too when verbose.
+/// Faults (warn), node log lines (info) and, when verbose, transitions (debug) as `tracing` events: the
+/// application's subscriber decides what is shown, and a span around the run says which episode it is.
 struct Console {
     verbose: bool,
 }
@@ -186,14 +187,14 @@ struct Console {
 impl Observer for Console {
     fn on_transition(&mut self, t: f64, path: &str, from: NodeState, to: NodeState) {
         if self.verbose {
-            eprintln!("[{t:9.3}] {path}: {from:?} → {to:?}");
+            tracing::debug!("[{t:9.3}] {path}: {from:?} → {to:?}");
         }
     }
     fn on_fault(&mut self, t: f64, path: &str, message: &str) {
-        eprintln!("[{t:9.3}] fault in {path}: {message}");
+        tracing::warn!("[{t:9.3}] fault in {path}: {message}");
     }
     fn on_log(&mut self, t: f64, path: &str, message: &str) {
-        eprintln!("[{t:9.3}] {path}: {message}");
+        tracing::info!("[{t:9.3}] {path}: {message}");
     }
 }
 
@@ -295,13 +296,13 @@ fn close(
             json!({ "status": report.status.as_str(), "error": report.error }),
         );
         if let Err(e) = l.write_summary(&summary) {
-            eprintln!(
-                "warning: cannot write {}: {e}",
+            tracing::warn!(
+                "cannot write {}: {e}",
                 l.dir().join("summary.json").display()
             );
         }
         if let Some(e) = l.error() {
-            eprintln!("warning: the run log lost events: {e}");
+            tracing::warn!("the run log lost events: {e}");
         }
     });
     report
@@ -337,13 +338,14 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
             "backend": config.backend.as_deref().unwrap_or("none"),
             "scenario": config.scenario,
             "seed": config.seed,
+            "overrides": config.overrides.iter().map(ToString::to_string).collect::<Vec<_>>(),
             "plugins": registry.loaded.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             "warnings": prepared.as_ref().ok().map(|(t, _)| t.warnings.clone()),
         }))
     });
     if let Ok((tree, _)) = &prepared {
         for w in &tree.warnings {
-            eprintln!("warning: {w}");
+            tracing::warn!("{w}");
         }
     }
     let (tree, backend) = match prepared {

@@ -18,7 +18,6 @@ use crate::npz;
 use crate::scenario::{QuiltPlacement, Scenario};
 use crate::world::World;
 use rand::{Rng, SeedableRng};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -258,8 +257,24 @@ pub struct Summary {
     pub seconds: f64,
 }
 
-/// Makes every missing shard with `config.workers` threads; progress goes to stderr.
+/// Where a run is: shards made of those to make, transitions made.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    pub done: usize,
+    pub total: usize,
+    pub transitions: usize,
+}
+
+/// Makes every missing shard with `config.workers` threads.
 pub fn run(config: &Config) -> Result<Summary, String> {
+    run_with_progress(config, &|_| {})
+}
+
+/// [`run`], telling `progress` after each shard (the caller draws it: this crate prints nothing).
+pub fn run_with_progress(
+    config: &Config,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Summary, String> {
     std::fs::create_dir_all(&config.out).map_err(|e| format!("{}: {e}", config.out.display()))?;
     let per_shard =
         |kind: Kind| config.episodes_per_shard * 8 * if kind == Kind::Random { 4 } else { 1 };
@@ -296,6 +311,11 @@ pub fn run(config: &Config) -> Result<Summary, String> {
     let transitions = AtomicUsize::new(0);
     let first_error: Mutex<Option<String>> = Mutex::new(None);
     let started = Instant::now();
+    progress(Progress {
+        done: 0,
+        total,
+        transitions: 0,
+    });
     std::thread::scope(|scope| {
         for _ in 0..config.workers.max(1) {
             scope.spawn(|| loop {
@@ -308,17 +328,11 @@ pub fn run(config: &Config) -> Result<Summary, String> {
                     Ok(count) => {
                         let done = made.fetch_add(1, Ordering::SeqCst) + 1;
                         let t = transitions.fetch_add(count, Ordering::SeqCst) + count;
-                        let elapsed = started.elapsed().as_secs_f64();
-                        let rate = t as f64 / elapsed.max(1e-9);
-                        let eta = (total - done) as f64 * elapsed / done as f64;
-                        let width = 30;
-                        let filled = done * width / total.max(1);
-                        eprint!(
-                            "\r[{}{}] {done}/{total} shards, {t} transitions, {rate:.0}/s, eta {eta:.0} s   ",
-                            "#".repeat(filled),
-                            "-".repeat(width - filled)
-                        );
-                        let _ = std::io::stderr().flush();
+                        progress(Progress {
+                            done,
+                            total,
+                            transitions: t,
+                        });
                     }
                     Err(e) => {
                         if let Ok(mut slot) = first_error.lock() {
@@ -329,9 +343,6 @@ pub fn run(config: &Config) -> Result<Summary, String> {
             });
         }
     });
-    if total > 0 {
-        eprintln!();
-    }
     if let Some(e) = first_error.into_inner().ok().flatten() {
         return Err(e);
     }

@@ -287,10 +287,9 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .max(1);
     let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
     let results = Mutex::new(Vec::new());
-    let total = jobs.len();
     let stop = AtomicBool::new(false);
+    let bar = crate::diagnostics::progress(jobs.len() as u64, "episodes");
     std::thread::scope(|s| {
         for _ in 0..workers {
             s.spawn(|| loop {
@@ -314,7 +313,10 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
                 // the plan times are read back from it.
                 let _ = std::fs::remove_dir_all(&log);
                 c.log_dir = Some(log);
-                let report = run_episode(&c, tuck_cli::builtins::registry(), &stop);
+                // Every line the episode logs says which it is (episodes run side by side).
+                let report =
+                    tracing::info_span!("episode", strategy = %st.name, scenario = %sc, seed)
+                        .in_scope(|| run_episode(&c, tuck_cli::builtins::registry(), &stop));
                 let summary = report.to_json();
                 results.lock().expect("results").push(Episode {
                     strategy: st.name.clone(),
@@ -323,24 +325,18 @@ pub fn run(args: EvalArgs) -> Result<u8, String> {
                     plan_s: plan_times(&summary["log"]),
                     summary,
                 });
-                let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-                let filled = k * 30 / total.max(1);
-                eprint!(
-                    "\r[{}{}] {k}/{total}",
-                    "#".repeat(filled),
-                    ".".repeat(30 - filled)
-                );
+                bar.inc(1);
             });
         }
     });
-    eprintln!();
+    crate::diagnostics::finish(&bar);
     let mut episodes = results.into_inner().expect("results");
     episodes.sort_by(|a, b| {
         (&a.strategy, &a.scenario, a.seed).cmp(&(&b.strategy, &b.scenario, b.seed))
     });
     let episodes_file = shard::save(&args.out, &strategies, &scenarios, &episodes, args.shard)?;
     let code = report::write(&args.out, &scenarios, &strategies, &episodes, args.json)?;
-    eprintln!("episodes: {}", episodes_file.display());
+    tracing::info!("episodes: {}", episodes_file.display());
     Ok(code)
 }
 

@@ -81,9 +81,6 @@ pub struct PerceiveArgs {
     /// RecognizeState without the depth image (colour only).
     #[arg(long)]
     no_depth: bool,
-    /// Print the subtree's log lines (each limb's check) to stderr.
-    #[arg(long, short)]
-    verbose: bool,
     /// Write overlay PNGs here.
     #[arg(long)]
     out: Option<PathBuf>,
@@ -261,16 +258,16 @@ fn score(scenario: &str, seed: u64, run: &Run) -> Result<Frame, String> {
 }
 
 /// The subtree's log lines (and faults) on stderr, each with its episode.
-struct Console {
-    label: String,
-}
+/// The subtree's log lines (info: each limb's check) and faults (warn) as `tracing` events, inside the
+/// episode's span; `-v` shows the lines.
+struct Console;
 
 impl Observer for Console {
     fn on_log(&mut self, _t: f64, path: &str, message: &str) {
-        eprintln!("  {} {path}: {message}", self.label);
+        tracing::info!("{path}: {message}");
     }
     fn on_fault(&mut self, _t: f64, path: &str, message: &str) {
-        eprintln!("  {} fault in {path}: {message}", self.label);
+        tracing::warn!("fault in {path}: {message}");
     }
 }
 
@@ -281,11 +278,8 @@ fn episode(
     scenario: &str,
     seed: u64,
 ) -> Result<Frame, String> {
-    let log: Option<Box<dyn Observer>> = args.verbose.then(|| {
-        Box::new(Console {
-            label: format!("{scenario} {seed}"),
-        }) as Box<dyn Observer>
-    });
+    let _episode = tracing::info_span!("episode", scenario, seed).entered();
+    let log: Option<Box<dyn Observer>> = Some(Box::new(Console));
     let run = perceive.run(registry, &args.backend, scenario, seed, log)?;
     if let Some(dir) = &args.out {
         picture::draw(dir, scenario, seed, &run)?;
@@ -442,7 +436,7 @@ pub fn run(args: PerceiveArgs) -> Result<(), String> {
         let (name, seed) = &jobs[0];
         let o = episode(&args, &perceive, &registry, name, *seed)?;
         for e in &o.errors {
-            eprintln!("  {name} seed {seed}: {e}");
+            tracing::warn!("{name} seed {seed}: {e}");
         }
         let mut line = serde_json::Map::new();
         line.insert("scenario".into(), json!(o.scenario));
@@ -477,6 +471,7 @@ pub fn run(args: PerceiveArgs) -> Result<(), String> {
         .clamp(1, jobs.len());
     let next = AtomicUsize::new(0);
     let results = Mutex::new(Vec::new());
+    let bar = crate::diagnostics::progress(jobs.len() as u64, "frames");
     std::thread::scope(|s| {
         for _ in 0..workers {
             s.spawn(|| loop {
@@ -485,14 +480,14 @@ pub fn run(args: PerceiveArgs) -> Result<(), String> {
                     break;
                 };
                 let r = episode(&args, &perceive, &registry, name, *seed);
-                eprint!(".");
+                bar.inc(1);
                 if let Ok(mut results) = results.lock() {
                     results.push((i, r));
                 }
             });
         }
     });
-    eprintln!();
+    crate::diagnostics::finish(&bar);
     let mut results = results
         .into_inner()
         .map_err(|_| "a worker panicked".to_string())?;
@@ -503,13 +498,13 @@ pub fn run(args: PerceiveArgs) -> Result<(), String> {
         match r {
             Ok(o) => {
                 for e in &o.errors {
-                    eprintln!("  {name} seed {seed}: {e}");
+                    tracing::warn!("{name} seed {seed}: {e}");
                 }
                 let differ = o.found.iter().any(|l| !o.truth.contains(l))
                     || o.truth.iter().any(|l| !o.found.contains(l));
                 if differ {
-                    eprintln!(
-                        "  {name} seed {seed}: found {:?}, truth {:?}{}",
+                    tracing::warn!(
+                        "{name} seed {seed}: found {:?}, truth {:?}{}",
                         o.found,
                         o.truth,
                         if o.recognised {

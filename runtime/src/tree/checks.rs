@@ -96,6 +96,65 @@ fn keys_used(node: &NodeSpec, out: &mut BTreeSet<String>) {
     }
 }
 
+/// Fills in the remaps of the SubTrees written with `autoremap: true` (at `positions`): every key the
+/// subtree uses, but those starting with `_` (private to it), is bound to the caller's key of the same
+/// name, unless the SubTree remaps it itself. Called trees are filled in first, so a subtree that itself
+/// autoremaps passes its callees' keys up. Recursion has been ruled out.
+pub(super) fn expand_autoremaps(trees: &mut BTreeMap<String, NodeSpec>, positions: &BTreeSet<Pos>) {
+    fn expand(
+        id: &str,
+        trees: &mut BTreeMap<String, NodeSpec>,
+        positions: &BTreeSet<Pos>,
+        done: &mut BTreeSet<String>,
+    ) {
+        if !done.insert(id.to_string()) {
+            return;
+        }
+        let Some(mut tree) = trees.remove(id) else {
+            return;
+        };
+        let mut callees = BTreeSet::new();
+        called(&tree, &mut callees);
+        for callee in &callees {
+            expand(callee, trees, positions, done);
+        }
+        fill(&mut tree, trees, positions);
+        trees.insert(id.to_string(), tree);
+    }
+    fn called(node: &NodeSpec, out: &mut BTreeSet<String>) {
+        match &node.kind {
+            NodeSpecKind::Control(_, children) => children.iter().for_each(|c| called(c, out)),
+            NodeSpecKind::SubTree { id, .. } => {
+                out.insert(id.clone());
+            }
+            NodeSpecKind::Leaf(_) => {}
+        }
+    }
+    fn fill(node: &mut NodeSpec, trees: &BTreeMap<String, NodeSpec>, positions: &BTreeSet<Pos>) {
+        let pos = node.pos;
+        match &mut node.kind {
+            NodeSpecKind::Control(_, children) => {
+                children.iter_mut().for_each(|c| fill(c, trees, positions))
+            }
+            NodeSpecKind::SubTree { id, remap } if positions.contains(&pos) => {
+                let mut used = BTreeSet::new();
+                if let Some(callee) = trees.get(id.as_str()) {
+                    keys_used(callee, &mut used);
+                }
+                for key in used.into_iter().filter(|k| !k.starts_with('_')) {
+                    remap.entry(key.clone()).or_insert(Binding::Key(key));
+                }
+            }
+            NodeSpecKind::SubTree { .. } | NodeSpecKind::Leaf(_) => {}
+        }
+    }
+    let ids: Vec<String> = trees.keys().cloned().collect();
+    let mut done = BTreeSet::new();
+    for id in ids {
+        expand(&id, trees, positions, &mut done);
+    }
+}
+
 /// A remapped key the subtree never uses is almost always a typo.
 pub(super) fn check_remaps(trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {
     fn walk(node: &NodeSpec, trees: &BTreeMap<String, NodeSpec>) -> Result<(), Fail> {

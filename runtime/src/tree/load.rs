@@ -431,6 +431,7 @@ impl Reader {
 pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadError> {
     let at = |pos: Pos, message: String| fail(pos, message, &raw.path);
     let mut trees = BTreeMap::new();
+    let autoremap = std::cell::RefCell::new(BTreeSet::new());
     for def in &raw.trees {
         let Some(scope) = raw.scopes.get(def.scope) else {
             return Err(at(
@@ -438,7 +439,11 @@ pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadErro
                 format!("internal: no scope for tree \"{}\"", def.name),
             ));
         };
-        let checker = Checker { registry, scope };
+        let checker = Checker {
+            registry,
+            scope,
+            autoremap: &autoremap,
+        };
         trees.insert(
             def.name.clone(),
             checker.node(&def.ast).map_err(|(p, m)| at(p, m))?,
@@ -455,6 +460,7 @@ pub fn validate(raw: &RawTree, registry: &Registry) -> Result<TreeFile, LoadErro
         ));
     }
     super::checks::check_recursion(&trees).map_err(|(p, m)| at(p, m))?;
+    super::checks::expand_autoremaps(&mut trees, &autoremap.borrow());
     super::checks::check_remaps(&trees).map_err(|(p, m)| at(p, m))?;
     let warnings = super::checks::check_types(&trees, &raw.main.0, &raw.blackboard, registry)
         .map_err(|(p, m)| at(p, m))?
@@ -481,6 +487,8 @@ pub(super) type Fail = (Pos, String);
 struct Checker<'a> {
     registry: &'a Registry,
     scope: &'a Scope,
+    /// Positions of the SubTrees written with `autoremap: true`, filled in once every tree is built.
+    autoremap: &'a std::cell::RefCell<BTreeSet<Pos>>,
 }
 
 impl Checker<'_> {
@@ -597,7 +605,7 @@ impl Checker<'_> {
     }
 
     fn subtree(&self, args: &[Arg], pos: Pos) -> Result<NodeSpecKind, Fail> {
-        let f = fields(args, &["id", "remap"], "SubTree")?;
+        let f = fields(args, &["id", "remap", "autoremap"], "SubTree")?;
         let id_ast = required(&f, "id", pos, "SubTree")?;
         let id = expect_str(id_ast)?;
         if !self.scope.names.contains(&id) {
@@ -629,6 +637,23 @@ impl Checker<'_> {
                 let inner = expect_str(key)?;
                 check_key_name(&inner).map_err(|m| (key.pos, m))?;
                 remap.insert(inner, binding(value)?);
+            }
+        }
+        if let Some(a) = f.get("autoremap") {
+            match a.kind {
+                AstKind::Bool(true) => {
+                    self.autoremap.borrow_mut().insert(pos);
+                }
+                AstKind::Bool(false) => {}
+                ref other => {
+                    return Err((
+                        a.pos,
+                        format!(
+                            "autoremap expects true or false, found {}",
+                            other.describe()
+                        ),
+                    ))
+                }
             }
         }
         Ok(NodeSpecKind::SubTree { id, remap })

@@ -53,6 +53,13 @@ impl Override {
     }
 }
 
+/// `Node.param=value` as given (the value as the tree writes it), for the run log.
+impl std::fmt::Display for Override {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}={}", self.describe(), text(&self.value))
+    }
+}
+
 /// Applies `o` to every tree of `raw`; an override that changes no node is an error (a misspelt node or
 /// parameter must not run the tree unchanged).
 pub fn apply(raw: &mut RawTree, registry: &Registry, o: &Override) -> Result<usize, String> {
@@ -81,6 +88,39 @@ pub fn apply(raw: &mut RawTree, registry: &Registry, o: &Override) -> Result<usi
         ));
     }
     Ok(changed)
+}
+
+/// A value back as RON text (what an override's value looks like in the run log).
+fn text(ast: &Ast) -> String {
+    let list = |items: Vec<String>| items.join(", ");
+    match &ast.kind {
+        AstKind::Bool(b) => b.to_string(),
+        AstKind::Int(i) => i.to_string(),
+        AstKind::Float(x) => format!("{x:?}"),
+        AstKind::Str(s) => format!("{s:?}"),
+        AstKind::Ident(n) => n.clone(),
+        AstKind::List(items) => format!("[{}]", list(items.iter().map(text).collect())),
+        AstKind::Map(entries) => format!(
+            "{{{}}}",
+            list(
+                entries
+                    .iter()
+                    .map(|(k, v)| format!("{}: {}", text(k), text(v)))
+                    .collect()
+            )
+        ),
+        AstKind::Call { name, args } => format!(
+            "{name}({})",
+            list(
+                args.iter()
+                    .map(|a| match &a.name {
+                        Some((n, _)) => format!("{n}: {}", text(&a.value)),
+                        None => text(&a.value),
+                    })
+                    .collect()
+            )
+        ),
+    }
 }
 
 fn applies(name: &str, registry: &Registry, o: &Override) -> bool {
@@ -196,5 +236,9 @@ mod tests {
         for text in ["Wait.seconds", "=1", ".seconds=1", "Wait.seconds=(("] {
             assert!(Override::parse(text).is_err(), "{text}");
         }
+        // What the run log records.
+        let o = Override::parse(r#"PlanSpreading.options={"x": [1, 2.5]}"#).unwrap();
+        assert_eq!(o.to_string(), r#"PlanSpreading.options={"x": [1, 2.5]}"#);
+        assert_eq!(Override::planner("pso").to_string(), r#"planner="pso""#);
     }
 }
