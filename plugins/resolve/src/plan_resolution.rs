@@ -1,8 +1,6 @@
 //! The `PlanResolution` node: the primitive for one detected interference, as a plan for `Execute`.
 
-use crate::primitives::{
-    lift_between_thighs, lower_limbs_together, resolve, LegPull, PrimitiveParams, Scene,
-};
+use crate::primitives::{lower_limbs_together, resolve, LegPull, PrimitiveParams, Scene};
 use tuck_api::{
     Context, Interference, Limb, Manifest, Node, NodeError, NodeResult, NodeType, Params, Plan,
     Status, Ty, Value,
@@ -11,7 +9,6 @@ use tuck_api::{
 pub struct PlanResolution {
     params: PrimitiveParams,
     arms_first: bool,
-    legs_together: bool,
     legs_union: bool,
     arms_together: bool,
     keep_seen: bool,
@@ -20,7 +17,6 @@ pub struct PlanResolution {
     retry_hidden: bool,
     retry_edge_px: f64,
     retry_shin_px: f64,
-    retry_leg_lift_m: f64,
     max_tries: usize,
     max_tries_new: usize,
     /// The limbs of the first list this node was given: the interferences the episode began with.
@@ -70,12 +66,6 @@ impl NodeType for PlanResolution {
             "arms: release this far past the arm's lowest point",
         )
         .range(0.0, 0.5)
-        .param(
-            "grasp_back_m",
-            d.grasp_back_m,
-            "arms: grasps this far up the arm from its lowest point",
-        )
-        .range(0.0, 0.3)
         .param("pull_m", d.pull_m, "legs: pull the quilt this far along the leg")
         .range(0.02, 0.6)
         .param(
@@ -92,14 +82,6 @@ impl NodeType for PlanResolution {
             "legs, auto: a headward pull counts this much longer (negative: shorter) per unit of its headward component",
         )
         .range(-1.0, 1.0)
-        .param(
-            "face_clear_m",
-            d.face_clear_m,
-            "legs, auto: a direction whose release comes this close to the face is not taken",
-        )
-        .range(0.0, 0.5)
-        .param("tube_m", d.tube_m, "the limb: its mask within this distance of its keypoints")
-        .range(0.01, 0.2)
         .param("grasps", d.grasps as i64, "legs, auto: one grasp in front of the leg, or two")
         .range(1.0, 2.0)
         .param(
@@ -120,18 +102,10 @@ impl NodeType for PlanResolution {
             "arms: two drags, one each side of the arm (the paper's), or one in front of its lowest point as long as the quilt behind it plus margin_m",
         )
         .range(1.0, 2.0)
-        .param("inset_px", d.inset_px, "grasps this far inside the quilt mask's edge, pixels")
-        .range(0.0, 20.0)
         .param("lift_m", d.lift_m, "arms: gripper altitude while moving, metres")
         .range(0.02, 0.4)
         .param("leg_lift_m", d.leg_lift_m, "legs: gripper altitude while moving, metres")
         .range(0.02, 0.4)
-        .param(
-            "retry_leg_lift_m",
-            0.0,
-            "legs: the altitude for a leg's later tries (0: leg_lift_m)",
-        )
-        .range(0.0, 0.4)
         .param("speed_mps", d.speed_mps, "gripper speed")
         .range(0.05, 1.0)
         .param(
@@ -153,27 +127,10 @@ impl NodeType for PlanResolution {
         )
         .range(1.0, 10.0)
         .param(
-            "legs_together",
-            true,
-            "legs, auto: when both legs lie on the quilt, one pull clears it from under both",
-        )
-        .param(
             "legs_union",
             false,
             "legs, auto: a pull for one leg also clears the other leg, when that one has been seen on the quilt before (its pixels join the pull's, so the pull does not drag the quilt toward it); its tries are not counted",
         )
-        .param(
-            "between_headward_m",
-            d.between_headward_m,
-            "both legs, first try: lift the quilt from between the thighs and carry it this far toward the head (0: the auto pull)",
-        )
-        .range(0.0, 0.3)
-        .param(
-            "between_lift_m",
-            d.between_lift_m,
-            "the altitude of that lift, metres",
-        )
-        .range(0.05, 0.4)
         .param(
             "arms_together",
             false,
@@ -220,7 +177,6 @@ impl NodeType for PlanResolution {
             params: PrimitiveParams {
                 side_offset_m: p.get("side_offset_m")?,
                 overshoot_m: p.get("overshoot_m")?,
-                grasp_back_m: p.get("grasp_back_m")?,
                 pull_m: p.get("pull_m")?,
                 pull: match p.get::<String>("pull")?.as_str() {
                     "head" => LegPull::Head,
@@ -232,20 +188,14 @@ impl NodeType for PlanResolution {
                 leg_lift_m: p.get("leg_lift_m")?,
                 margin_m: p.get("margin_m")?,
                 head_penalty_m: p.get("head_penalty_m")?,
-                face_clear_m: p.get("face_clear_m")?,
-                tube_m: p.get("tube_m")?,
-                inset_px: p.get("inset_px")?,
                 grasps: p.get::<i64>("grasps")?.clamp(1, 2) as usize,
                 leg_ahead_m: p.get("leg_ahead_m")?,
                 min_travel_m: p.get("min_travel_m")?,
                 arm_grasps: p.get::<i64>("arm_grasps")?.clamp(1, 2) as usize,
                 speed_mps: p.get("speed_mps")?,
-                between_headward_m: p.get("between_headward_m")?,
-                between_lift_m: p.get("between_lift_m")?,
                 ..PrimitiveParams::default()
             },
             arms_first: p.get::<String>("first")? == "arms",
-            legs_together: p.get("legs_together")?,
             legs_union: p.get("legs_union")?,
             arms_together: p.get("arms_together")?,
             keep_seen: p.get("keep_seen")?,
@@ -254,7 +204,6 @@ impl NodeType for PlanResolution {
             retry_hidden: p.get("retry_hidden")?,
             retry_edge_px: p.get("retry_edge_px")?,
             retry_shin_px: p.get("retry_shin_px")?,
-            retry_leg_lift_m: p.get("retry_leg_lift_m")?,
             max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
             max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
             first_seen: None,
@@ -415,8 +364,7 @@ impl Node for PlanResolution {
         let mut legs: Vec<&Interference> = list.iter().filter(|i| !i.limb.is_upper()).collect();
         let listed_legs: Vec<Limb> = legs.iter().map(|l| l.limb).collect();
         // The other leg as the camera sees it now, not as its old mask had it.
-        let legs_in_one_pull =
-            self.legs_together && !target.limb.is_upper() && self.params.pull == LegPull::Auto;
+        let legs_in_one_pull = !target.limb.is_upper() && self.params.pull == LegPull::Auto;
         let other_leg: Option<Interference> =
             (self.legs_union && legs_in_one_pull && legs.len() == 1)
                 .then(|| {
@@ -439,27 +387,8 @@ impl Node for PlanResolution {
         let together = legs_in_one_pull && legs.len() > 1;
         let arms: Vec<&Interference> = list.iter().filter(|i| i.limb.is_upper()).collect();
         let arms_together = self.arms_together && target.limb.is_upper() && arms.len() > 1;
-        let retry = !target.limb.is_upper()
-            && self.retry_leg_lift_m > 0.0
-            && tried(&self.tries, target.limb) > 0;
-        let params = if retry {
-            PrimitiveParams {
-                leg_lift_m: self.retry_leg_lift_m,
-                ..self.params.clone()
-            }
-        } else {
-            self.params.clone()
-        };
-        // The lift leaves the cloth heaped over the thighs: an arm's drag toward the feet, planned after
-        // it, folds it back over the legs, where they go unseen (all_limbs × 32 seeds: 5 freed, against
-        // 18 with the pull).
-        let between = together
-            && params.between_headward_m > 0.0
-            && arms.is_empty()
-            && legs.iter().all(|l| tried(&self.tries, l.limb) == 0);
-        let planned = if between {
-            lift_between_thighs(&view, &legs, &params)
-        } else if together {
+        let params = self.params.clone();
+        let planned = if together {
             lower_limbs_together(&view, &legs, &params)
         } else if arms_together {
             arms.iter()

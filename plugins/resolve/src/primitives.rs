@@ -178,11 +178,6 @@ pub struct PrimitiveParams {
     /// Upper limb: two drags, one on each side of the arm (the paper's), or one in front of the arm's
     /// lowest point, as long as the quilt behind the arm plus `margin_m`.
     pub arm_grasps: usize,
-    /// Both legs, first try: lift the quilt from between the thighs and carry it this far toward the
-    /// head, metres (0: off, the `Auto` pull instead). See [`lift_between_thighs`].
-    pub between_headward_m: f64,
-    /// The gripper altitude of that lift, metres.
-    pub between_lift_m: f64,
 }
 
 impl Default for PrimitiveParams {
@@ -206,8 +201,6 @@ impl Default for PrimitiveParams {
             leg_ahead_m: 0.05,
             min_travel_m: 0.0,
             arm_grasps: 2,
-            between_headward_m: 0.0,
-            between_lift_m: 0.25,
         }
     }
 }
@@ -735,41 +728,6 @@ pub fn lower_limbs_together(
 ) -> Result<Vec<Manipulation>, PrimitiveError> {
     let feet = feet_direction(view, p.min_score)?;
     pull_clear(view, legs, p, &feet, None)
-}
-
-/// A grasp this far from its spot found the quilt somewhere else: not between the thighs.
-const BETWEEN_REACH_M: f64 = 0.06;
-
-/// Both legs on the quilt, first try: grasp the quilt between the thighs (halfway between the hips'
-/// and the knees' midpoints, using the pose model's guesses where a keypoint is hidden), lift it
-/// `between_lift_m` and carry it `between_headward_m` toward the head. The lift draws the cloth under
-/// both shins toward the grasp from both sides at once; a pull that must slide the whole quilt out from
-/// under two legs is mostly longer than the bed allows (a wide quilt, legs in its middle). Measured
-/// in the simulator alone (`cargo run --release -p tuck-studies --example lift_between -- both_feet 16 0`):
-/// lifted 25 cm and carried 15 cm it frees both legs on both_feet seeds 0–15 in 10 of 16 (seeds 16–31:
-/// 10), where the `Auto` pull's first try, perception in the loop, frees 6 (9); the face covered in
-/// none. Carried 20 cm the face is covered once in 16, 25 cm seven times: the margin is thin, so it is
-/// off by default. Falls back to the `Auto` pull when hips or knees are unknown or no quilt lies there.
-pub fn lift_between_thighs(
-    view: &View,
-    legs: &[&Interference],
-    p: &PrimitiveParams,
-) -> Result<Vec<Manipulation>, PrimitiveError> {
-    let feet = feet_direction(view, p.min_score)?;
-    let guess = |k| guessed(view, k);
-    let spot = match (guess(11), guess(12), guess(13), guess(14)) {
-        (Some(lh), Some(rh), Some(lk), Some(rk)) => (lh + rh + lk + rk) / 4.0,
-        _ => return pull_clear(view, legs, p, &feet, None),
-    };
-    match quilt_near(view, spot, legs, p.inset_px) {
-        Some(grasp) if (grasp - spot).norm() <= BETWEEN_REACH_M => Ok(vec![manipulation(
-            grasp,
-            clipped(view, grasp, -feet, p.between_headward_m),
-            p.between_lift_m,
-            p,
-        )]),
-        _ => pull_clear(view, legs, p, &feet, None),
-    }
 }
 
 /// The primitive for the limb's class.

@@ -358,31 +358,6 @@ fn a_leg_its_pull_left_hidden_under_the_quilt_is_resolved_again() {
 }
 
 #[test]
-fn both_legs_can_be_freed_by_lifting_the_quilt_from_between_the_thighs() {
-    // both_feet seed 9 with `between_headward_m` on: no arm is seen, so the legs' first try lifts the
-    // quilt from between the thighs 25 cm and carries it 15 cm headward, freeing both (the heap it
-    // leaves hides both legs, which `retry_hidden` would pull again: off here, as when the lift was
-    // measured). Without it, the legs' pull leaves the left leg on the quilt, and two more pulls free it.
-    let edit = (
-        "retry_hidden: true,",
-        "retry_hidden: false, between_headward_m: 0.15,",
-    );
-    let r = run_edited(
-        "ablations/resolve_high_lift_pose_oracle.ron",
-        edit,
-        "both_feet",
-        9,
-        "high-lift-between-both_feet-9",
-    );
-    assert_result_freed(&r, &["left_leg", "right_leg"], 1);
-    let events = last_run_events("high-lift-between-both_feet-9");
-    assert!(
-        events.contains(r#""lift_m":0.25"#),
-        "the lift between the thighs"
-    );
-}
-
-#[test]
 fn a_leg_still_on_the_quilt_after_three_pulls_is_pulled_again() {
     // both_feet seed 62: the legs' pull leaves the left leg seen on the quilt; it is pulled again, then
     // twice more for the quilt's edge still at it (the edge retry), and the fourth pull frees it. With
