@@ -7,7 +7,9 @@
 //! - [`desired`] — the goal grid — the quilt flat over the body from below the neck to past the feet.
 //! - [`pruning`] — grasps only inside the quilt's contour (the contour test below) and away from the face; releases drawn
 //!   mostly in the least-covered quadrant (Fig. 6).
-//! - [`search`] — evaluating candidate plans through a forward model (eq. 5, the face rule), sampling.
+//! - [`rules`] — what every plan keeps: the pruning, the face keep-outs, the drag rule (`Execute`'s own).
+//! - [`search`] — evaluating candidate plans through a forward model (eq. 5 under the rules), sampling.
+//! - [`fixtures`] — analytic models and problems with known optima, for planners' tests.
 //! - [`node`] — `PlanSpreading` (perception outputs → problem → the named planner → a plan for `Execute`)
 //!   and `QuiltGrid` (depth + quilt mask → the level grid).
 //!
@@ -15,8 +17,10 @@
 
 pub mod cover;
 pub mod desired;
+pub mod fixtures;
 pub mod node;
 pub mod pruning;
+pub mod rules;
 pub mod search;
 
 pub use node::{PlanSpreading, QuiltGrid};
