@@ -1,8 +1,8 @@
 //! A node's or file's arguments read off the syntax tree: named and positional fields, counts, strings,
 //! literals, blackboard bindings and key names, and the "did you mean" for a near miss.
 
-use super::load::Fail;
 use super::syntax::{Arg, Ast, AstKind, Pos};
+use super::validate::Fail;
 use super::Binding;
 use std::collections::BTreeMap;
 use tuck_api::Value;

@@ -3,7 +3,8 @@
 //! writer at all.
 
 use super::args::list;
-use super::load::{place_from, Fail};
+use super::load::place_from;
+use super::validate::Fail;
 use super::{Binding, NodeSpec, NodeSpecKind};
 use crate::registry::Registry;
 use crate::tree::syntax::Pos;

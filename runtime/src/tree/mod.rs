@@ -3,16 +3,19 @@
 
 mod args;
 mod checks;
+mod include;
 mod load;
 pub mod overrides;
 pub mod syntax;
 mod text;
 mod truth;
+mod validate;
 
-pub use load::{load, load_with, parse_header, read_header, validate, RawTree};
+pub use load::{load, load_with, parse_header, read_header, RawTree};
 pub use overrides::Override;
 pub use text::MAX_TREE_BYTES;
 pub use truth::ground_truth_nodes;
+pub use validate::validate;
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
