@@ -6,20 +6,23 @@
 //! the robot's own judgement of the job done (`CoverInBand`).
 
 pub mod cover;
+mod cues;
+mod has_interferences;
 mod hull;
-mod node;
 mod recognition;
 pub mod recognize;
+mod recognize_state;
 
 pub use cover::CoverInBand;
+pub use has_interferences::HasInterferences;
 pub use hull::{area, convex_hull, envelopment, intersect_convex, mask_hull, Point};
-pub use node::{HasInterferences, RecognizeState};
 pub use recognition::{
     body_axis, check_limbs, limb_points, quilt_prompt_points, LimbCheck, FACE, LIMBS,
 };
 pub use recognize::{
     check_report, end_gap_px, recognize, Recognition, RecognizeError, RecognizeParams,
 };
+pub use recognize_state::RecognizeState;
 
 /// Registers `RecognizeState`, `HasInterferences` and `CoverInBand`.
 pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterError> {
