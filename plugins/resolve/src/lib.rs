@@ -3,7 +3,7 @@
 //! tuck-scene's, re-exported as [`geometry`], [`safety`] and [`sweep`].
 
 mod execute;
-mod face;
+mod face_covered;
 mod face_skin;
 mod observe;
 mod plan_resolution;
@@ -12,15 +12,17 @@ mod spread_band;
 #[cfg(test)]
 mod test_scene;
 mod tuck_up;
+mod uncover_face;
 
 pub use tuck_scene::{geometry, safety, sweep};
 
 pub use execute::Execute;
-pub use face::{FaceCovered, UncoverFace};
+pub use face_covered::FaceCovered;
 pub use observe::Observe;
 pub use plan_resolution::PlanResolution;
 pub use spread_band::SpreadToBand;
 pub use tuck_up::TuckUp;
+pub use uncover_face::UncoverFace;
 
 use tuck_api::{RegisterError, Registrar};
 

@@ -2,9 +2,9 @@
 //! notes that its randomly collected transitions never hold this fine phase, and the EM*D predictions are
 //! least reliable there; a pull from the edge itself needs no model.
 
-use crate::face::quilt_within;
 use crate::primitives::{feet_direction, guessed, world_move, Scene, View};
 use crate::safety::{drag_allowed, FaceRegion, QuiltFootprint};
+use crate::uncover_face::quilt_within;
 use nalgebra::Vector2;
 use tuck_api::{
     Camera, Context, Manifest, Mask, Node, NodeResult, NodeType, Params, Plan, Status, Ty, Value,
