@@ -10,20 +10,22 @@
 //! - [`rules`] — what every plan keeps: the pruning, the face keep-outs, the drag rule (`Execute`'s own).
 //! - [`search`] — evaluating candidate plans through a forward model (eq. 5 under the rules), sampling.
 //! - [`fixtures`] — analytic models and problems with known optima, for planners' tests.
-//! - [`node`] — `PlanSpreading` (perception outputs → problem → the named planner → a plan for `Execute`)
-//!   and `QuiltGrid` (depth + quilt mask → the level grid).
+//! - [`plan_spreading`] — `PlanSpreading` (perception outputs → problem → the named planner → a plan for
+//!   `Execute`); [`quilt_grid`] — `QuiltGrid` (depth + quilt mask → the level grid).
 //!
 //! Grasps must satisfy F(g) ≤ 0, the paper's contour test: a cell the quilt occupies.
 
 pub mod cover;
 pub mod desired;
 pub mod fixtures;
-pub mod node;
+pub mod plan_spreading;
 pub mod pruning;
+pub mod quilt_grid;
 pub mod rules;
 pub mod search;
 
-pub use node::{PlanSpreading, QuiltGrid};
+pub use plan_spreading::PlanSpreading;
+pub use quilt_grid::QuiltGrid;
 pub use search::{Evaluator, Scored};
 
 /// The planner guide's example is compiled as a doctest, so it cannot rot.
