@@ -18,6 +18,10 @@ pub const PLUGINS: &[(&str, RegisterFn)] = &[
     ("built-in tuck-planner-pso", tuck_planner_pso::register),
     ("built-in tuck-planner-cem", tuck_planner_cem::register),
     (
+        "built-in tuck-planner-oracle",
+        tuck_planner_oracle::register,
+    ),
+    (
         "built-in tuck-planner-random",
         tuck_planner_random::register,
     ),

@@ -1,7 +1,6 @@
 //! The cross-entropy method (as VisuoSpatial Foresight plans): sample `population` plans from a Gaussian
 //! per coordinate (first round: the pruned random sampler), keep the best `elites`, refit, repeat for
-//! `iterations`. Also the oracle: CEM planned through the simulator itself (the `PlanSpreading` node hands
-//! the oracle the backend's own forward model), a ceiling for the learned model.
+//! `iterations`.
 
 use rand::SeedableRng;
 use tuck_api::{ForwardModel, GridAction, ModelError, Planner, SpreadingPlan, SpreadingProblem};
@@ -12,6 +11,17 @@ pub struct Cem {
     name: &'static str,
     default_population: usize,
     default_iterations: usize,
+}
+
+impl Cem {
+    /// CEM registered as `name`, with its own defaults for `population` and `iterations`.
+    pub fn new(name: &'static str, default_population: usize, default_iterations: usize) -> Cem {
+        Cem {
+            name,
+            default_population,
+            default_iterations,
+        }
+    }
 }
 
 impl Planner for Cem {
@@ -90,17 +100,6 @@ pub fn register(r: &mut tuck_api::Registrar) -> Result<(), tuck_api::RegisterErr
                 name: "cem",
                 default_population: 64,
                 default_iterations: 5,
-            })
-        },
-    )?;
-    r.planner(
-        "oracle",
-        "CEM through the simulator itself (sim backend only): the ceiling",
-        || {
-            Ok(Cem {
-                name: "oracle",
-                default_population: 12,
-                default_iterations: 2,
             })
         },
     )
