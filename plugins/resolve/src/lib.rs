@@ -2,6 +2,7 @@
 //! interference-resolution primitives built on them. The geometry and the safety envelope they use are
 //! tuck-scene's, re-exported as [`geometry`], [`safety`] and [`sweep`].
 
+mod bookkeeping;
 mod execute;
 mod face_covered;
 mod face_skin;

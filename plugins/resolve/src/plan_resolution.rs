@@ -1,5 +1,6 @@
 //! The `PlanResolution` node: the primitive for one detected interference, as a plan for `Execute`.
 
+use crate::bookkeeping::Bookkeeping;
 use crate::primitives::{lower_limbs_together, resolve, LegPull, PrimitiveParams, Scene};
 use tuck_api::{
     Context, Interference, Limb, Manifest, Node, NodeError, NodeResult, NodeType, Params, Plan,
@@ -17,14 +18,8 @@ pub struct PlanResolution {
     retry_hidden: bool,
     retry_edge_px: f64,
     retry_shin_px: f64,
-    max_tries: usize,
-    max_tries_new: usize,
-    /// The limbs of the first list this node was given: the interferences the episode began with.
-    first_seen: Option<Vec<Limb>>,
-    /// Resolutions planned per limb so far in this run.
-    tries: Vec<(Limb, usize)>,
-    /// The latest sighting of each limb seen on the quilt.
-    sightings: Vec<Interference>,
+    /// Tries per limb, sightings, the episode's first list.
+    book: Bookkeeping,
 }
 
 impl NodeType for PlanResolution {
@@ -204,33 +199,18 @@ impl NodeType for PlanResolution {
             retry_hidden: p.get("retry_hidden")?,
             retry_edge_px: p.get("retry_edge_px")?,
             retry_shin_px: p.get("retry_shin_px")?,
-            max_tries: p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
-            max_tries_new: p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
-            first_seen: None,
-            tries: Vec::new(),
-            sightings: Vec::new(),
+            book: Bookkeeping::new(
+                p.get::<i64>("max_tries")?.clamp(1, 10) as usize,
+                p.get::<i64>("max_tries_new")?.clamp(1, 10) as usize,
+            ),
         })
-    }
-}
-
-impl PlanResolution {
-    /// The limbs seen on the quilt that no plan has been made for yet, whose latest sighting is enveloped
-    /// at least `keep_seen_min`.
-    fn untried_sightings(&self) -> impl Iterator<Item = &Interference> {
-        self.sightings
-            .iter()
-            .filter(|s| !self.tries.iter().any(|t| t.0 == s.limb))
-            .filter(|s| s.envelopment >= self.keep_seen_min)
     }
 }
 
 impl Node for PlanResolution {
     fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
         let mut list: Vec<Interference> = ctx.input("interferences")?;
-        for seen in &list {
-            self.sightings.retain(|s| s.limb != seen.limb);
-            self.sightings.push(seen.clone());
-        }
+        self.book.saw(&list);
         // The keypoints and the quilt, read once for both doubt tests that need them.
         let doubt_kept = self.keep_seen && self.keep_seen_doubt_px > 0.0;
         let kp: Option<tuck_api::Keypoints> = if doubt_kept || self.retry_hidden {
@@ -264,7 +244,8 @@ impl Node for PlanResolution {
             // (resolve_high_lift.ron, 128 episodes): 6 of the 23 episodes left unfreed had a limb seen on the
             // quilt at first and never resolved; another limb's pull had moved the quilt out of view.
             let unresolved: Vec<Interference> = self
-                .untried_sightings()
+                .book
+                .untried_sightings(self.keep_seen_min)
                 .filter(|s| !list.iter().any(|i| i.limb == s.limb))
                 .filter(|s| doubted(s))
                 .cloned()
@@ -289,10 +270,8 @@ impl Node for PlanResolution {
                     shin_px: self.retry_shin_px,
                 });
             let hidden: Vec<Interference> = self
-                .sightings
-                .iter()
-                .filter(|s| self.tries.iter().any(|t| t.0 == s.limb))
-                .filter(|s| !list.iter().any(|i| i.limb == s.limb))
+                .book
+                .resolved_not_in(&list)
                 .filter(|s| kp.doubts_freed(s.limb, min_score, edge))
                 .cloned()
                 .collect();
@@ -317,34 +296,8 @@ impl Node for PlanResolution {
             ctx.log("no interference to resolve");
             return Ok(Status::Failure);
         }
-        let first_seen = self
-            .first_seen
-            .get_or_insert_with(|| list.iter().map(|i| i.limb).collect())
-            .clone();
-        let (max, max_new) = (self.max_tries, self.max_tries_new);
-        let allowed = move |limb: Limb| {
-            if first_seen.contains(&limb) {
-                max
-            } else {
-                max_new
-            }
-        };
-        let tried = |tries: &[(Limb, usize)], limb: Limb| {
-            tries.iter().find(|t| t.0 == limb).map_or(0, |t| t.1)
-        };
-        let (mut list, spent): (Vec<Interference>, Vec<Interference>) = list
-            .into_iter()
-            .partition(|i| tried(&self.tries, i.limb) < allowed(i.limb));
-        // Written every time, so the loop's condition sees the limbs this plan uses up.
-        let given_up = |tries: &[(Limb, usize)]| {
-            Value::List(
-                tries
-                    .iter()
-                    .filter(|t| t.1 >= allowed(t.0))
-                    .map(|t| Value::Text(format!("{:?}", t.0)))
-                    .collect(),
-            )
-        };
+        self.book.begin(&list);
+        let (mut list, spent) = self.book.split_spent(list);
         if list.is_empty() {
             let spent: Vec<String> = spent.iter().map(|i| format!("{:?}", i.limb)).collect();
             ctx.log(&format!(
@@ -368,13 +321,10 @@ impl Node for PlanResolution {
         let other_leg: Option<Interference> =
             (self.legs_union && legs_in_one_pull && legs.len() == 1)
                 .then(|| {
-                    self.sightings
-                        .iter()
-                        .find(|s| !s.limb.is_upper() && s.limb != target.limb)
-                        .map(|s| Interference {
-                            mask: None,
-                            ..s.clone()
-                        })
+                    self.book.other_leg(target.limb).map(|s| Interference {
+                        mask: None,
+                        ..s.clone()
+                    })
                 })
                 .flatten();
         if let Some(other) = &other_leg {
@@ -410,31 +360,28 @@ impl Node for PlanResolution {
             .map(|l| format!("{l:?}"))
             .collect::<Vec<_>>()
             .join("+");
-        for limb in planned_for {
-            match self.tries.iter_mut().find(|t| t.0 == limb) {
-                Some(t) => t.1 += 1,
-                None => self.tries.push((limb, 1)),
-            }
-        }
-        ctx.output("given_up", given_up(&self.tries))?;
+        self.book.planned(&planned_for);
+        // Written every time, so the loop's condition sees the limbs this plan uses up.
+        let given_up = self
+            .book
+            .given_up()
+            .iter()
+            .map(|l| Value::Text(format!("{l:?}")))
+            .collect();
+        ctx.output("given_up", Value::List(given_up))?;
         let pending: Vec<Interference> = if self.keep_seen {
             // Unfiltered: the loop's condition judges them on the next frame (HasInterferences'
             // `also_doubt_px`).
-            self.untried_sightings().cloned().collect()
+            self.book
+                .untried_sightings(self.keep_seen_min)
+                .cloned()
+                .collect()
         } else {
             Vec::new()
         };
         ctx.output("pending", Value::Interferences(pending))?;
         let recheck: Vec<Interference> = if self.retry_hidden {
-            self.sightings
-                .iter()
-                .filter(|s| {
-                    self.tries
-                        .iter()
-                        .any(|t| t.0 == s.limb && t.1 < allowed(t.0))
-                })
-                .cloned()
-                .collect()
+            self.book.recheck()
         } else {
             Vec::new()
         };
