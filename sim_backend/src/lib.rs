@@ -10,7 +10,7 @@ pub mod datagen;
 pub mod geometry;
 pub mod manipulate;
 pub mod math;
-pub mod npz;
+pub use tuck_npz as npz;
 pub mod oracle;
 pub mod pick_place;
 pub mod render;
