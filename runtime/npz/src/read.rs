@@ -128,7 +128,7 @@ mod tests {
 
     #[test]
     fn it_reads_back_what_write_writes() {
-        let dir = std::env::temp_dir().join(format!("tuck-npz-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("tuck-npz-round-trip-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("a.npz");
         let bytes: Vec<u8> = (0..12).collect();
