@@ -127,7 +127,53 @@ fn parallel_thresholds_and_halts_innermost_last_sibling_first() {
         ),
     );
     assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
-    assert_eq!(run.calls("Script[2]"), s(&["start", "halted"]));
+    assert!(
+        run.calls("Script[2]").is_empty(),
+        "decided before it: never started"
+    );
+}
+
+/// BehaviorTree.CPP's rule: the thresholds are checked after each child, so once one is met the children
+/// after it are not started (a motion begun only to be halted in the same tick), and negative thresholds
+/// count from the end (N + 1 + t).
+#[test]
+fn a_parallel_starts_nothing_once_its_threshold_is_met() {
+    let reg = registry();
+    let mut run = start(
+        &reg,
+        "par_first",
+        &single(r#"Parallel(success: 1, children: [Script(script: "S"), Script(script: "RS")])"#),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Success);
+    assert_eq!(run.exec.ticks(), 1);
+    assert!(
+        run.calls("Script[1]").is_empty(),
+        "never started: {:?}",
+        run.calls("Script[1]")
+    );
+    // Failure at the first failure (the default failure threshold, 1): the third child is not started.
+    let mut run = start(
+        &reg,
+        "par_fail",
+        &single(r#"Parallel([Script(script: "RS"), Script(script: "F"), Script(script: "RS")])"#),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
+    assert_eq!(run.calls("Script[0]"), s(&["start", "halted"]));
+    assert!(
+        run.calls("Script[2]").is_empty(),
+        "{:?}",
+        run.calls("Script[2]")
+    );
+    // success: -2 is "all but one" of three.
+    let mut run = start(
+        &reg,
+        "par_neg",
+        &single(
+            r#"Parallel(success: -2, failure: -1, children: [Script(script: "S"), Script(script: "F"), Script(script: "RS")])"#,
+        ),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Success);
+    assert_eq!(run.exec.ticks(), 2);
 }
 
 #[test]

@@ -167,7 +167,17 @@ fn control_node_arguments() {
         "parallel_k",
         &tree_with("Parallel(success: 3, children: [Wait, Wait])"),
     );
-    assert!(m.contains("`success` must be an integer in 1..=2"), "{m}");
+    assert!(
+        m.contains("`success` must be an integer in 1..=2, or -2..=-1 counted from the end (-1: all), found 3"),
+        "{m}"
+    );
+    let (_, _, m) = error_of(
+        "parallel_neg",
+        &tree_with("Parallel(failure: -3, children: [Wait, Wait])"),
+    );
+    assert!(m.contains("found -3"), "{m}");
+    let (_, _, m) = error_of("retry_value", &tree_with("Retry(0, Wait)"));
+    assert!(m.contains("found 0"), "{m}");
     let (_, _, m) = error_of("while_missing", &tree_with("While(condition: Wait)"));
     assert!(m.contains("While is missing `body`"), "{m}");
     let (_, _, m) = error_of("inverter_many", &tree_with("Inverter(Wait, Wait)"));

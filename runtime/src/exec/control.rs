@@ -89,38 +89,50 @@ impl Executor<'_> {
         }
     }
 
+    /// Ticks the unfinished children in order, checking the thresholds after each one that finishes:
+    /// once one is met, the children after it are not ticked (a motion begun only to be halted in the
+    /// same tick is what a robot must not do) and the running ones are halted.
     fn parallel(&mut self, id: NodeId, n: usize, success: usize, failure: usize) -> Status {
         for i in 0..n {
             if self.parallel_result(id, i).is_some() {
                 continue;
             }
             let s = self.tick_child(id, i);
-            if s != Status::Running {
-                if let Some(SlotKind::Control(c)) = self.slots.get_mut(id).map(|s| &mut s.kind) {
-                    if let State::Parallel(results) = &mut c.state {
-                        results[i] = Some(s);
-                    }
+            if s == Status::Running {
+                continue;
+            }
+            if let Some(SlotKind::Control(c)) = self.slots.get_mut(id).map(|s| &mut s.kind) {
+                if let State::Parallel(results) = &mut c.state {
+                    results[i] = Some(s);
                 }
             }
+            if let Some(verdict) = self.parallel_verdict(id, n, success, failure) {
+                self.halt_children(id, 0..n);
+                return verdict;
+            }
         }
+        Status::Running
+    }
+
+    /// Success once `success` children succeeded; failure once `failure` failed or too few are left to
+    /// succeed; `None` while undecided.
+    fn parallel_verdict(
+        &self,
+        id: NodeId,
+        n: usize,
+        success: usize,
+        failure: usize,
+    ) -> Option<Status> {
         let results: Vec<Option<Status>> = (0..n).map(|i| self.parallel_result(id, i)).collect();
-        let succeeded = results
-            .iter()
-            .filter(|r| **r == Some(Status::Success))
-            .count();
-        let failed = results
-            .iter()
-            .filter(|r| **r == Some(Status::Failure))
-            .count();
-        let verdict = if succeeded >= success {
-            Status::Success
+        let count = |want: Status| results.iter().filter(|r| **r == Some(want)).count();
+        let (succeeded, failed) = (count(Status::Success), count(Status::Failure));
+        if succeeded >= success {
+            Some(Status::Success)
         } else if failed >= failure || n - failed < success {
-            Status::Failure
+            Some(Status::Failure)
         } else {
-            return Status::Running;
-        };
-        self.halt_children(id, 0..n);
-        verdict
+            None
+        }
     }
 
     /// A failed attempt restarts on the next tick, so each tick does bounded work and anything above (a

@@ -82,7 +82,32 @@ pub(super) fn count(v: &Ast, name: &str, min: usize, max: usize) -> Result<usize
             v.pos,
             format!(
                 "`{name}` must be an integer in {min}..={max}, found {}",
-                v.kind.describe()
+                found(&v.kind)
+            ),
+        )),
+    }
+}
+
+/// What a value is, with the value itself when it is a number (so "found 7", not "found an integer").
+fn found(kind: &AstKind) -> String {
+    match kind {
+        AstKind::Int(i) => i.to_string(),
+        AstKind::Float(x) => format!("{x:?}"),
+        other => other.describe(),
+    }
+}
+
+/// A Parallel threshold over `n` children: 1..=n as written, or -n..=-1 counted from the end (N + 1 + t,
+/// as BehaviorTree.CPP: -1 all of them, -2 all but one).
+pub(super) fn threshold(v: &Ast, name: &str, n: usize) -> Result<usize, Fail> {
+    match v.kind {
+        AstKind::Int(t) if t >= 1 && t <= n as i64 => Ok(t as usize),
+        AstKind::Int(t) if t <= -1 && t >= -(n as i64) => Ok((n as i64 + 1 + t) as usize),
+        _ => Err((
+            v.pos,
+            format!(
+                "`{name}` must be an integer in 1..={n}, or -{n}..=-1 counted from the end (-1: all), found {}",
+                found(&v.kind)
             ),
         )),
     }

@@ -3,6 +3,7 @@
 
 use super::args::{
     binding, check_key_name, count, expect_str, fields, list, literal, optional_count, required,
+    threshold,
 };
 use super::load::{fail, RawTree, Scope};
 use super::syntax::{Arg, Ast, AstKind, Pos};
@@ -102,8 +103,9 @@ impl Checker<'_> {
                 let f = fields(args, &["children", "success", "failure"], name)?;
                 let children = self.children(name, required(&f, "children", pos, name)?)?;
                 let n = children.len();
-                let success = optional_count(&f, "success", 1, n)?.unwrap_or(n);
-                let failure = optional_count(&f, "failure", 1, n)?.unwrap_or(1);
+                let threshold = |key: &str| f.get(key).map(|v| threshold(v, key, n)).transpose();
+                let success = threshold("success")?.unwrap_or(n);
+                let failure = threshold("failure")?.unwrap_or(1);
                 NodeSpecKind::Control(Control::Parallel { success, failure }, children)
             }
             "Inverter" | "ForceSuccess" | "ForceFailure" => {
