@@ -242,7 +242,7 @@ fn the_run_log_records_transitions_writes_faults_and_a_summary() {
     assert!(fault["message"]
         .as_str()
         .unwrap()
-        .contains("input `a` has no value yet"));
+        .contains("input `a` (key `{missing}`) has no value yet"));
     let transitions: Vec<String> = ev
         .iter()
         .filter(|e| e["event"] == "transition")

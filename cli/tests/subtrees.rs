@@ -69,11 +69,13 @@ fn a_subtree_sees_only_its_own_keys_and_the_remapped_ones() {
         Some(&Value::Text("isolated".into())),
         "the caller's keys are invisible"
     );
-    assert!(run
-        .exec
-        .faults()
-        .iter()
-        .any(|f| f.message.contains("input `input` has no value yet")));
+    assert!(
+        run.exec.faults().iter().any(|f| f
+            .message
+            .contains("input `input` (key `{child#1/secret}`) has no value yet")),
+        "{:?}",
+        run.exec.faults()
+    );
 }
 
 #[test]

@@ -46,6 +46,12 @@ pub trait Context {
     fn now_s(&self) -> f64;
     /// This node's path in the tree, e.g. `main/Sequence/Observe[0]`.
     fn path(&self) -> &str;
+    /// The blackboard key an input port is connected to (`None`: a literal, unconnected, or a context
+    /// without a blackboard), for messages that must name what the tree wrote.
+    fn input_key(&self, port: &str) -> Option<String> {
+        let _ = port;
+        None
+    }
     /// A line for the run log, attributed to this node.
     fn log(&mut self, message: &str);
     /// Runs the registered planner `planner` (created on first use, kept for the run) on `problem` with the
@@ -67,8 +73,12 @@ pub trait Context {
 impl dyn Context + '_ {
     /// A required typed input; an unset key or a wrong type is a `NodeError::Port` naming the port.
     pub fn input<T: FromValue>(&self, port: &str) -> Result<T, NodeError> {
-        self.optional_input(port)?
-            .ok_or_else(|| NodeError::Port(format!("input `{port}` has no value yet")))
+        self.optional_input(port)?.ok_or_else(|| {
+            NodeError::Port(match self.input_key(port) {
+                Some(key) => format!("input `{port}` (key `{{{key}}}`) has no value yet"),
+                None => format!("input `{port}` has no value yet"),
+            })
+        })
     }
 
     /// A typed input that may be absent.

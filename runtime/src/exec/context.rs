@@ -285,6 +285,13 @@ impl Context for LeafCtx<'_, '_> {
         self.path
     }
 
+    fn input_key(&self, port: &str) -> Option<String> {
+        match self.bindings.inputs.get(port)? {
+            Resolved::Entry(id) => self.world.blackboard.names.get(*id).cloned(),
+            Resolved::Literal(_) => None,
+        }
+    }
+
     fn log(&mut self, message: &str) {
         self.world.log(self.path, message);
     }
