@@ -431,3 +431,32 @@ fn a_condition_that_returns_running_is_a_fault() {
         run.exec.faults()
     );
 }
+
+/// `name: "…"` on any node replaces its `Type[index]` path segment, in faults and the log alike; two
+/// siblings may not share one.
+#[test]
+fn a_named_node_is_called_by_its_name() {
+    let reg = registry();
+    let mut run = start(
+        &reg,
+        "named",
+        &single(
+            r#"Sequence(name: "look and act", children: [Script(name: "look", script: "S"), Script(script: "RS")])"#,
+        ),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Success);
+    assert_eq!(run.calls("t/look"), s(&["start"]));
+    assert_eq!(run.calls("t/Script[1]"), s(&["start", "running"]));
+    let twice = common::tree_file(
+        "named_twice",
+        &single(r#"Sequence([Script(name: "a", script: "S"), Script(name: "a", script: "S")])"#),
+    );
+    let e = tuck_runtime::tree::read_header(&twice)
+        .and_then(|raw| tuck_runtime::tree::validate(&raw, &reg))
+        .unwrap_err();
+    assert!(
+        e.message
+            .contains("two children of Sequence are named \"a\""),
+        "{e}"
+    );
+}

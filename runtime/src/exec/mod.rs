@@ -566,8 +566,14 @@ impl<'r> Lowering<'_, 'r> {
                 self.lower(sub, &format!("{path}:{id}"), &sub_scope)
             }
             NodeSpecKind::Control(control, children) => {
-                let label = |i: usize, c: &NodeSpec| format!("{path}/{}[{i}]", spec_name(c));
-                let only = |c: &NodeSpec| format!("{path}/{}", spec_name(c));
+                let label = |i: usize, c: &NodeSpec| match &c.name {
+                    Some(name) => format!("{path}/{name}"),
+                    None => format!("{path}/{}[{i}]", spec_name(c)),
+                };
+                let only = |c: &NodeSpec| match &c.name {
+                    Some(name) => format!("{path}/{name}"),
+                    None => format!("{path}/{}", spec_name(c)),
+                };
                 let native = |kids: Vec<Behavior<NodeId>>| match control {
                     Control::Sequence => Some(Behavior::Sequence(kids)),
                     Control::Fallback => Some(Behavior::Select(kids)),

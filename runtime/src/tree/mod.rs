@@ -68,6 +68,9 @@ pub struct TreeFile {
 #[derive(Clone, Debug)]
 pub struct NodeSpec {
     pub pos: Pos,
+    /// `name: "…"` as written on the node: its path segment (instead of `Type[index]`) in the run log,
+    /// faults and messages.
+    pub name: Option<String>,
     pub kind: NodeSpecKind,
 }
 

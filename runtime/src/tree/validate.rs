@@ -85,6 +85,25 @@ impl Checker<'_> {
             other => return Err((ast.pos, format!("expected a node like `Sequence([...])` or `Observe(rgb: \"{{rgb}}\")`, found {}", other.describe()))),
         };
         let pos = ast.pos;
+        // `name: "…"` may sit on any node; it is the node's, not an argument of its kind.
+        let (label, rest): (Vec<&Arg>, Vec<&Arg>) = args
+            .iter()
+            .partition(|a| a.name.as_ref().is_some_and(|(n, _)| n == "name"));
+        let label = match label.first() {
+            Some(arg) => {
+                let text = expect_str(&arg.value)?;
+                if text.is_empty() || text.contains(['/', '[', ']', ':', '#']) {
+                    return Err((
+                        arg.value.pos,
+                        format!("a node's name must be non-empty text without / [ ] : #, found \"{text}\""),
+                    ));
+                }
+                Some(text)
+            }
+            None => None,
+        };
+        let owned: Vec<Arg> = rest.into_iter().cloned().collect();
+        let args: &[Arg] = &owned;
         let kind = match name {
             "Sequence" | "Fallback" | "ReactiveSequence" | "ReactiveFallback" => {
                 let control = match name {
@@ -169,7 +188,11 @@ impl Checker<'_> {
             "SubTree" => self.subtree(args, pos)?,
             _ => NodeSpecKind::Leaf(self.leaf(name, args, pos)?),
         };
-        Ok(NodeSpec { pos, kind })
+        Ok(NodeSpec {
+            pos,
+            name: label,
+            kind,
+        })
     }
 
     fn children(&self, parent: &str, ast: &Ast) -> Result<Vec<NodeSpec>, Fail> {
@@ -188,7 +211,26 @@ impl Checker<'_> {
                 format!("empty composite: {parent} needs at least one child"),
             ));
         }
-        items.iter().map(|item| self.node(item)).collect()
+        let children: Vec<NodeSpec> = items
+            .iter()
+            .map(|item| self.node(item))
+            .collect::<Result<_, _>>()?;
+        // A name is a path segment: two siblings with one name would log as one node.
+        let mut seen: BTreeMap<&str, Pos> = BTreeMap::new();
+        for c in &children {
+            if let Some(name) = &c.name {
+                if let Some(first) = seen.insert(name, c.pos) {
+                    return Err((
+                        c.pos,
+                        format!(
+                            "two children of {parent} are named \"{name}\" (the first {})",
+                            super::load::place_from(first, c.pos)
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(children)
     }
 
     fn subtree(&self, args: &[Arg], pos: Pos) -> Result<NodeSpecKind, Fail> {
