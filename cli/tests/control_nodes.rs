@@ -460,3 +460,58 @@ fn a_named_node_is_called_by_its_name() {
         "{e}"
     );
 }
+
+/// IfThenElse ticks its condition until it finishes and then only the branch it chose; WhileDoElse checks
+/// its condition every tick and halts the branch it no longer chooses.
+#[test]
+fn if_then_else_commits_to_a_branch_and_while_do_else_switches() {
+    let reg = registry();
+    let mut run = start(
+        &reg,
+        "ite",
+        &single(
+            r#"IfThenElse([Script(script: "RS"), Script(script: "RRS"), Script(script: "S")])"#,
+        ),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Success);
+    assert_eq!(run.calls("Script[0]"), s(&["start", "running"]));
+    assert_eq!(run.calls("Script[1]"), s(&["start", "running", "running"]));
+    assert!(run.calls("Script[2]").is_empty());
+    // A failed condition takes the else branch; without one, the node fails.
+    let mut run = start(
+        &reg,
+        "ite_else",
+        &single(r#"IfThenElse([Script(script: "F"), Script(script: "S"), Script(script: "F")])"#),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
+    assert!(run.calls("Script[1]").is_empty());
+    assert_eq!(run.calls("Script[2]"), s(&["start"]));
+    let mut run = start(
+        &reg,
+        "ite_none",
+        &single(r#"IfThenElse([Script(script: "F"), Script(script: "S")])"#),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Failure);
+    // The condition succeeds twice, then fails: the do branch (still running) is halted and else runs.
+    let mut run = start(
+        &reg,
+        "wde",
+        &single(
+            r#"WhileDoElse([Script(script: "S|S|F"), Script(script: "RRRRRR"), Script(script: "S")])"#,
+        ),
+    );
+    assert_eq!(run.until_done(10, 0.0), Outcome::Success);
+    assert_eq!(run.calls("Script[1]"), s(&["start", "running", "halted"]));
+    assert_eq!(run.calls("Script[2]"), s(&["start"]));
+    assert_eq!(run.exec.ticks(), 3);
+    // Two or three children only.
+    let bad = common::tree_file("ite_one", &single(r#"IfThenElse([Script(script: "S")])"#));
+    let e = tuck_runtime::tree::read_header(&bad)
+        .and_then(|raw| tuck_runtime::tree::validate(&raw, &reg))
+        .unwrap_err();
+    assert!(
+        e.message
+            .contains("IfThenElse takes [condition, then, else]"),
+        "{e}"
+    );
+}

@@ -1,5 +1,5 @@
 //! The control nodes the executor runs itself because they abandon running children: reactive sequences and
-//! fallbacks, parallel, retry, repeat, timeout and the condition-guarded loop.
+//! fallbacks, parallel, retry, repeat, timeout, the condition-guarded loop and the two branching nodes.
 
 use super::{ControlSlot, Executor, NodeId, SlotKind};
 use crate::tree::Control;
@@ -20,6 +20,8 @@ pub(super) enum State {
         in_body: bool,
         iterations: u32,
     },
+    /// IfThenElse: the branch chosen (1 then, 2 else); WhileDoElse: the branch running.
+    Branch(Option<usize>),
 }
 
 impl Executor<'_> {
@@ -36,6 +38,7 @@ impl Executor<'_> {
                     in_body: false,
                     iterations: 0,
                 },
+                Control::IfThenElse | Control::WhileDoElse => State::Branch(None),
                 _ => State::Idle,
             };
             self.set_state(id, initial);
@@ -48,6 +51,8 @@ impl Executor<'_> {
             Control::Repeat { times } => self.repeat(id, times),
             Control::Timeout { seconds } => self.timeout(id, seconds, was_running),
             Control::While { max_iterations } => self.while_loop(id, max_iterations),
+            Control::IfThenElse => self.if_then_else(id, n),
+            Control::WhileDoElse => self.while_do_else(id, n),
             // Lowered onto bonsai; never an executor slot.
             Control::Sequence
             | Control::Fallback
@@ -133,6 +138,47 @@ impl Executor<'_> {
         } else {
             None
         }
+    }
+
+    /// The condition until it finishes, then the branch it chose until that finishes.
+    fn if_then_else(&mut self, id: NodeId, n: usize) -> Status {
+        let branch = match self.state(id) {
+            Some(State::Branch(Some(b))) => b,
+            _ => match self.tick_child(id, 0) {
+                Status::Running => return Status::Running,
+                Status::Success => 1,
+                _ if n < 3 => return Status::Failure,
+                _ => 2,
+            },
+        };
+        self.set_state(id, State::Branch(Some(branch)));
+        self.tick_child(id, branch)
+    }
+
+    /// The condition every tick; the branch it chooses now runs, the other is halted if it was running.
+    fn while_do_else(&mut self, id: NodeId, n: usize) -> Status {
+        let running = match self.state(id) {
+            Some(State::Branch(b)) => b,
+            _ => None,
+        };
+        let want = match self.tick_child(id, 0) {
+            Status::Running => return Status::Running,
+            Status::Success => Some(1),
+            _ if n < 3 => None,
+            _ => Some(2),
+        };
+        if let Some(r) = running.filter(|r| Some(*r) != want) {
+            self.halt_children(id, r..r + 1);
+        }
+        let Some(branch) = want else {
+            return Status::Failure;
+        };
+        self.set_state(id, State::Branch(Some(branch)));
+        let status = self.tick_child(id, branch);
+        if status != Status::Running {
+            self.set_state(id, State::Branch(None));
+        }
+        status
     }
 
     /// A failed attempt restarts on the next tick, so each tick does bounded work and anything above (a

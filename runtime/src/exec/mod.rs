@@ -615,6 +615,8 @@ impl<'r> Lowering<'_, 'r> {
                                 Control::ReactiveSequence
                                     | Control::ReactiveFallback
                                     | Control::Parallel { .. }
+                                    | Control::IfThenElse
+                                    | Control::WhileDoElse
                             );
                         for (i, c) in children.iter().enumerate() {
                             let start = self.slots.len();

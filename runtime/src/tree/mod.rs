@@ -32,6 +32,8 @@ pub const CONTROL_NODES: &[&str] = &[
     "Inverter",
     "ForceSuccess",
     "ForceFailure",
+    "IfThenElse",
+    "WhileDoElse",
     "Retry",
     "RetryUntilSuccess",
     "Repeat",
@@ -116,6 +118,12 @@ pub enum Control {
     While {
         max_iterations: Option<u32>,
     },
+    /// Children: [condition, then, else?]. Ticks the condition until it finishes, then only the branch it
+    /// chose (then on success, else on failure; without an else, Failure) until that finishes.
+    IfThenElse,
+    /// Children: [condition, do, else?]. Reactive: ticks the condition every tick and runs the branch it
+    /// chooses now, halting the other if it was running (without an else, Failure when it fails).
+    WhileDoElse,
 }
 
 impl Control {
@@ -133,6 +141,8 @@ impl Control {
             Control::Repeat { .. } => "Repeat",
             Control::Timeout { .. } => "Timeout",
             Control::While { .. } => "While",
+            Control::IfThenElse => "IfThenElse",
+            Control::WhileDoElse => "WhileDoElse",
         }
     }
 }

@@ -185,6 +185,25 @@ impl Checker<'_> {
                     optional_count(&f, "max_iterations", 1, u32::MAX as usize)?.map(|n| n as u32);
                 NodeSpecKind::Control(Control::While { max_iterations }, vec![condition, body])
             }
+            "IfThenElse" | "WhileDoElse" => {
+                let f = fields(args, &["children"], name)?;
+                let children = self.children(name, required(&f, "children", pos, name)?)?;
+                if !(2..=3).contains(&children.len()) {
+                    return Err((
+                        pos,
+                        format!(
+                            "{name} takes [condition, then, else] or [condition, then], found {} children",
+                            children.len()
+                        ),
+                    ));
+                }
+                let control = if name == "IfThenElse" {
+                    Control::IfThenElse
+                } else {
+                    Control::WhileDoElse
+                };
+                NodeSpecKind::Control(control, children)
+            }
             "SubTree" => self.subtree(args, pos)?,
             _ => NodeSpecKind::Leaf(self.leaf(name, args, pos)?),
         };
