@@ -515,3 +515,22 @@ fn if_then_else_commits_to_a_branch_and_while_do_else_switches() {
         "{e}"
     );
 }
+
+/// SequenceWithMemory resumes at the child that failed: under a Retry the children before it are not run
+/// again (a plain Sequence starts over).
+#[test]
+fn a_sequence_with_memory_resumes_where_it_failed() {
+    let reg = registry();
+    for (node, first_starts) in [("SequenceWithMemory", 1), ("Sequence", 2)] {
+        let text = format!(r#"Retry(3, {node}([Script(script: "S|S"), Script(script: "F|S")]))"#);
+        let mut run = start(&reg, "swm", &single(&text));
+        assert_eq!(run.until_done(10, 0.0), Outcome::Success, "{node}");
+        let starts = run
+            .calls("Script[0]")
+            .iter()
+            .filter(|c| *c == "start")
+            .count();
+        assert_eq!(starts, first_starts, "{node}");
+        assert_eq!(run.calls("Script[1]"), s(&["start", "start"]), "{node}");
+    }
+}

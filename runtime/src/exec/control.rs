@@ -39,6 +39,11 @@ impl Executor<'_> {
                     iterations: 0,
                 },
                 Control::IfThenElse | Control::WhileDoElse => State::Branch(None),
+                // Where it failed last, kept across activations.
+                Control::SequenceWithMemory => match self.state(id) {
+                    Some(State::Count(at)) => State::Count(at),
+                    _ => State::Count(0),
+                },
                 _ => State::Idle,
             };
             self.set_state(id, initial);
@@ -51,6 +56,7 @@ impl Executor<'_> {
             Control::Repeat { times } => self.repeat(id, times),
             Control::Timeout { seconds } => self.timeout(id, seconds, was_running),
             Control::While { max_iterations } => self.while_loop(id, max_iterations),
+            Control::SequenceWithMemory => self.sequence_with_memory(id, n),
             Control::IfThenElse => self.if_then_else(id, n),
             Control::WhileDoElse => self.while_do_else(id, n),
             // Lowered onto bonsai; never an executor slot.
@@ -65,7 +71,8 @@ impl Executor<'_> {
                 )))
             }
         };
-        if status != Status::Running {
+        let remembers = control == Control::SequenceWithMemory && status == Status::Failure;
+        if status != Status::Running && !remembers {
             self.set_state(id, State::Idle);
         }
         Ok(status)
@@ -138,6 +145,24 @@ impl Executor<'_> {
         } else {
             None
         }
+    }
+
+    /// From the child it stopped at (running, or failed last time) to the end.
+    fn sequence_with_memory(&mut self, id: NodeId, n: usize) -> Status {
+        let from = match self.state(id) {
+            Some(State::Count(at)) => at as usize,
+            _ => 0,
+        };
+        for i in from.min(n)..n {
+            match self.tick_child(id, i) {
+                Status::Success => {}
+                other => {
+                    self.set_state(id, State::Count(i as u32));
+                    return other;
+                }
+            }
+        }
+        Status::Success
     }
 
     /// The condition until it finishes, then the branch it chose until that finishes.

@@ -617,6 +617,7 @@ impl<'r> Lowering<'_, 'r> {
                                     | Control::Parallel { .. }
                                     | Control::IfThenElse
                                     | Control::WhileDoElse
+                                    | Control::SequenceWithMemory
                             );
                         for (i, c) in children.iter().enumerate() {
                             let start = self.slots.len();

@@ -28,6 +28,7 @@ pub const CONTROL_NODES: &[&str] = &[
     "Fallback",
     "ReactiveSequence",
     "ReactiveFallback",
+    "SequenceWithMemory",
     "Parallel",
     "Inverter",
     "ForceSuccess",
@@ -118,6 +119,9 @@ pub enum Control {
     While {
         max_iterations: Option<u32>,
     },
+    /// A sequence that remembers where it failed: its next start resumes at the failed child, not the
+    /// first (the children before it succeeded already); a halt or a success forgets.
+    SequenceWithMemory,
     /// Children: [condition, then, else?]. Ticks the condition until it finishes, then only the branch it
     /// chose (then on success, else on failure; without an else, Failure) until that finishes.
     IfThenElse,
@@ -141,6 +145,7 @@ impl Control {
             Control::Repeat { .. } => "Repeat",
             Control::Timeout { .. } => "Timeout",
             Control::While { .. } => "While",
+            Control::SequenceWithMemory => "SequenceWithMemory",
             Control::IfThenElse => "IfThenElse",
             Control::WhileDoElse => "WhileDoElse",
         }

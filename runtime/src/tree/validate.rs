@@ -105,11 +105,13 @@ impl Checker<'_> {
         let owned: Vec<Arg> = rest.into_iter().cloned().collect();
         let args: &[Arg] = &owned;
         let kind = match name {
-            "Sequence" | "Fallback" | "ReactiveSequence" | "ReactiveFallback" => {
+            "Sequence" | "Fallback" | "ReactiveSequence" | "ReactiveFallback"
+            | "SequenceWithMemory" => {
                 let control = match name {
                     "Sequence" => Control::Sequence,
                     "Fallback" => Control::Fallback,
                     "ReactiveSequence" => Control::ReactiveSequence,
+                    "SequenceWithMemory" => Control::SequenceWithMemory,
                     _ => Control::ReactiveFallback,
                 };
                 let f = fields(args, &["children"], name)?;
