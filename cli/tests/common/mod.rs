@@ -12,96 +12,6 @@ use tuck_runtime::exec::clock::ManualClock;
 use tuck_runtime::observer::{Event, Recorder};
 use tuck_runtime::{tree, ExecOptions, Executor, Outcome, Registry};
 
-/// `Script(script: "RRS|F")`: activations separated by `|`, one letter per tick (R running, S success,
-/// F failure, E error, P panic); the last letter repeats. Logs `start`, `running` and `halted`.
-pub struct Script {
-    activations: Vec<Vec<char>>,
-    activation: usize,
-    tick: usize,
-}
-
-impl NodeType for Script {
-    fn manifest() -> Manifest {
-        Manifest::action("Script", "plays a script of statuses")
-            .required_param(
-                "script",
-                Ty::Text,
-                "letters R S F E P, activations split by |",
-            )
-            .output("ticks", Ty::Int, "ticks of this activation so far")
-    }
-
-    fn create(params: &Params) -> Result<Self, NodeError> {
-        let text: String = params.get("script")?;
-        Ok(Script {
-            activations: text.split('|').map(|a| a.chars().collect()).collect(),
-            activation: 0,
-            tick: 0,
-        })
-    }
-}
-
-impl Script {
-    fn play(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        let act = &self.activations[self
-            .activation
-            .saturating_sub(1)
-            .min(self.activations.len() - 1)];
-        let letter = act.get(self.tick).or(act.last()).copied().unwrap_or('S');
-        self.tick += 1;
-        ctx.output("ticks", self.tick as i64)?;
-        match letter {
-            'R' => Ok(Status::Running),
-            'S' => Ok(Status::Success),
-            'F' => Ok(Status::Failure),
-            'E' => Err(NodeError::Data("scripted error".into())),
-            'P' => panic!("scripted panic"),
-            other => Err(NodeError::Logic(format!("bad script letter {other}"))),
-        }
-    }
-}
-
-impl Node for Script {
-    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        ctx.log("start");
-        self.tick = 0;
-        self.activation += 1;
-        self.play(ctx)
-    }
-
-    fn on_running(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        ctx.log("running");
-        self.play(ctx)
-    }
-
-    fn on_halted(&mut self, ctx: &mut dyn Context) -> Result<(), NodeError> {
-        ctx.log("halted");
-        Ok(())
-    }
-}
-
-/// `Check(script: "S|F")`: a Script registered as a condition node.
-pub struct Check(Script);
-
-impl NodeType for Check {
-    fn manifest() -> Manifest {
-        let mut m = Manifest::condition("Check", "a scripted condition");
-        let script = Script::manifest();
-        m.params = script.params;
-        m.outputs = script.outputs;
-        m
-    }
-    fn create(params: &Params) -> Result<Self, NodeError> {
-        Script::create(params).map(Check)
-    }
-}
-
-impl Node for Check {
-    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        self.0.on_start(ctx)
-    }
-}
-
 /// `Echo(input: ..., output: "{key}")`: copies its input to its output.
 pub struct Echo;
 
@@ -176,8 +86,6 @@ impl Backend for RecordingBackend {
 }
 
 pub fn register_test_nodes(r: &mut Registrar) -> Result<(), tuck_api::RegisterError> {
-    r.node::<Script>()?;
-    r.node::<Check>()?;
     r.node::<Echo>()?;
     r.node::<Takes>()?;
     Ok(())

@@ -1,8 +1,9 @@
-//! The runtime's own nodes (wait, set a value, compare, log), registered as the built-in plugin
-//! "tuck-runtime core". The product's plugins are linked by the application, not here.
+//! The runtime's own nodes (wait, set a value, compare, log, and the test leaves `Script` and `Check`),
+//! registered as the built-in plugin "tuck-runtime core". The product's plugins are linked by the application, not here.
 
 mod compare;
 mod log_message;
+mod script;
 mod set_value;
 mod wait;
 
@@ -14,5 +15,7 @@ pub fn register_core(r: &mut Registrar) -> Result<(), RegisterError> {
     r.node::<set_value::SetValue>()?;
     r.node::<compare::Compare>()?;
     r.node::<log_message::LogMessage>()?;
+    r.node::<script::Script>()?;
+    r.node::<script::Check>()?;
     Ok(())
 }
