@@ -16,99 +16,11 @@ use crate::planner::{Planner, SpreadingPlan, SpreadingProblem};
 use crate::value::{Grid, Keypoints, Manipulation, Mask};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// First bytes of every tuck plugin header.
-pub const PLUGIN_MAGIC: [u8; 8] = *b"TUCKPLG\0";
-/// Bumped on every change to the Rust types that cross the plugin boundary.
-pub const API_VERSION: u32 = 7;
-/// The compiler that built this copy of tuck-api (host and plugin must agree: Rust has no stable ABI).
-pub const RUSTC_VERSION: &str = env!("TUCK_RUSTC_VERSION");
-/// This crate's version.
-pub const CRATE_VERSION: &str = env!("CARGO_PKG_VERSION");
-/// Name of the exported header symbol.
-pub const HEADER_SYMBOL: &[u8] = b"TUCK_PLUGIN_HEADER\0";
-/// Name of the exported entry function, `fn(&mut Registrar) -> Result<(), RegisterError>`.
-pub const REGISTER_SYMBOL: &[u8] = b"tuck_plugin_register\0";
+mod guarded;
+mod header;
 
-const RUSTC_FIELD: usize = 96;
-const CRATE_FIELD: usize = 32;
-
-/// The C-layout header of a dynamic plugin. Its layout never changes, so any version of tuck can read any
-/// plugin's header and say which field differs.
-#[repr(C)]
-#[derive(Clone, Copy, Debug)]
-pub struct PluginHeader {
-    pub magic: [u8; 8],
-    pub api_version: u32,
-    /// NUL-padded `rustc --version` line.
-    pub rustc_version: [u8; RUSTC_FIELD],
-    /// NUL-padded tuck-api crate version.
-    pub crate_version: [u8; CRATE_FIELD],
-}
-
-const fn padded<const N: usize>(text: &str) -> [u8; N] {
-    let bytes = text.as_bytes();
-    let mut out = [0u8; N];
-    let mut i = 0;
-    // Keep one NUL at the end so the field always reads back as a terminated string.
-    while i < bytes.len() && i < N - 1 {
-        out[i] = bytes[i];
-        i += 1;
-    }
-    out
-}
-
-fn unpadded(field: &[u8]) -> String {
-    let end = field.iter().position(|&b| b == 0).unwrap_or(field.len());
-    String::from_utf8_lossy(&field[..end]).into_owned()
-}
-
-impl PluginHeader {
-    /// The header of code compiled against this copy of tuck-api.
-    pub const fn current() -> Self {
-        PluginHeader {
-            magic: PLUGIN_MAGIC,
-            api_version: API_VERSION,
-            rustc_version: padded(RUSTC_VERSION),
-            crate_version: padded(CRATE_VERSION),
-        }
-    }
-
-    pub fn rustc(&self) -> String {
-        unpadded(&self.rustc_version)
-    }
-
-    pub fn crate_version(&self) -> String {
-        unpadded(&self.crate_version)
-    }
-
-    /// Compares a plugin's header with the host's; the error names the first field that differs.
-    pub fn check_compatible(&self, host: &PluginHeader) -> Result<(), String> {
-        if self.magic != host.magic {
-            return Err("not a tuck plugin (wrong magic in TUCK_PLUGIN_HEADER)".into());
-        }
-        if self.api_version != host.api_version {
-            return Err(format!(
-                "api_version mismatch: plugin has {}, host has {}",
-                self.api_version, host.api_version
-            ));
-        }
-        if self.rustc_version != host.rustc_version {
-            return Err(format!(
-                "rustc_version mismatch: plugin built with `{}`, host with `{}`; rebuild the plugin with the host's compiler",
-                self.rustc(),
-                host.rustc()
-            ));
-        }
-        if self.crate_version != host.crate_version {
-            return Err(format!(
-                "tuck-api version mismatch: plugin built against {}, host uses {}",
-                self.crate_version(),
-                host.crate_version()
-            ));
-        }
-        Ok(())
-    }
-}
+pub use guarded::{guard, guarded_register, Guarded};
+pub use header::*;
 
 /// Signature of the entry function behind [`REGISTER_SYMBOL`].
 pub type RegisterFn = fn(&mut Registrar) -> Result<(), RegisterError>;
@@ -414,46 +326,6 @@ fn find<'a, F>(
     })
 }
 
-impl<M: PoseModel> PoseModel for Guarded<M> {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn detect(&mut self, frame: &Frame) -> Result<Option<Keypoints>, ModelError> {
-        guard(|| self.0.detect(frame)).map_err(ModelError::Panic)?
-    }
-}
-
-impl<S: SegmentModel> SegmentModel for Guarded<S> {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn segment(&mut self, frame: &Frame, prompt: &Prompt) -> Result<Mask, SegmentFailure> {
-        guard(|| self.0.segment(frame, prompt))
-            .map_err(|m| SegmentFailure::Failed(format!("panicked: {m}")))?
-    }
-    fn segment_thin_layer(
-        &mut self,
-        frame: &Frame,
-        prompt: &Prompt,
-    ) -> Result<Mask, SegmentFailure> {
-        guard(|| self.0.segment_thin_layer(frame, prompt))
-            .map_err(|m| SegmentFailure::Failed(format!("panicked: {m}")))?
-    }
-}
-
-impl<P: Planner> Planner for Guarded<P> {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn plan(
-        &mut self,
-        problem: &SpreadingProblem,
-        model: &mut dyn ForwardModel,
-    ) -> Result<SpreadingPlan, ModelError> {
-        guard(|| self.0.plan(problem, model)).map_err(ModelError::Panic)?
-    }
-}
-
 fn validate_manifest(m: &Manifest) -> Result<(), RegisterError> {
     let invalid = |reason: String| RegisterError::InvalidManifest {
         name: m.name.clone(),
@@ -484,89 +356,6 @@ fn validate_manifest(m: &Manifest) -> Result<(), RegisterError> {
         }
     }
     Ok(())
-}
-
-/// Runs `f`, turning a panic into its message. Used on the plugin side of every boundary call.
-pub fn guard<R>(f: impl FnOnce() -> R) -> Result<R, String> {
-    catch_unwind(AssertUnwindSafe(f)).map_err(|payload| {
-        payload
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "panic with a non-text payload".into())
-    })
-}
-
-/// Runs a plugin's `register` under the guard; used by [`declare_plugin!`].
-pub fn guarded_register(
-    registrar: &mut Registrar,
-    register: RegisterFn,
-) -> Result<(), RegisterError> {
-    guard(|| register(registrar)).map_err(RegisterError::Panic)?
-}
-
-/// Wraps a node, backend or model so that each call runs under [`guard`].
-pub struct Guarded<T>(pub T);
-
-impl<N: Node> Node for Guarded<N> {
-    fn on_start(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        guard(|| self.0.on_start(ctx)).map_err(NodeError::Panic)?
-    }
-    fn on_running(&mut self, ctx: &mut dyn Context) -> NodeResult {
-        guard(|| self.0.on_running(ctx)).map_err(NodeError::Panic)?
-    }
-    fn on_halted(&mut self, ctx: &mut dyn Context) -> Result<(), NodeError> {
-        guard(|| self.0.on_halted(ctx)).map_err(NodeError::Panic)?
-    }
-    fn uses(&self) -> Vec<(crate::Refers, String)> {
-        guard(|| self.0.uses()).unwrap_or_default()
-    }
-}
-
-impl<B: Backend> Backend for Guarded<B> {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn observe(&mut self) -> Result<Observation, BackendError> {
-        guard(|| self.0.observe()).map_err(BackendError::Panic)?
-    }
-    fn start(&mut self, m: &Manipulation) -> Result<(), BackendError> {
-        guard(|| self.0.start(m)).map_err(BackendError::Panic)?
-    }
-    fn poll(&mut self) -> Result<Motion, BackendError> {
-        guard(|| self.0.poll()).map_err(BackendError::Panic)?
-    }
-    fn stop(&mut self) -> Result<(), BackendError> {
-        guard(|| self.0.stop()).map_err(BackendError::Panic)?
-    }
-    fn episode_report(&mut self) -> std::collections::BTreeMap<String, crate::value::Value> {
-        guard(|| self.0.episode_report()).unwrap_or_default()
-    }
-    fn forward_model(&mut self) -> Option<Box<dyn ForwardModel>> {
-        guard(|| self.0.forward_model()).ok().flatten()
-    }
-}
-
-impl<M: ForwardModel> ForwardModel for Guarded<M> {
-    fn name(&self) -> &str {
-        self.0.name()
-    }
-    fn encode(&mut self, state: &Grid) -> Result<Latent, ModelError> {
-        guard(|| self.0.encode(state)).map_err(ModelError::Panic)?
-    }
-    fn manipulate(&mut self, l: &[Latent], a: &[GridAction]) -> Result<Vec<Latent>, ModelError> {
-        guard(|| self.0.manipulate(l, a)).map_err(ModelError::Panic)?
-    }
-    fn decode(&mut self, l: &[Latent]) -> Result<Vec<LevelMap>, ModelError> {
-        guard(|| self.0.decode(l)).map_err(ModelError::Panic)?
-    }
-    fn predict(
-        &mut self,
-        state: &Latent,
-        plans: &[Vec<GridAction>],
-    ) -> Result<Vec<LevelMap>, ModelError> {
-        guard(|| self.0.predict(state, plans)).map_err(ModelError::Panic)?
-    }
 }
 
 /// Exports a cdylib's header and entry function. Use once, in the plugin crate's `lib.rs`:
