@@ -66,6 +66,9 @@ enum Command {
         /// Run log folder (default: runs/<UTC timestamp>/).
         #[arg(long, value_name = "DIR")]
         log: Option<PathBuf>,
+        /// Record every tick of the root in the run log's events.jsonl (node transitions are always there).
+        #[arg(long)]
+        log_ticks: bool,
         /// Pause between ticks while the tree runs, milliseconds.
         #[arg(long, default_value_t = 10)]
         tick_ms: u64,
@@ -150,6 +153,7 @@ fn main() -> ExitCode {
             seed,
             plugins,
             log,
+            log_ticks,
             tick_ms,
             max_ticks,
             json,
@@ -204,6 +208,7 @@ fn main() -> ExitCode {
                 tick_period: Duration::from_millis(tick_ms),
                 max_ticks,
                 verbose,
+                log_ticks,
                 overrides,
                 ..RunConfig::new(tree)
             };

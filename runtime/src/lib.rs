@@ -6,6 +6,7 @@
 //! - [`registry`], [`plugin_loader`], [`builtin`]: where nodes, backends and models come from
 //! - [`observer`], [`runlog`]: what a run leaves behind
 //! - [`run`]: one episode, as `tuck run` does it
+//! - [`testing`]: a tree's logic unit-tested on a hand-driven clock
 
 pub mod builtin;
 pub mod error;
@@ -15,6 +16,7 @@ pub mod plugin_loader;
 pub mod registry;
 pub mod run;
 pub mod runlog;
+pub mod testing;
 pub mod tree;
 
 pub use error::{LoadError, PluginError, RunError};

@@ -44,6 +44,8 @@ pub struct RunConfig {
     pub max_ticks: Option<u64>,
     /// Print node transitions and log lines to stderr.
     pub verbose: bool,
+    /// Record every tick of the root in events.jsonl (`tuck run --log-ticks`).
+    pub log_ticks: bool,
     /// Backend settings by name (the zenoh backend's `connect`, `listen`, `robot`, …).
     pub backend_settings: std::collections::BTreeMap<String, String>,
     /// The number of the signal that set the stop flag (0: none yet), so the log and the error can name it;
@@ -67,6 +69,7 @@ impl RunConfig {
             tick_period: Duration::from_millis(10),
             max_ticks: None,
             verbose: false,
+            log_ticks: false,
             backend_settings: Default::default(),
             stop_signal: None,
             overrides: Vec::new(),
@@ -163,6 +166,9 @@ impl Observer for SharedLog {
     }
     fn on_log(&mut self, t: f64, path: &str, message: &str) {
         self.with(|l| l.on_log(t, path, message));
+    }
+    fn on_tick(&mut self, t: f64, tick: u64, status: tuck_api::Status) {
+        self.with(|l| l.on_tick(t, tick, status));
     }
 }
 
@@ -321,7 +327,7 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         .clone()
         .unwrap_or_else(|| RunLog::fresh_dir(&config.log_root));
     let log = match RunLog::create(&dir) {
-        Ok(l) => SharedLog(Arc::new(Mutex::new(l))),
+        Ok(l) => SharedLog(Arc::new(Mutex::new(l.with_ticks(config.log_ticks)))),
         Err(e) => {
             return error_report(
                 started,

@@ -2,7 +2,10 @@
 //! flushed as it happens, so a crash loses nothing already written), image-like blackboard values as PNG files
 //! beside it, and `summary.json` at the end.
 //!
-//! Lines: `{"t", "event": "start"|"transition"|"write"|"fault"|"log"|"end", ...}`. A `write` carries `key`
+//! Lines: `{"t", "event": "start"|"transition"|"write"|"fault"|"log"|"tick"|"end", ...}`. A `transition`
+//! carries `path`, `from` and `to` for every node, Sequence, Fallback and the decorators included; a `tick`
+//! (only with [`RunLog::with_ticks`], `tuck run --log-ticks`) carries the tick's number and the root's
+//! `status`, after that tick's transitions. A `write` carries `key`
 //! and `type`, and either `value` (small values inline) or `file` (a PNG or JSON file in the folder). In
 //! lists and maps, images are PNG files of their own, written `{"file": name}` where the value would be.
 //! PNG encodings: Rgb as RGB8; Mask as 8-bit gray 0/255; Depth as 16-bit gray in millimetres (0 = none);
@@ -24,6 +27,7 @@ pub struct RunLog {
     files_written: usize,
     /// The first I/O error; later events are dropped rather than aborting the run.
     error: Option<String>,
+    ticks: bool,
 }
 
 impl RunLog {
@@ -39,7 +43,14 @@ impl RunLog {
             events,
             files_written: 0,
             error: None,
+            ticks: false,
         })
+    }
+
+    /// Also records each tick of the root (`tick` lines), so a run can be replayed tick by tick.
+    pub fn with_ticks(mut self, on: bool) -> Self {
+        self.ticks = on;
+        self
     }
 
     /// A fresh folder under `root` named by the UTC time, e.g. `runs/2026-12-13T14-05-09Z`.
@@ -258,6 +269,13 @@ impl Observer for RunLog {
 
     fn on_log(&mut self, t: f64, path: &str, message: &str) {
         self.line(t, "log", json!({ "path": path, "message": message }));
+    }
+
+    fn on_tick(&mut self, t: f64, tick: u64, status: tuck_api::Status) {
+        if self.ticks {
+            let status = NodeState::from(status);
+            self.line(t, "tick", json!({ "tick": tick, "status": status }));
+        }
     }
 }
 

@@ -11,6 +11,8 @@ pub struct DetectPose {
     model: Box<dyn PoseModel>,
     /// The model reads the simulator's ground truth (pose.sim): only then is `truth` read.
     reads_truth: bool,
+    /// Put left and right back when the torso says the back faces the camera (crate::supine).
+    supine: bool,
 }
 
 impl DetectPose {
@@ -20,6 +22,7 @@ impl DetectPose {
     pub const MODEL: &'static str = "model";
     /// A map a plugin's pose model reads its own settings from.
     pub const MODEL_OPTIONS: &'static str = "model_options";
+    pub const SUPINE: &'static str = "supine";
     pub const BLAZEPOSE_DETECTOR: &'static str = "blazepose_detector";
     pub const BLAZEPOSE_LANDMARK: &'static str = "blazepose_landmark";
     pub const BLAZEPOSE_DETECTION_SCORE: &'static str = "blazepose_detection_score";
@@ -49,6 +52,11 @@ impl NodeType for DetectPose {
         )
         .param(Self::MODEL, crate::models::BLAZEPOSE, "pose model (a registered name: pose.blazepose, pose.blazepose_hands, pose.dwpose, pose.sim, or a plugin's)")
         .refers(Refers::PoseModel)
+        .param(
+            Self::SUPINE,
+            true,
+            "the infant lies on its back (safe sleep): a pose whose shoulders and hips say the back faces the camera has left and right mistaken, and they are exchanged (false: keypoints as the model gives them)",
+        )
         .param("detector", "", "pose.dwpose: path of yolox_l.onnx")
         .param("pose", "", "pose.dwpose: path of dw-ll_ucoco_384.onnx")
         .param(
@@ -135,6 +143,7 @@ impl NodeType for DetectPose {
         Ok(DetectPose {
             model: models.build_pose_model(&name, p)?,
             reads_truth: models.reads_ground_truth(Refers::PoseModel, &name),
+            supine: p.get(Self::SUPINE)?,
         })
     }
 }
@@ -166,12 +175,16 @@ impl Node for DetectPose {
                 return Ok(Status::Failure);
             }
         };
-        ctx.output(
-            Self::KEYPOINTS,
-            Value::Keypoints(Keypoints {
-                points: keypoints.points,
-            }),
-        )?;
+        let keypoints = if self.supine {
+            let (k, exchanged) = crate::supine::face_up(keypoints);
+            if exchanged {
+                ctx.log("left and right exchanged: the model read the torso as seen from behind");
+            }
+            k
+        } else {
+            keypoints
+        };
+        ctx.output(Self::KEYPOINTS, Value::Keypoints(keypoints))?;
         Ok(Status::Success)
     }
 }

@@ -23,6 +23,7 @@ pub mod models;
 pub mod nms;
 pub mod sim;
 pub mod simcc;
+pub mod supine;
 pub mod topdown;
 pub mod yolox;
 

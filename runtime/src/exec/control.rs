@@ -1,9 +1,11 @@
 //! The control nodes the executor runs itself because they abandon running children: reactive sequences and
-//! fallbacks, parallel, retry, repeat, timeout, the condition-guarded loop and the two branching nodes.
+//! fallbacks, parallel, retry, repeat, timeout, the condition-guarded loop, the two branching nodes,
+//! TryCatch and a node's pre-conditions.
 
+use super::context::Resolved;
 use super::{ControlSlot, Executor, NodeId, SlotKind};
-use crate::tree::Control;
-use tuck_api::{NodeError, NodeResult, Status};
+use crate::tree::{Control, PreKind, Precondition};
+use tuck_api::{NodeError, NodeResult, Status, Value};
 
 /// Per-activation state, reset when the node starts, finishes or is halted.
 #[derive(Clone, Debug, PartialEq)]
@@ -20,7 +22,8 @@ pub(super) enum State {
         in_body: bool,
         iterations: u32,
     },
-    /// IfThenElse: the branch chosen (1 then, 2 else); WhileDoElse: the branch running.
+    /// IfThenElse: the branch chosen (1 then, 2 else); WhileDoElse: the branch running; TryCatch: 1 once
+    /// the catch runs.
     Branch(Option<usize>),
 }
 
@@ -38,7 +41,9 @@ impl Executor<'_> {
                     in_body: false,
                     iterations: 0,
                 },
-                Control::IfThenElse | Control::WhileDoElse => State::Branch(None),
+                Control::IfThenElse | Control::WhileDoElse | Control::TryCatch { .. } => {
+                    State::Branch(None)
+                }
                 // Where it failed last, kept across activations.
                 Control::SequenceWithMemory => match self.state(id) {
                     Some(State::Count(at)) => State::Count(at),
@@ -48,6 +53,7 @@ impl Executor<'_> {
             };
             self.set_state(id, initial);
         }
+        let with_memory = control == Control::SequenceWithMemory;
         let status = match control {
             Control::ReactiveSequence => self.reactive(id, n, Status::Failure),
             Control::ReactiveFallback => self.reactive(id, n, Status::Success),
@@ -59,6 +65,8 @@ impl Executor<'_> {
             Control::SequenceWithMemory => self.sequence_with_memory(id, n),
             Control::IfThenElse => self.if_then_else(id, n),
             Control::WhileDoElse => self.while_do_else(id, n),
+            Control::TryCatch { .. } => self.try_catch(id),
+            Control::Guard(pre) => self.guard(id, &pre, was_running)?,
             // Lowered onto bonsai; never an executor slot.
             Control::Sequence
             | Control::Fallback
@@ -71,7 +79,7 @@ impl Executor<'_> {
                 )))
             }
         };
-        let remembers = control == Control::SequenceWithMemory && status == Status::Failure;
+        let remembers = with_memory && status == Status::Failure;
         if status != Status::Running && !remembers {
             self.set_state(id, State::Idle);
         }
@@ -206,6 +214,117 @@ impl Executor<'_> {
         status
     }
 
+    /// The try branch; once it fails, the catch branch to its end, and then Failure.
+    fn try_catch(&mut self, id: NodeId) -> Status {
+        if self.state(id) != Some(State::Branch(Some(1))) {
+            match self.tick_child(id, 0) {
+                Status::Failure => {
+                    let path = self.slots[id].path.clone();
+                    self.world.log(&path, "try failed; running catch");
+                    self.set_state(id, State::Branch(Some(1)));
+                }
+                other => return other,
+            }
+        }
+        match self.tick_child(id, 1) {
+            Status::Running => Status::Running,
+            _ => Status::Failure,
+        }
+    }
+
+    /// Whether halting `id` now gives its catch a tick: a TryCatch with `catch_on_halt` whose try runs.
+    pub(super) fn catches_on_halt(&self, id: NodeId) -> bool {
+        matches!(
+            self.slots.get(id).map(|s| &s.kind),
+            Some(SlotKind::Control(ControlSlot {
+                control: Control::TryCatch { catch_on_halt: true },
+                state,
+                ..
+            })) if *state != State::Branch(Some(1))
+        ) && self.slots[id].running
+    }
+
+    /// The catch's one tick on a halt (its try has been halted already: it lies after `id`).
+    pub(super) fn catch_on_halt(&mut self, id: NodeId) {
+        let path = self.slots[id].path.clone();
+        self.world.log(&path, "halted while trying; running catch");
+        self.set_state(id, State::Branch(Some(1)));
+        if self.tick_child(id, 1) == Status::Running {
+            self.world.log(
+                &path,
+                "catch still running after its one tick on a halt; halted",
+            );
+            self.halt_children(id, 1..2);
+        }
+    }
+
+    /// A node's pre-conditions: before it starts, the first that holds decides without ticking it
+    /// (`_while` holds when false); while it runs, `_while` alone, halting it when false. A skipped node
+    /// reports Success.
+    fn guard(&mut self, id: NodeId, pre: &[Precondition], was_running: bool) -> NodeResult {
+        for (i, p) in pre.iter().enumerate() {
+            if was_running && p.kind != PreKind::While {
+                continue;
+            }
+            let value = self.pre_value(id, i, p)?;
+            let verdict = match p.kind {
+                PreKind::FailureIf if value => Some((Status::Failure, "failed")),
+                PreKind::SuccessIf if value => Some((Status::Success, "succeeded")),
+                PreKind::SkipIf if value => Some((Status::Success, "skipped")),
+                PreKind::While if !value && was_running => {
+                    Some((Status::Success, "halted and skipped"))
+                }
+                PreKind::While if !value => Some((Status::Success, "skipped")),
+                _ => None,
+            };
+            if let Some((status, what)) = verdict {
+                if was_running {
+                    self.halt_children(id, 0..1);
+                }
+                let path = self.slots[id].path.clone();
+                let bang = if p.negated { "!" } else { "" };
+                self.world.log(
+                    &path,
+                    &format!(
+                        "{what}: {} \"{bang}{{{}}}\" is {value}",
+                        p.kind.attribute(),
+                        p.key
+                    ),
+                );
+                return Ok(status);
+            }
+        }
+        Ok(self.tick_child(id, 0))
+    }
+
+    /// A pre-condition's truth (its entry, negated where written `!`); an unset or non-bool entry is an
+    /// error naming the key.
+    fn pre_value(&self, id: NodeId, i: usize, p: &Precondition) -> Result<bool, NodeError> {
+        let resolved = match self.slots.get(id).map(|s| &s.kind) {
+            Some(SlotKind::Control(c)) => c.guards.get(i),
+            _ => None,
+        };
+        let value = match resolved {
+            Some(Resolved::Entry(e)) => self.world.blackboard.get(*e),
+            Some(Resolved::Literal(v)) => Some(v),
+            None => None,
+        };
+        match value {
+            Some(Value::Bool(b)) => Ok(*b != p.negated),
+            Some(other) => Err(NodeError::Data(format!(
+                "{} reads {{{}}}, which holds {}, not a bool",
+                p.kind.attribute(),
+                p.key,
+                other.ty()
+            ))),
+            None => Err(NodeError::Data(format!(
+                "{} reads {{{}}}, which nothing has written yet",
+                p.kind.attribute(),
+                p.key
+            ))),
+        }
+    }
+
     /// A failed attempt restarts on the next tick, so each tick does bounded work and anything above (a
     /// timeout, a reactive guard, Ctrl-C) can step in between attempts.
     fn retry(&mut self, id: NodeId, attempts: u32) -> Status {
@@ -338,14 +457,14 @@ impl Executor<'_> {
     fn control_info(&self, id: NodeId) -> Option<(Control, usize)> {
         match &self.slots.get(id)?.kind {
             SlotKind::Control(c) => Some((c.control.clone(), c.children.len())),
-            SlotKind::Leaf { .. } => None,
+            SlotKind::Leaf { .. } | SlotKind::Composite => None,
         }
     }
 
     fn state(&self, id: NodeId) -> Option<State> {
         match &self.slots.get(id)?.kind {
             SlotKind::Control(c) => Some(c.state.clone()),
-            SlotKind::Leaf { .. } => None,
+            SlotKind::Leaf { .. } | SlotKind::Composite => None,
         }
     }
 

@@ -1,9 +1,11 @@
-//! The executor: a validated [`TreeFile`] lowered onto bonsai-bt, ticked, with halts and faults on top.
+//! The executor: a validated [`TreeFile`] lowered onto bonsai-bt (`lower.rs`), ticked, with halts and faults
+//! on top.
 //!
 //! Lowering. Sequence, Fallback, Inverter, ForceSuccess and ForceFailure become bonsai's own `Sequence`,
 //! `Select`, `Invert`, `AlwaysSucceed` and `Invert(AlwaysSucceed)`: those never abandon a running child, so
-//! bonsai can run them unobserved. Every leaf is a `Behavior::Action(NodeId)`. Control nodes that do abandon
-//! running children — ReactiveSequence, ReactiveFallback, Parallel, Retry, Repeat, Timeout, While — are
+//! bonsai can run them; markers around each tell observers when it starts and how it ends. Every leaf is a
+//! `Behavior::Action`. Control nodes that do abandon running children — ReactiveSequence, ReactiveFallback,
+//! Parallel, Retry, Repeat, Timeout, While, the branching nodes, TryCatch and a node's pre-conditions — are
 //! actions too, each owning one bonsai `BT` per child, so the executor knows exactly which child it stops
 //! ticking and halts it at that moment. A SubTree is inlined with its own blackboard scope.
 //!
@@ -14,7 +16,9 @@
 //!
 //! Order: the running nodes of the abandoned subtree, innermost first (reverse of tree order), so a child
 //! stops before the node that started it. Limits: a halted node is not ticked again in the same tick; an
-//! error from `on_halted` is recorded as a fault and the remaining halts still happen.
+//! error from `on_halted` is recorded as a fault and the remaining halts still happen. A TryCatch with
+//! `catch_on_halt` gives its catch one tick when its parent halts it, never when the run is stopped: a
+//! stopping robot must not start a clean-up motion.
 //!
 //! Ticks do bounded work: Retry, Repeat and While finish at most one pass of their child per tick.
 //!
@@ -25,22 +29,35 @@
 pub mod clock;
 mod context;
 mod control;
+mod lower;
 
 use crate::error::LoadError;
 use crate::observer::{NodeState, Observer};
 use crate::registry::Registry;
 use crate::tree::syntax::Pos;
-use crate::tree::{Binding, Control, ErrorPolicy, NodeSpec, NodeSpecKind, TreeFile};
-use bonsai_bt::{Behavior, Event, UpdateArgs, BT};
+use crate::tree::{Control, ErrorPolicy, TreeFile};
+use bonsai_bt::{Event, UpdateArgs, BT};
 use clock::{Clock, WallClock};
 pub use context::Blackboard;
 use context::{Bindings, EntryId, LeafCtx, Resolved, World};
+use lower::{Lowering, Scope};
 use std::collections::BTreeMap;
 use std::path::Path;
-use tuck_api::{Backend, BackendError, Node, NodeError, NodeKind, Refers, Status, Value};
+use tuck_api::{Backend, BackendError, Node, NodeError, NodeKind, Status, Value};
 
 /// Index of a node in the executor's table (tree order: a node's descendants follow it).
 pub type NodeId = usize;
+
+/// What a bonsai action asks of the executor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Act {
+    /// Tick a leaf or an engine-run control node.
+    Tick(NodeId),
+    /// A bonsai-run composite starts (always succeeds).
+    Enter(NodeId),
+    /// A bonsai-run composite ends, successfully or not (returns that status).
+    Exit(NodeId, bool),
+}
 
 /// What the executor is given besides the tree.
 pub struct ExecOptions {
@@ -91,45 +108,35 @@ enum SlotKind {
         bindings: Bindings,
     },
     Control(ControlSlot),
+    /// Sequence, Fallback or a decorator run by bonsai, seen through its markers.
+    Composite,
 }
 
 struct ControlSlot {
     control: Control,
     children: Vec<Child>,
     state: control::State,
+    /// A Guard's pre-condition entries, one per pre-condition; empty otherwise.
+    guards: Vec<Resolved>,
 }
 
 struct Child {
-    bt: Option<BT<NodeId, ()>>,
+    bt: Option<BT<Act, ()>>,
     start: NodeId,
     end: NodeId,
 }
 
 pub struct Executor<'r> {
     slots: Vec<Slot>,
-    root: Option<BT<NodeId, ()>>,
+    root: Option<BT<Act, ()>>,
     world: World<'r>,
     policy: ErrorPolicy,
     ticks: u64,
     abort: Option<String>,
+    /// The run is being stopped: halts start no clean-up.
+    stopping: bool,
     outcome: Outcome,
     faults: Vec<Fault>,
-}
-
-struct Scope {
-    /// Prefix of the scope's entry names: empty for the main tree, `id#n/` for a subtree instance.
-    prefix: String,
-    remap: BTreeMap<String, Resolved>,
-}
-
-struct Lowering<'a, 'r> {
-    tree: &'a TreeFile,
-    registry: &'r Registry,
-    slots: Vec<Slot>,
-    blackboard: Blackboard,
-    instances: BTreeMap<String, usize>,
-    /// What each leaf said it will use, with the leaf's position and name: built before the first tick.
-    uses: Vec<(Pos, String, Refers, String)>,
 }
 
 impl<'r> Executor<'r> {
@@ -196,6 +203,7 @@ impl<'r> Executor<'r> {
             policy: tree.on_error,
             ticks: 0,
             abort: None,
+            stopping: false,
             outcome: Outcome::Running,
             faults: Vec::new(),
         })
@@ -238,6 +246,7 @@ impl<'r> Executor<'r> {
     /// Stops the run: halts every running node, then tells the backend to stop.
     pub fn stop(&mut self, reason: &str) {
         if matches!(self.outcome, Outcome::Running) {
+            self.stopping = true;
             self.halt_range(0, self.slots.len());
             if let Some(backend) = self.world.backend.as_deref_mut() {
                 if let Err(e) = backend.stop() {
@@ -290,16 +299,36 @@ impl<'r> Executor<'r> {
 
     /// Paths of every node the executor runs itself (leaves and engine-run control nodes), in tree order.
     pub fn node_paths(&self) -> Vec<&str> {
-        self.slots.iter().map(|s| s.path.as_str()).collect()
+        self.slots
+            .iter()
+            .filter(|s| Self::observed(s))
+            .map(|s| s.path.as_str())
+            .collect()
     }
 
-    fn tick_bt(&mut self, bt: &mut BT<NodeId, ()>) -> Status {
+    /// Every slot but a Guard (its checks are attributes of the node it wraps, which has its path).
+    fn observed(slot: &Slot) -> bool {
+        !matches!(
+            &slot.kind,
+            SlotKind::Control(ControlSlot {
+                control: Control::Guard(_),
+                ..
+            })
+        )
+    }
+
+    fn tick_bt(&mut self, bt: &mut BT<Act, ()>) -> Status {
         if bt.is_finished() {
             bt.reset_bt();
         }
         let event: Event = UpdateArgs { dt: 0.0 }.into();
         let result = bt.tick(&event, &mut |args, _| {
-            (to_bonsai(self.tick_slot(*args.action)), 0.0)
+            let status = match *args.action {
+                Act::Tick(id) => self.tick_slot(id),
+                Act::Enter(id) => self.enter(id),
+                Act::Exit(id, ok) => self.exit(id, ok),
+            };
+            (to_bonsai(status), 0.0)
         });
         match result {
             Some((bonsai_bt::Status::Success, _)) => Status::Success,
@@ -308,13 +337,33 @@ impl<'r> Executor<'r> {
         }
     }
 
+    /// A bonsai-run composite starts.
+    fn enter(&mut self, id: NodeId) -> Status {
+        if self.abort.is_some() {
+            return Status::Failure;
+        }
+        self.slots[id].running = true;
+        self.notify(id, NodeState::Idle, NodeState::Running);
+        Status::Success
+    }
+
+    /// A bonsai-run composite ends (no transition if it never started: an abort failed it on entry).
+    fn exit(&mut self, id: NodeId, ok: bool) -> Status {
+        let status = if ok { Status::Success } else { Status::Failure };
+        if std::mem::take(&mut self.slots[id].running) {
+            self.notify(id, NodeState::Running, status.into());
+        }
+        status
+    }
+
     fn tick_slot(&mut self, id: NodeId) -> Status {
         if self.abort.is_some() {
             return Status::Failure;
         }
         let was_running = self.slots[id].running;
         let is_control = matches!(self.slots[id].kind, SlotKind::Control(_));
-        if is_control && !was_running {
+        let observed = Self::observed(&self.slots[id]);
+        if is_control && !was_running && observed {
             // A control node starts before its children do; log it in that order.
             self.notify(id, NodeState::Idle, NodeState::Running);
         }
@@ -359,7 +408,7 @@ impl<'r> Executor<'r> {
             }
         };
         self.slots[id].running = status == Status::Running;
-        if status != Status::Running || !(was_running || is_control) {
+        if observed && (status != Status::Running || !(was_running || is_control)) {
             let from = if was_running || is_control {
                 NodeState::Running
             } else {
@@ -376,13 +425,18 @@ impl<'r> Executor<'r> {
             if !self.slots[id].running {
                 continue;
             }
+            if !self.stopping && self.catches_on_halt(id) {
+                self.catch_on_halt(id);
+            }
             self.slots[id].running = false;
+            let observed = Self::observed(&self.slots[id]);
             let slot = &mut self.slots[id];
             let error = match &mut slot.kind {
                 SlotKind::Control(c) => {
                     c.reset();
                     None
                 }
+                SlotKind::Composite => None,
                 SlotKind::Leaf { .. } => {
                     call_leaf(slot, &mut self.world, |node, ctx| node.on_halted(ctx).err())
                         .flatten()
@@ -392,7 +446,9 @@ impl<'r> Executor<'r> {
                 let path = self.slots[id].path.clone();
                 self.record_fault(&path, &format!("on_halted: {e}"));
             }
-            self.notify(id, NodeState::Running, NodeState::Halted);
+            if observed {
+                self.notify(id, NodeState::Running, NodeState::Halted);
+            }
         }
     }
 
@@ -470,190 +526,5 @@ fn to_bonsai(s: Status) -> bonsai_bt::Status {
         Status::Running => bonsai_bt::Status::Running,
         Status::Success => bonsai_bt::Status::Success,
         Status::Failure => bonsai_bt::Status::Failure,
-    }
-}
-
-impl<'r> Lowering<'_, 'r> {
-    fn error(&self, pos: Pos, message: String) -> LoadError {
-        LoadError {
-            file: self.tree.path.clone(),
-            pos,
-            message,
-        }
-    }
-
-    fn lower(
-        &mut self,
-        spec: &NodeSpec,
-        path: &str,
-        scope: &Scope,
-    ) -> Result<Behavior<NodeId>, LoadError> {
-        match &spec.kind {
-            NodeSpecKind::Leaf(leaf) => {
-                let id = self.slots.len();
-                let Some(entry) = self.registry.nodes.get(&leaf.name) else {
-                    return Err(self.error(spec.pos, format!("unknown node `{}`", leaf.name)));
-                };
-                let node = (entry.factory)(&leaf.params, self.registry).map_err(|e| {
-                    self.error(spec.pos, format!("cannot build {}: {e}", leaf.name))
-                })?;
-                for (kind, name) in node.uses() {
-                    self.uses.push((spec.pos, leaf.name.clone(), kind, name));
-                }
-                let mut inputs = BTreeMap::new();
-                for (port, binding) in &leaf.inputs {
-                    let resolved = match binding {
-                        Binding::Literal(v) => Resolved::Literal(v.clone()),
-                        Binding::Key(key) => self.resolve(scope, key),
-                    };
-                    inputs.insert(port.clone(), resolved);
-                }
-                let mut outputs = BTreeMap::new();
-                for (port, key) in &leaf.outputs {
-                    match self.resolve(scope, key) {
-                        Resolved::Entry(e) => {
-                            outputs.insert(port.clone(), e);
-                        }
-                        Resolved::Literal(_) => {
-                            return Err(self.error(spec.pos, format!("output `{port}` writes `{{{key}}}`, which the enclosing SubTree remaps to a literal")));
-                        }
-                    }
-                }
-                for (port, &e) in &outputs {
-                    if entry
-                        .manifest
-                        .find_output(port)
-                        .is_some_and(|p| p.ground_truth)
-                    {
-                        self.blackboard.truth.insert(e);
-                    }
-                }
-                let bindings = Bindings {
-                    manifest: entry.manifest.clone(),
-                    inputs,
-                    outputs,
-                    reads_ground_truth: self
-                        .registry
-                        .node_reads_ground_truth(&entry.manifest, &leaf.params),
-                };
-                self.slots.push(Slot {
-                    path: path.to_string(),
-                    end: id + 1,
-                    running: false,
-                    kind: SlotKind::Leaf { node, bindings },
-                });
-                Ok(Behavior::Action(id))
-            }
-            NodeSpecKind::SubTree { id, remap } => {
-                let n = self.instances.entry(id.clone()).or_insert(0);
-                *n += 1;
-                let prefix = format!("{id}#{n}/");
-                let mut inner = BTreeMap::new();
-                for (key, binding) in remap {
-                    let resolved = match binding {
-                        Binding::Literal(v) => Resolved::Literal(v.clone()),
-                        Binding::Key(outer) => self.resolve(scope, outer),
-                    };
-                    inner.insert(key.clone(), resolved);
-                }
-                let sub_scope = Scope {
-                    prefix,
-                    remap: inner,
-                };
-                let Some(sub) = self.tree.trees.get(id) else {
-                    return Err(self.error(spec.pos, format!("unknown subtree \"{id}\"")));
-                };
-                self.lower(sub, &format!("{path}:{id}"), &sub_scope)
-            }
-            NodeSpecKind::Control(control, children) => {
-                let label = |i: usize, c: &NodeSpec| match &c.name {
-                    Some(name) => format!("{path}/{name}"),
-                    None => format!("{path}/{}[{i}]", spec_name(c)),
-                };
-                let only = |c: &NodeSpec| match &c.name {
-                    Some(name) => format!("{path}/{name}"),
-                    None => format!("{path}/{}", spec_name(c)),
-                };
-                let native = |kids: Vec<Behavior<NodeId>>| match control {
-                    Control::Sequence => Some(Behavior::Sequence(kids)),
-                    Control::Fallback => Some(Behavior::Select(kids)),
-                    _ => None,
-                };
-                match control {
-                    Control::Sequence | Control::Fallback => {
-                        let mut kids = Vec::new();
-                        for (i, c) in children.iter().enumerate() {
-                            kids.push(self.lower(c, &label(i, c), scope)?);
-                        }
-                        Ok(native(kids).unwrap_or_else(|| unreachable!()))
-                    }
-                    Control::Inverter | Control::ForceSuccess | Control::ForceFailure => {
-                        let child =
-                            Box::new(self.lower(&children[0], &only(&children[0]), scope)?);
-                        Ok(match control {
-                            Control::Inverter => Behavior::Invert(child),
-                            Control::ForceSuccess => Behavior::AlwaysSucceed(child),
-                            _ => Behavior::Invert(Box::new(Behavior::AlwaysSucceed(child))),
-                        })
-                    }
-                    _ => {
-                        let id = self.slots.len();
-                        self.slots.push(Slot {
-                            path: path.to_string(),
-                            end: id + 1,
-                            running: false,
-                            kind: SlotKind::Control(ControlSlot {
-                                control: control.clone(),
-                                children: Vec::new(),
-                                state: control::State::Idle,
-                            }),
-                        });
-                        let mut kids = Vec::new();
-                        let single = children.len() == 1
-                            && !matches!(
-                                control,
-                                Control::ReactiveSequence
-                                    | Control::ReactiveFallback
-                                    | Control::Parallel { .. }
-                                    | Control::IfThenElse
-                                    | Control::WhileDoElse
-                                    | Control::SequenceWithMemory
-                            );
-                        for (i, c) in children.iter().enumerate() {
-                            let start = self.slots.len();
-                            let child_path = if single { only(c) } else { label(i, c) };
-                            let behavior = self.lower(c, &child_path, scope)?;
-                            kids.push(Child {
-                                bt: Some(BT::new(behavior, ())),
-                                start,
-                                end: self.slots.len(),
-                            });
-                        }
-                        let end = self.slots.len();
-                        let slot = &mut self.slots[id];
-                        slot.end = end;
-                        if let SlotKind::Control(c) = &mut slot.kind {
-                            c.children = kids;
-                        }
-                        Ok(Behavior::Action(id))
-                    }
-                }
-            }
-        }
-    }
-
-    fn resolve(&mut self, scope: &Scope, key: &str) -> Resolved {
-        match scope.remap.get(key) {
-            Some(r) => r.clone(),
-            None => Resolved::Entry(self.blackboard.intern(format!("{}{key}", scope.prefix))),
-        }
-    }
-}
-
-fn spec_name(spec: &NodeSpec) -> String {
-    match &spec.kind {
-        NodeSpecKind::Leaf(l) => l.name.clone(),
-        NodeSpecKind::Control(c, _) => c.name().to_string(),
-        NodeSpecKind::SubTree { .. } => "SubTree".to_string(),
     }
 }

@@ -79,6 +79,7 @@ pub(super) fn check_recursion(trees: &BTreeMap<String, NodeSpec>) -> Result<(), 
 
 /// Keys a tree reads or writes in its own scope.
 fn keys_used(node: &NodeSpec, out: &mut BTreeSet<String>) {
+    out.extend(node.pre.iter().map(|p| p.key.clone()));
     match &node.kind {
         NodeSpecKind::Control(_, children) => children.iter().for_each(|c| keys_used(c, out)),
         NodeSpecKind::SubTree { remap, .. } => {
@@ -259,6 +260,14 @@ pub(super) fn check_types(
             node: &NodeSpec,
             scope: &(String, BTreeMap<String, Source>),
         ) -> Result<(), Fail> {
+            for pre in &node.pre {
+                let by = By {
+                    node: pre.kind.attribute(),
+                    truth: false,
+                    required: true,
+                };
+                self.note(scope, &pre.key, Ty::Bool, node.pos, false, by)?;
+            }
             match &node.kind {
                 NodeSpecKind::Control(_, children) => {
                     children.iter().try_for_each(|c| self.walk(c, scope))

@@ -35,6 +35,7 @@ pub const CONTROL_NODES: &[&str] = &[
     "ForceFailure",
     "IfThenElse",
     "WhileDoElse",
+    "TryCatch",
     "Retry",
     "RetryUntilSuccess",
     "Repeat",
@@ -74,7 +75,50 @@ pub struct NodeSpec {
     /// `name: "…"` as written on the node: its path segment (instead of `Type[index]`) in the run log,
     /// faults and messages.
     pub name: Option<String>,
+    /// `_failure_if`, `_success_if`, `_skip_if`, `_while` as written on the node, in that order.
+    pub pre: Vec<Precondition>,
     pub kind: NodeSpecKind,
+}
+
+/// A pre-condition attribute: `_skip_if: "{key}"` (or `"!{key}"`), read from a Bool on the blackboard.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Precondition {
+    pub kind: PreKind,
+    pub key: String,
+    /// Written `"!{key}"`: the condition holds when the entry is false.
+    pub negated: bool,
+}
+
+/// What a pre-condition does when it holds (for `_while`: when it does not).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PreKind {
+    /// Before the node starts: Failure, the node not ticked.
+    FailureIf,
+    /// Before the node starts: Success, the node not ticked.
+    SuccessIf,
+    /// Before the node starts: skipped (reported as Success), the node not ticked.
+    SkipIf,
+    /// Before the node starts and on every tick while it runs: when false, the node is skipped, or halted
+    /// and skipped.
+    While,
+}
+
+impl PreKind {
+    pub const ALL: [PreKind; 4] = [
+        PreKind::FailureIf,
+        PreKind::SuccessIf,
+        PreKind::SkipIf,
+        PreKind::While,
+    ];
+
+    pub fn attribute(self) -> &'static str {
+        match self {
+            PreKind::FailureIf => "_failure_if",
+            PreKind::SuccessIf => "_success_if",
+            PreKind::SkipIf => "_skip_if",
+            PreKind::While => "_while",
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -128,6 +172,14 @@ pub enum Control {
     /// Children: [condition, do, else?]. Reactive: ticks the condition every tick and runs the branch it
     /// chooses now, halting the other if it was running (without an else, Failure when it fails).
     WhileDoElse,
+    /// Children: [try, catch]. Runs `try`; when it fails, runs `catch` to its end and then fails (whatever
+    /// `catch` returned). With `catch_on_halt`, a halt from its parent while `try` runs gives `catch` one
+    /// tick (whatever it leaves running is halted); a stop of the run never starts it.
+    TryCatch {
+        catch_on_halt: bool,
+    },
+    /// A node's pre-conditions, wrapped around it by the executor; never written in a tree.
+    Guard(Vec<Precondition>),
 }
 
 impl Control {
@@ -148,6 +200,8 @@ impl Control {
             Control::SequenceWithMemory => "SequenceWithMemory",
             Control::IfThenElse => "IfThenElse",
             Control::WhileDoElse => "WhileDoElse",
+            Control::TryCatch { .. } => "TryCatch",
+            Control::Guard(_) => "Guard",
         }
     }
 }

@@ -7,7 +7,10 @@ use super::args::{
 };
 use super::load::{fail, RawTree, Scope};
 use super::syntax::{Arg, Ast, AstKind, Pos};
-use super::{Binding, Control, LeafSpec, NodeSpec, NodeSpecKind, TreeFile, CONTROL_NODES};
+use super::{
+    Binding, Control, LeafSpec, NodeSpec, NodeSpecKind, PreKind, Precondition, TreeFile,
+    CONTROL_NODES,
+};
 use crate::error::LoadError;
 use crate::registry::{closest, Registry};
 use std::collections::{BTreeMap, BTreeSet};
@@ -85,10 +88,17 @@ impl Checker<'_> {
             other => return Err((ast.pos, format!("expected a node like `Sequence([...])` or `Observe(rgb: \"{{rgb}}\")`, found {}", other.describe()))),
         };
         let pos = ast.pos;
-        // `name: "…"` may sit on any node; it is the node's, not an argument of its kind.
-        let (label, rest): (Vec<&Arg>, Vec<&Arg>) = args
-            .iter()
+        // `name: "…"` and the `_`-prefixed pre-conditions may sit on any node; they are the node's, not
+        // arguments of its kind.
+        let (attributes, rest): (Vec<&Arg>, Vec<&Arg>) = args.iter().partition(|a| {
+            a.name
+                .as_ref()
+                .is_some_and(|(n, _)| n == "name" || n.starts_with('_'))
+        });
+        let (label, attributes): (Vec<&Arg>, Vec<&Arg>) = attributes
+            .into_iter()
             .partition(|a| a.name.as_ref().is_some_and(|(n, _)| n == "name"));
+        let pre = preconditions(&attributes)?;
         let label = match label.first() {
             Some(arg) => {
                 let text = expect_str(&arg.value)?;
@@ -206,12 +216,32 @@ impl Checker<'_> {
                 };
                 NodeSpecKind::Control(control, children)
             }
+            "TryCatch" => {
+                let f = fields(args, &["try", "catch", "catch_on_halt"], name)?;
+                let attempt = self.node(required(&f, "try", pos, name)?)?;
+                let catch = self.node(required(&f, "catch", pos, name)?)?;
+                let catch_on_halt = match f.get("catch_on_halt").map(|v| &v.kind) {
+                    None => false,
+                    Some(AstKind::Bool(b)) => *b,
+                    Some(other) => {
+                        return Err((
+                            f["catch_on_halt"].pos,
+                            format!(
+                                "TryCatch's `catch_on_halt` must be true or false, found {}",
+                                other.describe()
+                            ),
+                        ))
+                    }
+                };
+                NodeSpecKind::Control(Control::TryCatch { catch_on_halt }, vec![attempt, catch])
+            }
             "SubTree" => self.subtree(args, pos)?,
             _ => NodeSpecKind::Leaf(self.leaf(name, args, pos)?),
         };
         Ok(NodeSpec {
             pos,
             name: label,
+            pre,
             kind,
         })
     }
@@ -475,4 +505,52 @@ impl Checker<'_> {
         }
         Ok(spec)
     }
+}
+
+/// The pre-condition attributes of a node, in the order they are checked (`_failure_if`, `_success_if`,
+/// `_skip_if`, `_while`), each `"{key}"` or `"!{key}"`.
+fn preconditions(attributes: &[&Arg]) -> Result<Vec<Precondition>, Fail> {
+    let mut found: BTreeMap<usize, Precondition> = BTreeMap::new();
+    for arg in attributes {
+        let Some((name, at)) = &arg.name else {
+            continue;
+        };
+        let Some(order) = PreKind::ALL.iter().position(|k| k.attribute() == name) else {
+            return Err((
+                *at,
+                format!(
+                    "unknown attribute `{name}`{}; a node's attributes are name, {}",
+                    closest(name, PreKind::ALL.iter().map(|k| k.attribute())),
+                    list(PreKind::ALL.iter().map(|k| k.attribute()))
+                ),
+            ));
+        };
+        let text = expect_str(&arg.value)?;
+        let (negated, braced) = match text.strip_prefix('!') {
+            Some(rest) => (true, rest),
+            None => (false, text.as_str()),
+        };
+        let Some(key) = braced.strip_prefix('{').and_then(|r| r.strip_suffix('}')) else {
+            return Err((
+                arg.value.pos,
+                format!("`{name}` takes a blackboard key holding a bool, \"{{key}}\" or \"!{{key}}\", found \"{text}\""),
+            ));
+        };
+        check_key_name(key).map_err(|m| (arg.value.pos, m))?;
+        let kind = PreKind::ALL[order];
+        if found
+            .insert(
+                order,
+                Precondition {
+                    kind,
+                    key: key.to_string(),
+                    negated,
+                },
+            )
+            .is_some()
+        {
+            return Err((*at, format!("`{name}` is set twice")));
+        }
+    }
+    Ok(found.into_values().collect())
 }
