@@ -69,6 +69,9 @@ enum Command {
         /// Record every tick of the root in the run log's events.jsonl (node transitions are always there).
         #[arg(long)]
         log_ticks: bool,
+        /// Serve the live monitor page for this run (default address 127.0.0.1:8765; see `tuck monitor`).
+        #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8765")]
+        monitor: Option<std::net::SocketAddr>,
         /// Pause between ticks while the tree runs, milliseconds.
         #[arg(long, default_value_t = 10)]
         tick_ms: u64,
@@ -100,6 +103,18 @@ enum Command {
         /// it), the value as the tree writes it: `--set PlanSpreading.planner='"pso"'` (repeatable).
         #[arg(long = "set", value_name = "NODE.PARAM=VALUE")]
         sets: Vec<String>,
+    },
+    /// A local web page over a run log: the tree with each node's state, the camera frame with masks,
+    /// keypoints and the planned grasp → release, figures over time, faults; it follows a run still in
+    /// progress and replays a finished one with a time slider.
+    Monitor {
+        run_dir: PathBuf,
+        /// Address to serve on (port 0: any free one; the URL is printed).
+        #[arg(long, default_value = "127.0.0.1:8765")]
+        bind: std::net::SocketAddr,
+        /// Allow a non-loopback address (the page shows the camera).
+        #[arg(long)]
+        public: bool,
     },
     /// A run log rendered as annotated frames (masks, keypoints, planned arrows, score).
     Replay {
@@ -154,6 +169,7 @@ fn main() -> ExitCode {
             plugins,
             log,
             log_ticks,
+            monitor,
             tick_ms,
             max_ticks,
             json,
@@ -212,8 +228,23 @@ fn main() -> ExitCode {
                 overrides,
                 ..RunConfig::new(tree)
             };
-            run(&config, json)
+            run(&config, json, monitor)
         }
+        Command::Monitor {
+            run_dir,
+            bind,
+            public,
+        } => match tuck_cli::monitor::Monitor::bind(&run_dir, bind, public) {
+            Ok(m) => {
+                println!("monitor: {} (serving {})", m.url(), run_dir.display());
+                m.serve();
+                0
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                2
+            }
+        },
         Command::Replay { run_dir, out } => match replay_cli::run(&run_dir, out) {
             Ok(()) => 0,
             Err(e) => {
@@ -482,11 +513,29 @@ fn validate(path: &std::path::Path, plugins: &[PathBuf]) -> u8 {
     }
 }
 
-fn run(config: &RunConfig, as_json: bool) -> u8 {
+fn run(config: &RunConfig, as_json: bool, monitor: Option<std::net::SocketAddr>) -> u8 {
     if let Some(dir) = &config.log_dir {
         if let Err(e) = tuck_runtime::run::check_log_dir_unused(dir) {
             eprintln!("error: {e}");
             return 2;
+        }
+    }
+    let mut config = config.clone();
+    if let Some(addr) = monitor {
+        // The monitor reads the run's log folder, so the folder is named before the run makes it.
+        let dir = config
+            .log_dir
+            .get_or_insert_with(|| tuck_runtime::runlog::RunLog::fresh_dir(&config.log_root))
+            .clone();
+        match tuck_cli::monitor::Monitor::bind(&dir, addr, false) {
+            Ok(m) => {
+                eprintln!("monitor: {}", m.url());
+                m.spawn();
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return 2;
+            }
         }
     }
     // SIGTERM (a service manager's stop, `kill`) and SIGHUP (a closed terminal) stop the tree as Ctrl-C
@@ -507,7 +556,7 @@ fn run(config: &RunConfig, as_json: bool) -> u8 {
     }
     let config = RunConfig {
         stop_signal: Some(signal.clone()),
-        ..config.clone()
+        ..config
     };
     let report = run_episode(&config, tuck_cli::builtins::registry(), &stop);
     if let Some(e) = &report.error {

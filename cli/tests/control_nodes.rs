@@ -288,7 +288,7 @@ fn while_loops_while_its_condition_succeeds_within_its_budget() {
 fn halting_a_control_node_halts_its_running_descendants() {
     let reg = registry();
     // The reactive condition fails on tick 2 while Retry → Sequence → Script runs: everything below is halted,
-    // the Script first.
+    // innermost first (the Sequence, run by bonsai, is seen through its markers like any node).
     let mut run = start(
         &reg,
         "deep",
@@ -304,7 +304,14 @@ fn halting_a_control_node_halts_its_running_descendants() {
         .filter(|(_, _, to)| *to == NodeState::Halted)
         .map(|(p, _, _)| p)
         .collect();
-    assert_eq!(halted, s(&["t/Retry[1]/Sequence/Script[1]", "t/Retry[1]"]));
+    assert_eq!(
+        halted,
+        s(&[
+            "t/Retry[1]/Sequence/Script[1]",
+            "t/Retry[1]/Sequence",
+            "t/Retry[1]"
+        ])
+    );
 }
 
 #[test]

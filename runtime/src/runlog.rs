@@ -2,7 +2,8 @@
 //! flushed as it happens, so a crash loses nothing already written), image-like blackboard values as PNG files
 //! beside it, and `summary.json` at the end.
 //!
-//! Lines: `{"t", "event": "start"|"transition"|"write"|"fault"|"log"|"tick"|"end", ...}`. A `transition`
+//! Lines: `{"t", "event": "start"|"tree"|"transition"|"write"|"fault"|"log"|"tick"|"end", ...}`. `tree`
+//! lists every node's path in tree order (`nodes`), once the tree is built. A `transition`
 //! carries `path`, `from` and `to` for every node, Sequence, Fallback and the decorators included; a `tick`
 //! (only with [`RunLog::with_ticks`], `tuck run --log-ticks`) carries the tick's number and the root's
 //! `status`, after that tick's transitions. A `write` carries `key`

@@ -31,6 +31,7 @@ pub mod anchors;
 pub mod detection;
 pub mod hands;
 pub mod landmarks;
+pub mod quarter;
 pub mod roi;
 pub mod wholebody;
 
@@ -155,6 +156,9 @@ pub fn default_landmark_path() -> PathBuf {
 /// seeds 0–31, all scenarios: found 87% of first frames at 0.5, 99% at 0.1, body-point median error 11.3
 /// and 12.0 px; docs/experiments/2026-12-22-infant-look.md).
 pub const POSE_PRESENCE: f32 = 0.1;
+
+/// The turns the detector tries, in quarter turns clockwise: as seen, upside down, then sideways.
+const TURNS: [u8; 4] = [0, 2, 1, 3];
 
 /// Thresholds; the detector's defaults are MediaPipe's, the pose presence is [`POSE_PRESENCE`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -286,15 +290,47 @@ impl BlazePose {
     /// BlazePose's own 33 landmarks for the best-scoring person, `None` when the detector finds
     /// nobody, its best detection gives no usable region, or the landmark model says there is
     /// no person in that region.
+    ///
+    /// Where the image as it is gives nobody, the detector looks again at it turned upside down, then a
+    /// quarter turn either way ([`quarter`]): the crop the landmark model sees is aligned to the body
+    /// whichever way it lies, so only detection depends on the turn.
     pub fn detect_landmarks(&mut self, rgb: &RgbImage) -> Result<Option<PoseLandmarks>, PoseError> {
-        let Some(best) = self.people(rgb)?.into_iter().next() else {
-            return Ok(None);
-        };
-        // Degenerate alignment points can only come from the model, not the caller: nobody.
-        let Some(roi) = best.roi() else {
-            return Ok(None);
-        };
-        self.landmarks(rgb, &roi)
+        for quarters in TURNS {
+            let found = if quarters == 0 {
+                self.first_person(rgb)?
+            } else {
+                let turned = quarter::turn(rgb, quarters);
+                self.first_person(&turned)?.map(|mut found| {
+                    // Found on the turned image, the landmarks are projected back through the same turn:
+                    // the crop is turned back with them, so the hand stage reads the image as it is.
+                    for lm in &mut found.landmarks {
+                        [lm.x, lm.y] = quarter::back([lm.x, lm.y], quarters, rgb.width, rgb.height);
+                    }
+                    found.roi.center =
+                        quarter::back(found.roi.center, quarters, rgb.width, rgb.height);
+                    found.roi.rotation -= f32::from(quarters) * std::f32::consts::FRAC_PI_2;
+                    found
+                })
+            };
+            if found.is_some() {
+                return Ok(found);
+            }
+        }
+        Ok(None)
+    }
+
+    /// The landmarks of the best detection in `rgb` whose region the landmark model says holds a person.
+    fn first_person(&mut self, rgb: &RgbImage) -> Result<Option<PoseLandmarks>, PoseError> {
+        for person in self.people(rgb)? {
+            // Degenerate alignment points can only come from the model, not the caller: nobody there.
+            let Some(roi) = person.roi() else {
+                continue;
+            };
+            if let Some(found) = self.landmarks(rgb, &roi)? {
+                return Ok(Some(found));
+            }
+        }
+        Ok(None)
     }
 
     /// Every detection after the score threshold and weighted NMS, best first, in image pixels.
