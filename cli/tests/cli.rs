@@ -258,10 +258,15 @@ fn the_run_log_records_transitions_writes_faults_and_a_summary() {
     assert_eq!(
         transitions,
         vec![
+            "t idle→running",
             "t/SetValue[0] idle→success",
+            "t/Fallback[1] idle→running",
             "t/Fallback[1]/Compare[0] idle→failure",
             "t/Fallback[1]/LogMessage[1] idle→success",
-        ]
+            "t/Fallback[1] running→success",
+            "t running→success",
+        ],
+        "composites log their transitions too"
     );
     assert!(
         ev.windows(2)

@@ -378,7 +378,8 @@ pub fn run_episode(config: &RunConfig, mut registry: Registry, stop: &AtomicBool
         }
     };
     // The tree's shape, for whoever reads the log (the monitor draws it): every node's path, in tree order.
-    log.with(|l| l.line(0.0, "tree", json!({ "nodes": exec.node_paths() })));
+    let t = exec.now();
+    log.with(|l| l.line(t, "tree", json!({ "nodes": exec.node_paths() })));
     let mut interrupted = false;
     let mut signal = None;
     let outcome = loop {

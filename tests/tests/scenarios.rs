@@ -33,9 +33,14 @@ fn check(scenario: &str) {
             // the band, or the face it could not clear or see.
             let why = r["failure_reason"].as_str().unwrap_or("");
             assert!(
-                ["limbs counted on the quilt", "cover not", "face covered: "]
-                    .iter()
-                    .any(|w| why.contains(w)),
+                [
+                    "limbs counted on the quilt",
+                    "cover not",
+                    "face covered: ",
+                    "face not located",
+                ]
+                .iter()
+                .any(|w| why.contains(w)),
                 "an unexplained failure: {r}"
             );
         }
@@ -81,9 +86,10 @@ fn all_limbs() {
 }
 
 /// The episode starts with the quilt pulled over the head (the simulator's `quilt=over_face`), hiding it and
-/// the shoulders. BlazePose then finds no person: the robot cannot see where the face is, so it must not
-/// grasp near it blind. It judges the unseen face covered, moves nothing, and ends with failure saying so
-/// (a caregiver must be called: the face stays covered).
+/// the shoulders. BlazePose then finds no person, or (looking at the frame turned too) guesses a face under
+/// the quilt shrunk to a point far from the real one: the robot cannot tell where the face is, so it must not
+/// grasp near it blind. It judges the face covered, moves nothing, and ends with failure saying so (a
+/// caregiver must be called: the face stays covered).
 #[test]
 fn a_quilt_over_the_whole_head_stops_the_robot_before_it_moves_blind() {
     let logs = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("guard_blind");
@@ -94,9 +100,9 @@ fn a_quilt_over_the_whole_head_stops_the_robot_before_it_moves_blind() {
     assert_eq!(r["status"], "failure", "{r}");
     assert_eq!(r["actions"], 0, "it moved without seeing the face: {r}");
     let events = std::fs::read_to_string(logs.join("right_foot-1/events.jsonl")).unwrap();
-    assert!(events.contains("no person found"), "{events}");
     assert!(
-        events.contains("face covered: the nose is hidden"),
+        events.contains("face covered: the nose is hidden") && events.contains("no person found")
+            || events.contains("face covered: ") && events.contains("face not located"),
         "{events}"
     );
 }
@@ -121,7 +127,15 @@ fn a_quilt_over_the_face_at_the_start_is_pulled_off_first() {
     let guard = events
         .find("face covered: ")
         .expect("the guard found the face covered");
-    let spreading = events.find("PlanSpreading").unwrap_or(usize::MAX);
+    // The first line of PlanSpreading's own (the run's `tree` line lists every node before anything runs).
+    let spreading = events
+        .match_indices("PlanSpreading")
+        .map(|(i, _)| i)
+        .find(|&i| {
+            let line = events[..i].rsplit('\n').next().unwrap_or("");
+            !line.contains(r#""event":"tree""#)
+        })
+        .unwrap_or(usize::MAX);
     assert!(guard < spreading, "the face came first");
 }
 
@@ -134,14 +148,25 @@ fn a_quilt_hiding_the_whole_face_is_pulled_off_before_the_resolution() {
     let Some(r) = recover_from("right_foot", 1, ("quilt", "over_face:0.15"), &logs) else {
         return;
     };
-    // The job may still be unfinished at the end (the robot then says why); the face is clear either way.
+    // The job may still be unfinished at the end (the robot then says why). The face is clear, unless the
+    // detector's guess of the hidden face was too small to be one: then the robot stopped at the face guard,
+    // saying so, and moved nothing near the head on that guess.
+    let why = r["failure_reason"].as_str().unwrap_or("");
     match r["status"].as_str() {
         Some("success") => assert_eq!(r["safe_cover"], true, "{r}"),
-        Some("failure") => assert!(r["failure_reason"].is_string(), "{r}"),
+        Some("failure") => assert!(!why.is_empty(), "{r}"),
         _ => panic!("{r}"),
     }
-    assert_eq!(r["face_covered"], false, "{r}");
     let events = std::fs::read_to_string(logs.join("right_foot-1/events.jsonl")).unwrap();
+    if why.contains("face not located") {
+        assert!(why.contains("UncoverFace"), "{r}");
+        assert!(
+            !events.contains("\"message\":\"resolving"),
+            "it went on with the face covered"
+        );
+        return;
+    }
+    assert_eq!(r["face_covered"], false, "{r}");
     assert!(
         !events.contains("no face keypoint"),
         "the recognition coped with the hidden face"

@@ -41,7 +41,7 @@ pub fn back_to_camera(k: &Keypoints) -> Option<bool> {
     let cross = axis.0 * side.1 - axis.1 * side.0;
     // cross / |axis| is the width across the axis.
     let length2 = axis.0 * axis.0 + axis.1 * axis.1;
-    if !(length2 > 0.0) || cross.abs() < MIN_WIDTH * length2 {
+    if length2.is_nan() || length2 <= 0.0 || cross.abs() < MIN_WIDTH * length2 {
         return None;
     }
     Some(cross < 0.0)

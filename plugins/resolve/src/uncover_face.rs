@@ -69,6 +69,7 @@ pub struct UncoverFace {
     pull_m: f64,
     lift_m: f64,
     keep_out_m: f64,
+    min_face_m: f64,
 }
 
 /// Keypoints scored above this count as the face for the grasp's keep-out: the guesses of a face the
@@ -98,6 +99,12 @@ impl NodeType for UncoverFace {
             "the grasp stays this far from every face keypoint, guesses included (Execute's grasp keep-out, 5 cm, plus a margin)",
         )
         .range(0.0, 0.3)
+        .param(
+            "min_face_m",
+            0.05,
+            "the face keypoints must span at least this, metres, or the face is not located and nothing moves (an infant's ears are 10–13 cm apart; a detector that guesses a face under the quilt can shrink it to a point far from the real one)",
+        )
+        .range(0.0, 0.2)
     }
     fn create(p: &Params) -> Result<Self, NodeError> {
         Ok(UncoverFace {
@@ -105,6 +112,7 @@ impl NodeType for UncoverFace {
             pull_m: p.get("pull_m")?,
             lift_m: p.get("lift_m")?,
             keep_out_m: p.get("keep_out_m")?,
+            min_face_m: p.get("min_face_m")?,
         })
     }
 }
@@ -137,6 +145,18 @@ impl Node for UncoverFace {
         // least `below_m` from the nose and not above it — grasping bare mattress would leave the face as
         // it is.
         let face = FaceRegion::from_keypoints(kp, depth, camera, GUESSED_FACE_SCORE);
+        // A face too small to be one is a guess that cannot be trusted where the face is (measured: BlazePose,
+        // on a frame with the head and shoulders under the quilt, put the whole face in 2 cm, 12 cm below the
+        // real nose): the keep-outs would guard the wrong place, so the robot does not grasp near the head.
+        let extent = face.as_ref().map_or(0.0, FaceRegion::extent);
+        if extent < self.min_face_m {
+            ctx.log(&format!(
+                "face not located: its keypoints span {:.0} mm, less than an infant's face ({:.0} mm); not grasping near it",
+                extent * 1000.0,
+                self.min_face_m * 1000.0
+            ));
+            return Ok(Status::Failure);
+        }
         let keep_out = |x: f64, y: f64| {
             face.as_ref()
                 .is_some_and(|f| f.distance(x, y) < self.keep_out_m)

@@ -227,6 +227,18 @@ impl FaceRegion {
         (!points.is_empty()).then_some(FaceRegion { points })
     }
 
+    /// The largest horizontal distance between two face points, metres: the face's size as seen.
+    pub fn extent(&self) -> f64 {
+        self.points
+            .iter()
+            .flat_map(|p| {
+                self.points
+                    .iter()
+                    .map(move |q| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt())
+            })
+            .fold(0.0, f64::max)
+    }
+
     /// Horizontal distance from (x, y) to the nearest face point.
     pub fn distance(&self, x: f64, y: f64) -> f64 {
         self.points
@@ -340,6 +352,15 @@ mod tests {
         FaceRegion {
             points: vec![[0.0, 0.3], [0.03, 0.32], [-0.03, 0.32]],
         }
+    }
+
+    #[test]
+    fn a_face_spans_the_widest_pair_of_its_points() {
+        assert!((face().extent() - 0.06).abs() < 1e-12);
+        let one = FaceRegion {
+            points: vec![[0.1, 0.2]],
+        };
+        assert_eq!(one.extent(), 0.0);
     }
 
     /// Property: over random manipulations, `check` passes exactly those that keep every rule — checked

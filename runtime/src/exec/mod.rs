@@ -297,6 +297,11 @@ impl<'r> Executor<'r> {
         &self.world.blackboard
     }
 
+    /// The run's clock, seconds: the time its observers see.
+    pub fn now(&self) -> f64 {
+        self.world.now()
+    }
+
     /// Paths of every node the executor runs itself (leaves and engine-run control nodes), in tree order.
     pub fn node_paths(&self) -> Vec<&str> {
         self.slots
