@@ -9,6 +9,7 @@ pub mod cover;
 mod cues;
 mod has_interferences;
 mod hull;
+pub mod islands;
 mod recognition;
 pub mod recognize;
 mod recognize_state;

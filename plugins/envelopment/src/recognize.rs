@@ -3,6 +3,7 @@
 //! interference check per limb, and each interfering limb's own mask.
 
 use crate::hull::Point;
+use crate::islands::{islands_on_quilt, nearest_limb, Island};
 use crate::recognition::{body_axis, check_limbs, quilt_prompt_points, LimbCheck, FACE};
 use tuck_api::SegmentModel;
 use tuck_api::{Interference, Keypoints, Mask, Value};
@@ -70,6 +71,12 @@ pub struct RecognizeParams {
     /// within this many pixels of each limb point: a pose model often puts a limb lying on the quilt's
     /// points a little beside it, on the cloth, where the limb shows no lift. 0 turns it off.
     pub snap_px: f64,
+    /// With more than 0: a part of the infant mask apart from the body and ringed by the quilt (a shin or
+    /// forearm on the cloth whose thigh or upper arm runs under it, [`crate::islands`]) lists the limb whose
+    /// points lie nearest it, within this many pixels, whatever the other cues say: the camera sees it on
+    /// the quilt even where the pose model put the limb's points beside it. Its pixels join the limb's
+    /// mask and points.
+    pub island_px: f64,
     /// Ablation, simulator only: the limbs listed are exactly those the ground truth (`limbs_on_quilt`)
     /// has on the quilt, each checked from its keypoints whatever their score (a limb the quilt hides
     /// still has a position). The masks are the perception's. It measures what the recognition's
@@ -99,6 +106,7 @@ impl Default for RecognizeParams {
             edge_contact_samples: 2,
             emerging_min: 0.0,
             snap_px: 0.0,
+            island_px: 0.0,
             hand_at_edge_px: 0.0,
             from_truth: false,
             face_hidden_fallback: true,
@@ -125,6 +133,9 @@ pub struct Recognition {
     /// Per check, whether the quilt lies on two opposite sides of the limb somewhere along it (see
     /// [`RecognizeParams::both_sides`]).
     pub flanked: Vec<bool>,
+    /// Per check, the part of the infant apart from the body, on the quilt, nearest this limb (see
+    /// [`RecognizeParams::island_px`]).
+    pub islands: Vec<Option<Island>>,
     pub interferences: Vec<Interference>,
 }
 
@@ -299,6 +310,24 @@ pub fn recognize(
             _ => 0,
         })
         .collect();
+    let mut islands: Vec<Option<Island>> = vec![None; checks.len()];
+    if params.island_px > 0.0 {
+        let face: Vec<Point> = FACE
+            .iter()
+            .filter_map(|&k| kp.seen(k, f32::MIN_POSITIVE))
+            .collect();
+        for island in islands_on_quilt(&infant, &quilt, &face) {
+            if let Some(i) = nearest_limb(&island, &limb_points, params.island_px) {
+                // Two islands near one limb (a shin and its foot): the larger stands for it.
+                if islands[i]
+                    .as_ref()
+                    .is_none_or(|o| o.pixels.len() < island.pixels.len())
+                {
+                    islands[i] = Some(island);
+                }
+            }
+        }
+    }
     let (_, feet) = body_axis(kp, params.min_score).ok_or(RecognizeError::NoBodyAxis)?;
     let negatives: Vec<[f32; 2]> = to_f32(&p_out).into_iter().chain(to_f32(&p_in)).collect();
     let mut interferences = Vec::new();
@@ -325,6 +354,7 @@ pub fn recognize(
                     .is_some();
                 touched
                     || emerging
+                    || islands[i].is_some()
                     || interferes(
                         check,
                         s,
@@ -339,18 +369,27 @@ pub fn recognize(
         if !listed {
             continue;
         }
-        let mask = segmenter.segment(
+        let mut mask = segmenter.segment(
             frame,
             &Prompt {
                 positive: to_f32(&check.points),
                 negative: negatives.clone(),
             },
         )?;
-        let lowest = lowest_point(&check.points, &mask, feet, 2.0 * params.limb_radius_px);
+        let mut points = check.points.clone();
+        if let Some(island) = &islands[i] {
+            for &p in &island.pixels {
+                if let Some(m) = mask.data.get_mut(p) {
+                    *m = 1;
+                }
+            }
+            points.extend(island.samples(6));
+        }
+        let lowest = lowest_point(&points, &mask, feet, 2.0 * params.limb_radius_px);
         interferences.push(Interference {
             limb: check.limb,
             envelopment: check.envelopment as f32,
-            points: to_f32(&check.points),
+            points: to_f32(&points),
             mask: Some(mask),
             lowest: [lowest[0] as f32, lowest[1] as f32],
         });
@@ -365,6 +404,7 @@ pub fn recognize(
         lift,
         edge_contacts,
         flanked,
+        islands,
         interferences,
     })
 }
@@ -385,6 +425,7 @@ pub fn check_report(r: &Recognition, kp: &Keypoints, min_score: f32) -> Vec<serd
                 "lift_m": r.lift[i],
                 "flanked": r.flanked[i],
                 "edge_contacts": r.edge_contacts[i],
+                "island_px": r.islands[i].as_ref().map(|o| o.pixels.len()),
                 "end_gap_px": end_gap_px(kp, c.limb, &r.quilt, min_score, 64.0),
                 "listed": r.interferences.iter().any(|x| x.limb == c.limb),
             })

@@ -154,6 +154,12 @@ impl NodeType for RecognizeState {
         )
         .range(0.0, 64.0)
         .param(
+            "island_px",
+            d.island_px,
+            "a part of the infant mask apart from the body and ringed by the quilt (a shin or forearm on the cloth whose thigh or upper arm runs under it) lists the limb whose points lie nearest it, within this many pixels; its pixels join the limb's mask; 0 turns it off",
+        )
+        .range(0.0, 200.0)
+        .param(
             "hand_at_edge_px",
             d.hand_at_edge_px,
             "with depth: an arm whose wrist or hand keypoints lie within this many pixels of the quilt mask passes the hull test (an arm along the quilt's top edge); lift and support still decide; 0 turns it off",
@@ -200,6 +206,7 @@ impl NodeType for RecognizeState {
                 emerging_min: p.get("emerging_min")?,
                 hand_at_edge_px: p.get("hand_at_edge_px")?,
                 snap_px: p.get("snap_px")?,
+                island_px: p.get("island_px")?,
                 from_truth: p.get("from_truth")?,
                 face_hidden_fallback: p.get("face_hidden_fallback")?,
             },
