@@ -212,7 +212,7 @@ mod tests {
     #[test]
     fn a_part_holding_a_face_point_or_too_small_is_not_an_island() {
         let head = |x: u32, y: u32| (40..50).contains(&x) && (60..70).contains(&y);
-        let body = |x: u32, y: u32| x < 20;
+        let body = |x: u32, _: u32| x < 20;
         let speck = |x: u32, y: u32| (70..73).contains(&x) && (70..73).contains(&y);
         let infant = mask(100, 100, |x, y| head(x, y) || body(x, y) || speck(x, y));
         let quilt = mask(100, 100, |x, y| x >= 30 && !head(x, y) && !speck(x, y));
