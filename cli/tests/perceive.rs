@@ -265,3 +265,48 @@ fn pose_sim_on_a_tree_that_does_not_wire_truth_says_so() {
     let err = stderr(&bad);
     assert!(err.contains("--pose") && err.contains("pose.simm"), "{err}");
 }
+
+/// Tuning seed 202, right_foot: BlazePose puts the right leg's knee at the top of the shin lying on the quilt
+/// and its ankle beside the quilt, so the lift at its points says "under". The shin is seen apart from the
+/// body, ringed by the quilt: `resolve_high_lift.ron`'s island cue lists the leg from it.
+#[test]
+fn a_shin_seen_on_the_quilt_apart_from_the_body_lists_its_leg() {
+    if !tuck_onnx::runtime_or_skip("a_shin_seen_on_the_quilt_apart_from_the_body_lists_its_leg")
+        .unwrap()
+    {
+        return;
+    }
+    let committed = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../trees/resolve_high_lift.ron"
+    ))
+    .unwrap();
+    assert!(
+        committed.contains("island_px: 40.0"),
+        "the committed tree's island cue"
+    );
+    let run = |island: &str| {
+        let tree = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("island-{island}.ron"));
+        std::fs::write(
+            &tree,
+            committed.replace("island_px: 40.0", &format!("island_px: {island}")),
+        )
+        .unwrap();
+        let out = tuck(&[
+            "perceive",
+            tree.to_str().unwrap(),
+            "--subtree",
+            "perceive_edges",
+            "--scenario",
+            "right_foot",
+            "--first-seed",
+            "202",
+            "--json",
+        ]);
+        last_json_line(&out)
+    };
+    let with = run("40.0");
+    assert_eq!(with["recognised"], 1, "{with}");
+    let without = run("0.0");
+    assert_eq!(without["missed"], 1, "the other cues miss it: {without}");
+}
