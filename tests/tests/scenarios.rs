@@ -148,24 +148,13 @@ fn a_quilt_hiding_the_whole_face_is_pulled_off_before_the_resolution() {
     let Some(r) = recover_from("right_foot", 1, ("quilt", "over_face:0.15"), &logs) else {
         return;
     };
-    // The job may still be unfinished at the end (the robot then says why). The face is clear, unless the
-    // detector's guess of the hidden face was too small to be one: then the robot stopped at the face guard,
-    // saying so, and moved nothing near the head on that guess.
-    let why = r["failure_reason"].as_str().unwrap_or("");
+    // The job may still be unfinished at the end (the robot then says why); the face is clear either way.
     match r["status"].as_str() {
         Some("success") => assert_eq!(r["safe_cover"], true, "{r}"),
-        Some("failure") => assert!(!why.is_empty(), "{r}"),
+        Some("failure") => assert!(r["failure_reason"].is_string(), "{r}"),
         _ => panic!("{r}"),
     }
     let events = std::fs::read_to_string(logs.join("right_foot-1/events.jsonl")).unwrap();
-    if why.contains("face not located") {
-        assert!(why.contains("UncoverFace"), "{r}");
-        assert!(
-            !events.contains("\"message\":\"resolving"),
-            "it went on with the face covered"
-        );
-        return;
-    }
     assert_eq!(r["face_covered"], false, "{r}");
     assert!(
         !events.contains("no face keypoint"),

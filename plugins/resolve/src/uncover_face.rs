@@ -101,8 +101,8 @@ impl NodeType for UncoverFace {
         .range(0.0, 0.3)
         .param(
             "min_face_m",
-            0.05,
-            "the face keypoints must span at least this, metres, or the face is not located and nothing moves (an infant's ears are 10–13 cm apart; a detector that guesses a face under the quilt can shrink it to a point far from the real one)",
+            0.02,
+            "the face keypoints must span at least this, metres, or the face is not located and nothing moves: BlazePose guessing a face under the quilt shrank it to 18 mm, far from the real one, while over 1745 frames of seen faces (tuning seeds) it put the points at least about 27 mm apart, often with the ears on the cheeks",
         )
         .range(0.0, 0.2)
     }
@@ -146,12 +146,12 @@ impl Node for UncoverFace {
         // it is.
         let face = FaceRegion::from_keypoints(kp, depth, camera, GUESSED_FACE_SCORE);
         // A face too small to be one is a guess that cannot be trusted where the face is (measured: BlazePose,
-        // on a frame with the head and shoulders under the quilt, put the whole face in 2 cm, 12 cm below the
-        // real nose): the keep-outs would guard the wrong place, so the robot does not grasp near the head.
+        // on a frame with the head and shoulders under the quilt, put the whole face in 18 mm, 12 cm below
+        // the real nose): the keep-outs would guard the wrong place, so the robot does not grasp near the head.
         let extent = face.as_ref().map_or(0.0, FaceRegion::extent);
         if extent < self.min_face_m {
             ctx.log(&format!(
-                "face not located: its keypoints span {:.0} mm, less than an infant's face ({:.0} mm); not grasping near it",
+                "face not located: its keypoints span {:.0} mm, under min_face_m ({:.0} mm), too small to be a face; not grasping near it",
                 extent * 1000.0,
                 self.min_face_m * 1000.0
             ));
