@@ -15,28 +15,29 @@
 //! renders are drawn as the next capture would be and leave the count alone, and a second capture of an
 //! unchanged world renders afresh, as a second observation in process does.
 
+mod arm;
+mod camera;
+
+use arm::{execute, reply};
+use camera::stream;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
-use tuck_api::{Backend, BackendOptions, Manipulation, Motion, Target, Value};
+use tuck_api::{Backend, BackendOptions, Value};
 use tuck_hw::link::LinkOptions;
 use tuck_hw::protocol::{
-    self, ArmMode, ArmState, CameraInfo, Capture, Encoding, ExecuteReply, ExecuteRequest,
-    ExecuteStatus, FrameHeader, Keys, Report, Truth, TruthRequest,
+    self, ArmMode, ArmState, CameraInfo, Capture, ExecuteRequest, ExecuteStatus, Keys, Report,
+    Truth, TruthRequest,
 };
 use tuck_sim::world::World;
 use tuck_sim::SimBackend;
 use zenoh::bytes::ZBytes;
-use zenoh::pubsub::Publisher;
 use zenoh::qos::CongestionControl;
 use zenoh::query::Query;
 use zenoh::{Session, Wait};
-
-/// Simulated seconds per `SimBackend::poll` (its slice), for pacing.
-const SLICE_S: f64 = 0.25;
 
 #[derive(Clone, Debug)]
 pub struct TwinOptions {
@@ -520,181 +521,5 @@ impl Drop for Twin {
             let _ = t.join();
         }
         let _ = self.session.close().wait();
-    }
-}
-
-/// The camera: publishes the current render as a fresh frame set at `period`, and at once when a capture waits.
-/// Silent while the arm moves.
-fn stream(shared: &Shared, period: Duration, [rgb_pub, depth_pub, info_pub]: [Publisher<'_>; 3]) {
-    let mut next = Instant::now();
-    while !shared.quit.load(Ordering::SeqCst) {
-        let frame = {
-            let mut w = shared.lock();
-            w.publish_now = false;
-            if w.moving.is_none() && w.dirty {
-                rerender(&mut w);
-            }
-            if w.moving.is_some() {
-                None
-            } else {
-                w.seq += 1;
-                let seq = w.seq;
-                let stamp_ns = shared.now_ns();
-                w.render.as_mut().map(|r| {
-                    r.first_seq.get_or_insert(seq);
-                    let mut info = r.info.clone();
-                    info.seq = seq;
-                    info.stamp_ns = stamp_ns;
-                    let header = |encoding| FrameHeader {
-                        seq,
-                        stamp_ns,
-                        width: r.width,
-                        height: r.height,
-                        encoding,
-                    };
-                    (
-                        r.rgb.clone(),
-                        header(Encoding::Rgb8),
-                        r.depth.clone(),
-                        header(Encoding::DepthF32Le),
-                        info,
-                    )
-                })
-            }
-        };
-        if let Some((rgb, rgb_header, depth, depth_header, info)) = frame {
-            let _ = info_pub.put(protocol::encode(&info)).wait();
-            let _ = depth_pub
-                .put(depth)
-                .attachment(protocol::encode(&depth_header))
-                .wait();
-            let _ = rgb_pub
-                .put(rgb)
-                .attachment(protocol::encode(&rgb_header))
-                .wait();
-        }
-        next += period;
-        let mut w = shared.lock();
-        loop {
-            let now = Instant::now();
-            if next <= now {
-                next = now;
-                break;
-            }
-            if w.publish_now || shared.quit.load(Ordering::SeqCst) {
-                break;
-            }
-            w = shared
-                .wake
-                .wait_timeout(w, next - now)
-                .unwrap_or_else(|p| p.into_inner())
-                .0;
-        }
-    }
-}
-
-fn reply(query: &Query, id: u64, stamp_ns: u64, status: ExecuteStatus) {
-    let _ = query
-        .reply(
-            query.key_expr().clone(),
-            protocol::encode(&ExecuteReply {
-                id,
-                stamp_ns,
-                status,
-            }),
-        )
-        .wait();
-}
-
-/// Runs one request in the simulator, replying as it goes; returns the final status, for the caller to send.
-fn execute(
-    shared: &Shared,
-    query: &Query,
-    req: &ExecuteRequest,
-    pace: f64,
-    state: &dyn Fn(ArmMode),
-) -> ExecuteStatus {
-    let world = |p: [f64; 3]| Target::World {
-        x: p[0],
-        y: p[1],
-        z: p[2],
-    };
-    let m = Manipulation {
-        grasp: world(req.grasp),
-        release: world(req.release),
-        lift_m: req.lift_m,
-        speed_mps: req.speed_mps,
-    };
-    {
-        let mut w = shared.lock();
-        shared.estop.store(false, Ordering::SeqCst);
-        if let Err(e) = w.sim.start(&m) {
-            return ExecuteStatus::Rejected(e.to_string());
-        }
-        w.moving = Some((req.id, 0.0));
-    }
-    reply(query, req.id, shared.now_ns(), ExecuteStatus::Accepted);
-    state(ArmMode::Moving {
-        id: req.id,
-        progress: 0.0,
-    });
-    loop {
-        let slice_started = Instant::now();
-        let stopped = shared.estop.swap(false, Ordering::SeqCst);
-        if stopped {
-            // The arm halts and lets go at once; the quilt settling and the frame of it (simulated and
-            // rendered below) are the world's, not the arm's, and must not delay what its peers see.
-            state(ArmMode::Idle);
-        }
-        let (status, settled_ns) = {
-            let mut w = shared.lock();
-            let status = if stopped {
-                let _ = w.sim.stop();
-                None
-            } else {
-                match w.sim.poll() {
-                    Ok(s) => Some(s),
-                    Err(e) => Some(Motion::Failed(e.to_string())),
-                }
-            };
-            let moving = matches!(status, Some(Motion::Moving { .. }));
-            if let Some(Motion::Moving { progress }) = status {
-                w.moving = Some((req.id, progress));
-            } else {
-                w.moving = None;
-            }
-            w.dirty = true;
-            let settled = (!moving).then(|| shared.now_ns());
-            if !moving {
-                // The frame of the settled world, rendered here rather than on the camera's clock so that the
-                // number of renders (which seeds the simulated sensor noise) does not depend on timing.
-                rerender(&mut w);
-            }
-            (status, settled)
-        };
-        let now = shared.now_ns();
-        match status {
-            Some(Motion::Moving { progress }) => {
-                reply(query, req.id, now, ExecuteStatus::Progress(progress));
-                state(ArmMode::Moving {
-                    id: req.id,
-                    progress,
-                });
-            }
-            end => {
-                let settled_ns = settled_ns.unwrap_or(now);
-                state(ArmMode::Idle);
-                return match end {
-                    None => ExecuteStatus::Stopped { settled_ns },
-                    Some(Motion::Failed(reason)) => ExecuteStatus::Failed { reason, settled_ns },
-                    _ => ExecuteStatus::Done { settled_ns },
-                };
-            }
-        }
-        // Pacing: a slice takes at least `pace × SLICE_S` of wall time; an e-stop cuts the wait short.
-        let target = Duration::from_secs_f64(pace * SLICE_S);
-        while slice_started.elapsed() < target && !shared.estop.load(Ordering::SeqCst) {
-            std::thread::sleep(Duration::from_millis(5).min(target));
-        }
     }
 }
