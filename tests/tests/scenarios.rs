@@ -101,8 +101,8 @@ fn a_quilt_over_the_whole_head_stops_the_robot_before_it_moves_blind() {
     assert_eq!(r["actions"], 0, "it moved without seeing the face: {r}");
     let events = std::fs::read_to_string(logs.join("right_foot-1/events.jsonl")).unwrap();
     assert!(
-        events.contains("face covered: the nose is hidden") && events.contains("no person found")
-            || events.contains("face covered: ") && events.contains("face not located"),
+        (events.contains("face covered: the nose is hidden") && events.contains("no person found"))
+            || (events.contains("face covered: ") && events.contains("face not located")),
         "{events}"
     );
 }

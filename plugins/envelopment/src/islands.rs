@@ -24,16 +24,12 @@ impl Island {
         [(i % w) as f64 + 0.5, (i / w) as f64 + 0.5]
     }
 
-    /// Its pixels as a mask the size of `like`.
-    pub fn mask(&self, like: &Mask) -> Mask {
-        let mut data = vec![0; like.data.len()];
+    /// Sets its pixels in `mask` (one the size of the infant mask it came from).
+    pub fn paint(&self, mask: &mut Mask) {
         for &i in &self.pixels {
-            data[i] = 1;
-        }
-        Mask {
-            width: like.width,
-            height: like.height,
-            data,
+            if let Some(m) = mask.data.get_mut(i) {
+                *m = 1;
+            }
         }
     }
 
@@ -204,8 +200,13 @@ mod tests {
         ];
         assert_eq!(nearest_limb(&islands[0], &legs, 20.0), Some(1));
         assert_eq!(nearest_limb(&islands[0], &legs[..1], 20.0), None, "too far");
-        let m = islands[0].mask(&infant);
+        let mut m = mask(100, 100, |_, _| false);
+        islands[0].paint(&mut m);
         assert_eq!(m.data.iter().filter(|&&v| v == 1).count(), 120);
+        assert!(
+            m.data.iter().zip(&infant.data).all(|(a, b)| a <= b),
+            "only the shin's pixels"
+        );
         assert!(!islands[0].samples(4).is_empty());
     }
 

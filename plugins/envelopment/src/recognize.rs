@@ -378,11 +378,7 @@ pub fn recognize(
         )?;
         let mut points = check.points.clone();
         if let Some(island) = &islands[i] {
-            for &p in &island.pixels {
-                if let Some(m) = mask.data.get_mut(p) {
-                    *m = 1;
-                }
-            }
+            island.paint(&mut mask);
             points.extend(island.samples(6));
         }
         let lowest = lowest_point(&points, &mask, feet, 2.0 * params.limb_radius_px);
